@@ -1,0 +1,1 @@
+"""The ``rov-station`` command line. One module per command group, registered in app.py."""
