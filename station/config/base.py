@@ -9,6 +9,7 @@ expected.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Any, TypeVar
@@ -37,6 +38,16 @@ class ConfigError(ValueError):
     @property
     def first_line(self) -> str:
         return str(self).splitlines()[0]
+
+
+_EMBEDDED = re.compile(r"^([A-Za-z_][\w.\[\]]*) = (.*?): (.*)$", re.DOTALL)
+
+
+class _Shown(str):
+    """A value already formatted by the validator that reported it."""
+
+    def __repr__(self) -> str:
+        return str(self)
 
 
 def _short_repr(value: Any) -> str:
@@ -105,6 +116,12 @@ def errors_from_validation(data: Any, exc: ValidationError) -> list[tuple[str, A
             msg = err["msg"].removeprefix("Value error, ")
             expected = msg[:1].lower() + msg[1:]
         value = "<missing>" if err["type"] == "missing" else _value_at(data, tuple(clean))
+        # Cross-field validators say "key.path = value: expected ..." themselves.
+        embedded = _EMBEDDED.match(expected)
+        if embedded:
+            inner, shown, expected = embedded.groups()
+            key = f"{key}.{inner}" if key else inner
+            value = _Shown(shown)
         problems.append((key, value, expected))
     return problems
 

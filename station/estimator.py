@@ -1,0 +1,142 @@
+"""State estimation from the latest measurements: what the controller acts on.
+
+Depth and heading are taken as measured (with their ages); north and east come from DVL
+dead reckoning, the body velocity rotated into NED by the measured heading and integrated
+at the tick rate; heave velocity comes from the DVL when it is valid and otherwise from the
+depth derivative, low-pass filtered. Each signal is flagged stale when its age exceeds its
+limit; a stale DVL contributes no motion (north/east hold, u/v decay to zero with the
+filter's time constant), and the safety monitor decides what staleness means.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from drivers.messages import Measurement
+
+
+@dataclass(frozen=True, slots=True)
+class EstimatorSettings:
+    depth_stale_s: float = 0.5
+    attitude_stale_s: float = 0.5
+    dvl_stale_s: float = 1.0
+    depth_rate_cutoff_hz: float = 2.0  # low-pass on the depth derivative (fallback heave speed)
+    velocity_decay_s: float = 1.0  # u, v decay toward zero while the DVL is stale
+
+
+@dataclass(frozen=True, slots=True)
+class EstimatedState:
+    """The vehicle state for the control law, NED / FRD, SI units.
+
+    north_m, east_m: dead-reckoned position from the start; depth_m positive down;
+    heading_rad in (-pi, pi]; u, v, w (m/s) body velocity; r (rad/s) yaw rate.
+    """
+
+    time_s: float
+    north_m: float
+    east_m: float
+    depth_m: float
+    heading_rad: float
+    u_m_s: float
+    v_m_s: float
+    w_m_s: float
+    r_rad_s: float
+    depth_age_s: float
+    attitude_age_s: float
+    dvl_age_s: float
+    depth_stale: bool
+    heading_stale: bool
+    dvl_stale: bool
+    heave_source: str  # "dvl" or "depth"
+
+    @property
+    def position(self) -> tuple[float, float, float, float]:
+        return (self.north_m, self.east_m, self.depth_m, self.heading_rad)
+
+    @property
+    def velocity(self) -> tuple[float, float, float, float]:
+        return (self.u_m_s, self.v_m_s, self.w_m_s, self.r_rad_s)
+
+    def is_finite(self) -> bool:
+        return all(math.isfinite(x) for x in self.position + self.velocity)
+
+
+class Estimator:
+    """Latest values with ages; DVL dead reckoning; depth-derivative fallback for heave."""
+
+    def __init__(
+        self,
+        settings: EstimatorSettings = EstimatorSettings(),
+        start_north_m: float = 0.0,
+        start_east_m: float = 0.0,
+    ) -> None:
+        self.settings = settings
+        self._north = start_north_m
+        self._east = start_east_m
+        self._u = 0.0
+        self._v = 0.0
+        self._w_depth = 0.0  # filtered depth derivative
+        self._last_depth: float | None = None
+        self._last_depth_time = math.nan
+        self._last_time: float | None = None
+
+    def reset_position(self, north_m: float, east_m: float) -> None:
+        self._north, self._east = north_m, east_m
+
+    def update(self, m: Measurement, now_s: float) -> EstimatedState:
+        s = self.settings
+        dt = 0.0 if self._last_time is None else max(0.0, now_s - self._last_time)
+        self._last_time = now_s
+        depth_age, attitude_age, dvl_age = m.ages_s(now_s)
+        depth_stale = depth_age > s.depth_stale_s or not math.isfinite(m.depth_m)
+        heading_stale = attitude_age > s.attitude_stale_s or not math.isfinite(m.heading_rad)
+        dvl_stale = dvl_age > s.dvl_stale_s or not m.dvl_valid
+
+        self._update_depth_rate(m)
+
+        if not dvl_stale:
+            self._u, self._v, w_dvl = m.dvl_velocity_m_s
+        elif dt > 0.0:
+            decay = math.exp(-dt / s.velocity_decay_s)
+            self._u *= decay
+            self._v *= decay
+        if not dvl_stale and not heading_stale and dt > 0.0:
+            c, sn = math.cos(m.heading_rad), math.sin(m.heading_rad)
+            self._north += (c * self._u - sn * self._v) * dt
+            self._east += (sn * self._u + c * self._v) * dt
+
+        if not dvl_stale:
+            w, heave_source = w_dvl, "dvl"
+        else:
+            w, heave_source = self._w_depth, "depth"
+        return EstimatedState(
+            time_s=now_s,
+            north_m=self._north,
+            east_m=self._east,
+            depth_m=m.depth_m,
+            heading_rad=m.heading_rad,
+            u_m_s=self._u,
+            v_m_s=self._v,
+            w_m_s=w,
+            r_rad_s=m.yaw_rate_rad_s,
+            depth_age_s=depth_age,
+            attitude_age_s=attitude_age,
+            dvl_age_s=dvl_age,
+            depth_stale=depth_stale,
+            heading_stale=heading_stale,
+            dvl_stale=dvl_stale,
+            heave_source=heave_source,
+        )
+
+    def _update_depth_rate(self, m: Measurement) -> None:
+        """Differentiate depth once per new depth sample, low-pass filtered (first order)."""
+        if not math.isfinite(m.depth_m) or m.depth_time_s == self._last_depth_time:
+            return
+        if self._last_depth is not None and m.depth_time_s > self._last_depth_time:
+            dt = m.depth_time_s - self._last_depth_time
+            raw = (m.depth_m - self._last_depth) / dt
+            alpha = 1.0 - math.exp(-2.0 * math.pi * self.settings.depth_rate_cutoff_hz * dt)
+            self._w_depth += alpha * (raw - self._w_depth)
+        self._last_depth = m.depth_m
+        self._last_depth_time = m.depth_time_s

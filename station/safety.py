@@ -1,0 +1,192 @@
+"""The station's safety state machine: who may thrust, and why it stopped.
+
+    DISARMED --arm--> ARMED --mission--> MISSION
+                        \\----hold-----> HOLD
+    any armed state --trip(cause)--> FAILSAFE --clear (causes gone)--> HOLD
+    any state --estop--> ESTOP (latched until reset, which lands in DISARMED)
+
+Neutral thrust whenever the state does not allow it. Every transition is recorded with
+its time and cause, for the log. Failsafe causes come from :meth:`Supervisor.check`
+(stale or NaN signals, driver faults, persistent overrun) or from the loop (driver
+exceptions). The configured action decides what FAILSAFE does: ``neutral`` (stop and
+disarm), ``hold_depth`` (hold depth and heading, no surge/sway force) or ``surface``
+(ascend to the surface under control); when the signal the action needs is itself the
+cause, the action falls back to neutral.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum, IntEnum
+
+from drivers.messages import Health
+from station.estimator import EstimatedState
+
+
+class SafetyState(IntEnum):
+    DISARMED = 0
+    ARMED = 1
+    HOLD = 2
+    MISSION = 3
+    MANUAL = 4
+    FAILSAFE = 5
+    ESTOP = 6
+
+
+ACTIVE_STATES = frozenset({SafetyState.ARMED, SafetyState.HOLD, SafetyState.MISSION, SafetyState.MANUAL})
+
+
+class FailsafeAction(str, Enum):
+    NEUTRAL = "neutral"
+    HOLD_DEPTH = "hold_depth"
+    SURFACE = "surface"
+
+
+@dataclass(frozen=True, slots=True)
+class SafetySettings:
+    failsafe_action: FailsafeAction = FailsafeAction.HOLD_DEPTH
+    require_dvl: bool = False  # DVL staleness is a failsafe cause (only when north/east are held)
+    max_consecutive_overruns: int = 25
+    disarm_on_neutral_failsafe: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class Transition:
+    time_s: float
+    previous: SafetyState
+    state: SafetyState
+    cause: str
+
+
+class SafetyError(RuntimeError):
+    """An operator request that the current state does not allow (e.g. arming in ESTOP)."""
+
+
+class Supervisor:
+    def __init__(self, settings: SafetySettings = SafetySettings()) -> None:
+        self.settings = settings
+        self.state = SafetyState.DISARMED
+        self.cause = "start"
+        self.failsafe_causes: tuple[str, ...] = ()
+        self._consecutive_overruns = 0
+        self._transitions: list[Transition] = []
+
+    # -- queries -------------------------------------------------------------------------
+    @property
+    def armed(self) -> bool:
+        if self.state in ACTIVE_STATES:
+            return True
+        return self.state == SafetyState.FAILSAFE and self.effective_action != FailsafeAction.NEUTRAL
+
+    @property
+    def thrust_allowed(self) -> bool:
+        return self.armed
+
+    @property
+    def effective_action(self) -> FailsafeAction:
+        """The failsafe action that can actually be carried out given the causes."""
+        action = self.settings.failsafe_action
+        sensor_causes = {c.split(":")[0] for c in self.failsafe_causes}
+        if action != FailsafeAction.NEUTRAL and sensor_causes & {
+            "depth_stale",
+            "heading_stale",
+            "nan",
+            "driver_error",
+            "link_lost",
+        }:
+            return FailsafeAction.NEUTRAL
+        return action
+
+    def drain_transitions(self) -> list[Transition]:
+        out, self._transitions = self._transitions, []
+        return out
+
+    # -- operator requests ---------------------------------------------------------------
+    def arm(self, t_s: float, cause: str = "operator") -> None:
+        if self.state == SafetyState.ESTOP:
+            raise SafetyError("cannot arm: emergency stop is latched (reset it first)")
+        if self.state == SafetyState.FAILSAFE:
+            raise SafetyError(f"cannot arm: in failsafe ({', '.join(self.failsafe_causes)}); clear it first")
+        if self.state == SafetyState.DISARMED:
+            self._go(t_s, SafetyState.ARMED, cause)
+
+    def disarm(self, t_s: float, cause: str = "operator") -> None:
+        if self.state != SafetyState.ESTOP and self.state != SafetyState.DISARMED:
+            self.failsafe_causes = ()
+            self._go(t_s, SafetyState.DISARMED, cause)
+
+    def start_mission(self, t_s: float, cause: str = "operator") -> None:
+        self._require_active("start a mission")
+        self._go(t_s, SafetyState.MISSION, cause)
+
+    def hold(self, t_s: float, cause: str = "operator") -> None:
+        self._require_active("hold")
+        self._go(t_s, SafetyState.HOLD, cause)
+
+    def estop(self, t_s: float, cause: str = "operator") -> None:
+        if self.state != SafetyState.ESTOP:
+            self._go(t_s, SafetyState.ESTOP, cause)
+
+    def reset_estop(self, t_s: float, cause: str = "operator") -> None:
+        if self.state == SafetyState.ESTOP:
+            self.failsafe_causes = ()
+            self._go(t_s, SafetyState.DISARMED, cause)
+
+    def clear_failsafe(self, t_s: float, cause: str = "operator") -> None:
+        """Leave FAILSAFE for HOLD once its causes have gone (checked by the next check())."""
+        if self.state != SafetyState.FAILSAFE:
+            return
+        if self.effective_action == FailsafeAction.NEUTRAL and self.settings.disarm_on_neutral_failsafe:
+            self.failsafe_causes = ()
+            self._go(t_s, SafetyState.DISARMED, cause)
+        else:
+            self.failsafe_causes = ()
+            self._go(t_s, SafetyState.HOLD, cause)
+
+    # -- monitoring ----------------------------------------------------------------------
+    def trip(self, t_s: float, cause: str) -> None:
+        """Enter FAILSAFE (from an armed state) for ``cause``; repeated causes accumulate."""
+        kind = cause.split(":")[0]
+        known = {c.split(":")[0] for c in self.failsafe_causes}
+        is_new = kind not in known
+        if is_new:
+            self.failsafe_causes = self.failsafe_causes + (cause,)
+        if self.state in ACTIVE_STATES:
+            self._go(t_s, SafetyState.FAILSAFE, cause)
+        elif self.state == SafetyState.FAILSAFE and is_new:
+            # A new kind of cause may change what the action can be; record it.
+            self._transitions.append(Transition(t_s, self.state, self.state, cause))
+
+    def check(self, t_s: float, state: EstimatedState, health: Health, overrun: bool) -> tuple[str, ...]:
+        """Evaluate the failsafe triggers for one tick; trips on any. Returns the causes."""
+        causes: list[str] = []
+        if state.depth_stale:
+            causes.append(f"depth_stale: age {state.depth_age_s:.2f} s")
+        if state.heading_stale:
+            causes.append(f"heading_stale: age {state.attitude_age_s:.2f} s")
+        if self.settings.require_dvl and state.dvl_stale:
+            causes.append(f"dvl_stale: age {state.dvl_age_s:.2f} s")
+        if not state.depth_stale and not state.heading_stale and not state.is_finite():
+            causes.append("nan: non-finite value in the estimated state")
+        if not health.ok:
+            faults = ", ".join(health.faults) or "unhealthy"
+            causes.append(("link_lost" if "link_lost" in health.faults else "driver_fault") + f": {faults}")
+        self._consecutive_overruns = self._consecutive_overruns + 1 if overrun else 0
+        if self._consecutive_overruns >= self.settings.max_consecutive_overruns:
+            causes.append(f"overrun: {self._consecutive_overruns} consecutive ticks late")
+        for cause in causes:
+            self.trip(t_s, cause)
+        return tuple(causes)
+
+    # -- internals -----------------------------------------------------------------------
+    def _require_active(self, what: str) -> None:
+        if self.state not in ACTIVE_STATES:
+            raise SafetyError(f"cannot {what} in state {self.state.name}: arm first")
+
+    def _go(self, t_s: float, new: SafetyState, cause: str) -> None:
+        if math.isnan(t_s):
+            t_s = 0.0
+        self._transitions.append(Transition(t_s, self.state, new, cause))
+        self.state = new
+        self.cause = cause

@@ -1,0 +1,50 @@
+import math
+
+import pytest
+
+from drivers.messages import Measurement
+from station.estimator import Estimator, EstimatorSettings
+
+
+def meas(t, heading=0.0, dvl=(0.0, 0.0, 0.0), valid=True, depth=1.0):
+    return Measurement(depth_m=depth, depth_time_s=t, heading_rad=heading, yaw_rate_rad_s=0.0,
+                       attitude_time_s=t, dvl_velocity_m_s=dvl, dvl_valid=valid, dvl_time_s=t)
+
+
+def test_dead_reckoning_rotates_body_velocity_by_heading():
+    est = Estimator()
+    dt = 0.02
+    # heading 90 deg (east), moving forward at 0.5 m/s for 10 s -> 5 m east, 0 north
+    for k in range(501):
+        s = est.update(meas(k * dt, heading=math.pi / 2, dvl=(0.5, 0.0, 0.0)), k * dt)
+    assert s.east_m == pytest.approx(5.0, abs=1e-6)
+    assert s.north_m == pytest.approx(0.0, abs=1e-6)
+    assert s.heave_source == "dvl"
+
+
+def test_heave_falls_back_to_filtered_depth_derivative_when_dvl_invalid():
+    est = Estimator(EstimatorSettings(depth_rate_cutoff_hz=2.0))
+    dt = 0.02
+    for k in range(500):
+        t = k * dt
+        s = est.update(meas(t, valid=False, dvl=(math.nan,) * 3, depth=0.2 * t), t)
+    assert s.heave_source == "depth"
+    assert s.dvl_stale
+    assert s.w_m_s == pytest.approx(0.2, rel=1e-3)
+
+
+def test_staleness_flags_follow_ages():
+    est = Estimator(EstimatorSettings(depth_stale_s=0.5, attitude_stale_s=0.5, dvl_stale_s=1.0))
+    m = meas(0.0)
+    assert not est.update(m, 0.4).depth_stale
+    s = est.update(m, 0.6)
+    assert s.depth_stale and s.heading_stale and not s.dvl_stale
+    assert s.depth_age_s == pytest.approx(0.6)
+    assert est.update(m, 1.1).dvl_stale
+
+
+def test_never_seen_signals_are_stale_and_not_finite():
+    s = Estimator().update(Measurement(), 0.0)
+    assert s.depth_stale and s.heading_stale and s.dvl_stale
+    assert math.isinf(s.depth_age_s)
+    assert not s.is_finite()
