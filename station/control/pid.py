@@ -1,0 +1,111 @@
+"""PID per axis, the baseline a user would pick instead (and what ArduSub's holds do).
+
+Per axis, with e1 the body-frame position error (measured minus desired) and I its integral:
+
+    F = -(kp e1 + ki I + kd x2)        x2 = measured body velocity [u, v, w, r]
+
+- Derivative on measurement: the D term uses the measured velocity, not the differentiated
+  error, so a setpoint step gives no derivative kick.
+- Anti-windup by conditional integration (clamping): the integral is not advanced on a step
+  where the unclipped output is beyond ``output_limit`` and the error would push it further
+  out. The integral term is also bounded, |ki I| <= integral_limit.
+- Output limit: |F| <= output_limit (N, N m).
+
+The output is the force F per axis; AxisOutput carries s = 0, k = 0 and u = F / E.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from station.control.errors import axis_errors
+from station.control.model import NominalModel
+from station.control.types import AxisOutput, AxisReference, AxisState
+
+
+def _axis_array(values: object, name: str, *, positive: bool) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    if array.shape != (4,):
+        raise ValueError(f"{name}: expected 4 values (surge, sway, heave, yaw), got shape {array.shape}")
+    if not np.all(np.isfinite(array)) or np.any(array <= 0.0 if positive else array < 0.0):
+        bound = "> 0" if positive else ">= 0"
+        raise ValueError(f"{name}: expected finite values {bound}, got {array.tolist()}")
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, slots=True)
+class PidGains:
+    """(4,) arrays over (surge, sway, heave, yaw).
+
+    kp: N/m (N m/rad for yaw), ki: N/(m s), kd: N s/m, all >= 0.
+    integral_limit: bound on the integral term |ki I| (N, N m), > 0.
+    output_limit: bound on |F| (N, N m), > 0.
+    """
+
+    kp: np.ndarray
+    ki: np.ndarray
+    kd: np.ndarray
+    integral_limit: np.ndarray
+    output_limit: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "ki", "kd"):
+            object.__setattr__(self, name, _axis_array(getattr(self, name), name, positive=False))
+        for name in ("integral_limit", "output_limit"):
+            object.__setattr__(self, name, _axis_array(getattr(self, name), name, positive=True))
+
+    @property
+    def integral_bound(self) -> np.ndarray:
+        """Bound on |I| itself (m s, rad s): integral_limit / ki, 0 where ki = 0."""
+        with np.errstate(divide="ignore"):
+            return np.where(self.ki > 0.0, self.integral_limit / np.where(self.ki > 0.0, self.ki, 1.0), 0.0)
+
+
+def pid_step(
+    gains: PidGains, integral: np.ndarray, e1: np.ndarray, velocity: np.ndarray, dt_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """One PID step over (..., 4). Returns (force, new integral); inputs are not modified."""
+    bound = gains.integral_bound
+    proportional_derivative = -(gains.kp * e1 + gains.kd * velocity)
+    candidate = np.clip(integral + e1 * dt_s, -bound, bound)
+    unclipped = proportional_derivative - gains.ki * candidate
+    # conditional integration: freeze where saturated and integrating would push further out
+    winding = (np.abs(unclipped) > gains.output_limit) & (np.sign(unclipped) == -np.sign(e1))
+    new_integral = np.where(winding, np.clip(integral, -bound, bound), candidate)
+    force = np.clip(proportional_derivative - gains.ki * new_integral, -gains.output_limit, gains.output_limit)
+    return force, new_integral
+
+
+class PidController:
+    """Vectorised PID over the four axes (and any leading batch shape)."""
+
+    def __init__(self, model: NominalModel, gains: PidGains) -> None:
+        self.model = model
+        self.gains = gains
+        self._integral: np.ndarray | None = None
+
+    @property
+    def integral(self) -> np.ndarray | None:
+        """Integral of e1 (m s, rad s) per axis, None before the first step."""
+        return self._integral
+
+    def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
+        """One step of length dt_s (s, >= 0): the time since the previous step."""
+        if not (math.isfinite(dt_s) and dt_s >= 0.0):
+            raise ValueError(f"dt_s = {dt_s}: expected a finite time step >= 0 s")
+        e1, e2, _ = axis_errors(state, ref)
+        velocity = np.asarray(state.velocity, dtype=float)
+        integral = self._integral
+        if integral is None or integral.shape != e1.shape:
+            integral = np.zeros_like(e1)
+        force, self._integral = pid_step(self.gains, integral, e1, velocity, dt_s)
+        zeros = np.zeros_like(force)
+        return AxisOutput(e1=e1, e2=e2, s=zeros, k=zeros, u=force / self.model.inertia, force=force)
+
+    def reset(self) -> None:
+        """Forget the integral (on arming, on a mode change)."""
+        self._integral = None
