@@ -1,0 +1,168 @@
+"""Thrust allocation: body wrench tau [X, Y, Z, K, M, N] -> thrust per thruster (N).
+
+    tau = B f,   B (6, n) with columns [e_i; r_i x e_i],   f along each thruster's direction
+
+Unsaturated, f = B_w^+ tau with the weighted pseudo-inverse B_w^+ = W^-1/2 (B W^-1/2)^+,
+which minimises sum_i w_i f_i^2 among the thrusts that give tau (a larger weight uses that
+thruster less). It is computed once at construction. ``dof_mask`` selects the rows that are
+allocated (the DOF the law commands and the vehicle can control); the achieved wrench
+B f is reported on all six.
+
+Saturation keeps the wrench direction: the whole thrust vector is scaled by the largest
+factor in [0, 1] that keeps every thruster inside [f_min_i, f_max_i]. Limits are thrust along
+each thruster's direction, f_min_i <= 0 <= f_max_i and may be asymmetric (a T200 gives about
+78 % of its forward thrust in reverse); the caller gives them in that frame, already
+accounting for a thruster whose ``reversed`` flag makes its positive thrust come from a
+negative command (see ``station.thruster_map.ThrusterMap.thrust_limits``).
+
+With ``priority`` (groups of DOF names, highest first, e.g. (("z", "n"), ("x", "y"))), the
+first group is allocated and scaled alone, then each next group, scaled as one, fills the
+thrust margin the earlier groups left. Allocated DOF named in no group join the first group.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.params import DOF_NAMES
+
+_LIMIT_RTOL = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class Allocation:
+    """Result of one allocation, for a batch shape (...).
+
+    thrust_n: (..., n) thrust along each thruster's direction, N, always within its limits.
+    achieved: (..., 6) wrench B thrust_n, [X, Y, Z] in N, [K, M, N] in N m.
+    saturated: (..., n) True where a thruster is at one of its limits.
+    scale: (...,) factor applied to the demand, 1 when feasible; with priority groups, the
+        smallest factor of any group.
+    """
+
+    thrust_n: np.ndarray
+    achieved: np.ndarray
+    saturated: np.ndarray
+    scale: np.ndarray
+
+
+def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Largest a in [0, 1] with lo <= base + a step <= hi for every thruster (last axis).
+
+    base must already lie within [lo, hi]."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        room = np.where(step > 0.0, (hi - base) / step, np.where(step < 0.0, (lo - base) / step, np.inf))
+    return np.clip(np.min(room, axis=-1), 0.0, 1.0)
+
+
+class Allocator:
+    """Weighted pseudo-inverse allocation with direction-keeping saturation, vectorised.
+
+    B: (6, n) allocation matrix. f_min_n, f_max_n: (n,) thrust limits along each thruster's
+    direction (N), f_min <= 0 <= f_max, f_min < f_max. weights: (n,) > 0, default ones.
+    dof_mask: (6,) booleans, the rows allocated (default all six). priority: groups of DOF
+    names from ("x", "y", "z", "k", "m", "n"), highest priority first.
+    """
+
+    def __init__(
+        self,
+        B: np.ndarray,  # noqa: N803 - Fossen's name for the allocation matrix
+        f_min_n: Sequence[float] | np.ndarray,
+        f_max_n: Sequence[float] | np.ndarray,
+        *,
+        weights: Sequence[float] | np.ndarray | None = None,
+        dof_mask: Sequence[bool] | np.ndarray | None = None,
+        priority: Sequence[Sequence[str]] | None = None,
+    ) -> None:
+        matrix = np.array(B, dtype=float)
+        if matrix.ndim != 2 or matrix.shape[0] != 6 or matrix.shape[1] < 1:
+            raise ValueError(f"B: expected shape (6, n_thrusters), got {matrix.shape}")
+        if not np.all(np.isfinite(matrix)):
+            raise ValueError("B: expected finite numbers")
+        n = matrix.shape[1]
+        lo = self._vector(f_min_n, n, "f_min_n")
+        hi = self._vector(f_max_n, n, "f_max_n")
+        if np.any(lo > 0.0) or np.any(hi < 0.0) or np.any(lo >= hi):
+            raise ValueError(
+                f"thrust limits: expected f_min_n <= 0 <= f_max_n and f_min_n < f_max_n, "
+                f"got f_min_n = {lo.tolist()}, f_max_n = {hi.tolist()}"
+            )
+        w = np.ones(n) if weights is None else self._vector(weights, n, "weights")
+        if np.any(w <= 0.0):
+            raise ValueError(f"weights: expected every weight > 0, got {w.tolist()}")
+        mask = np.ones(6, dtype=bool) if dof_mask is None else np.array(dof_mask, dtype=bool)
+        if mask.shape != (6,) or not mask.any():
+            raise ValueError(f"dof_mask: expected 6 booleans with at least one True, got {np.asarray(dof_mask)}")
+        self.B = matrix
+        self.f_min_n = lo
+        self.f_max_n = hi
+        self.weights = w
+        self.dof_mask = mask
+        self.rows = np.flatnonzero(mask)
+        inv_sqrt_w = 1.0 / np.sqrt(w)
+        # f = W^-1/2 (B W^-1/2)^+ tau over the allocated rows: (n, len(rows))
+        self.pseudo_inverse = inv_sqrt_w[:, np.newaxis] * np.linalg.pinv(matrix[self.rows] * inv_sqrt_w)
+        self.groups = self._groups(priority)
+        for array in (self.B, self.f_min_n, self.f_max_n, self.weights, self.dof_mask, self.pseudo_inverse):
+            array.flags.writeable = False
+
+    @staticmethod
+    def _vector(values: Sequence[float] | np.ndarray, n: int, name: str) -> np.ndarray:
+        array = np.array(values, dtype=float)
+        if array.shape != (n,) or not np.all(np.isfinite(array)):
+            raise ValueError(f"{name}: expected {n} finite numbers (one per thruster), got {array.tolist()}")
+        return array
+
+    def _groups(self, priority: Sequence[Sequence[str]] | None) -> tuple[np.ndarray, ...]:
+        """Column indices into ``pseudo_inverse`` per priority group, highest first."""
+        position = {int(row): i for i, row in enumerate(self.rows)}
+        if not priority:
+            return (np.arange(len(self.rows)),)
+        seen: set[int] = set()
+        groups: list[list[int]] = []
+        for group in priority:
+            columns = []
+            for name in group:
+                if name not in DOF_NAMES:
+                    raise ValueError(f"priority: {name!r} is not a DOF name; expected one of {DOF_NAMES}")
+                dof = DOF_NAMES.index(name)
+                if dof in seen:
+                    raise ValueError(f"priority: {name!r} appears in more than one group")
+                seen.add(dof)
+                if dof not in position:
+                    raise ValueError(f"priority: {name!r} is not allocated (dof_mask leaves it out)")
+                columns.append(position[dof])
+            groups.append(columns)
+        unlisted = [position[dof] for dof in position if dof not in seen]
+        groups[0].extend(unlisted)
+        return tuple(np.array(sorted(g), dtype=int) for g in groups if g)
+
+    @property
+    def n_thrusters(self) -> int:
+        return self.B.shape[1]
+
+    def unconstrained(self, tau: np.ndarray) -> np.ndarray:
+        """B_w^+ tau without limits: (..., n) thrust in N."""
+        return np.asarray(tau, dtype=float)[..., self.rows] @ self.pseudo_inverse.T
+
+    def allocate(self, tau: np.ndarray) -> Allocation:
+        """Thrusts for the wrench(es) tau (..., 6), within limits, direction kept."""
+        demand = np.asarray(tau, dtype=float)
+        if demand.shape[-1:] != (6,):
+            raise ValueError(f"tau: expected shape (..., 6), got {demand.shape}")
+        allocated = demand[..., self.rows]
+        lo, hi = self.f_min_n, self.f_max_n
+        thrust = np.zeros(demand.shape[:-1] + (self.n_thrusters,))
+        scale = np.ones(demand.shape[:-1])
+        for columns in self.groups:
+            step = allocated[..., columns] @ self.pseudo_inverse[:, columns].T
+            factor = _feasible_scale(thrust, step, lo, hi)
+            thrust = np.clip(thrust + factor[..., np.newaxis] * step, lo, hi)
+            scale = np.minimum(scale, factor)
+        saturated = ((thrust >= hi * (1.0 - _LIMIT_RTOL)) & (hi > 0.0)) | (
+            (thrust <= lo * (1.0 - _LIMIT_RTOL)) & (lo < 0.0)
+        )
+        return Allocation(thrust_n=thrust, achieved=thrust @ self.B.T, saturated=saturated, scale=scale)

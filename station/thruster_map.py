@@ -1,0 +1,115 @@
+"""Thrust (N) -> normalised command and PWM (us), through the inverse bollard thrust curve.
+
+The curve (``sim.params.ThrustCurve``) maps a normalised command c in [-1, 1] (PWM =
+1500 + 400 c) to thrust T(c), zero through the deadband. The inverse is taken on its two
+monotone branches with ``np.interp``:
+
+- thrust 0 -> command 0 exactly (neutral, not the deadband edge);
+- thrust > 0 -> on the branch from the upper deadband edge (the last zero-thrust command)
+  to full forward, so a tiny positive thrust maps just outside the deadband;
+- thrust < 0 -> likewise from the lower deadband edge to full reverse;
+- beyond the curve's range -> the end command (+-1).
+
+A thruster with ``reversed=True`` spins the other way for a positive command, so the thrust
+along its direction is T(-c) (the ``sim.params`` convention: the flag applies to the command
+before the curve). Its command is therefore the curve's inverse with the sign flipped, and
+its thrust limits along its direction are those of the curve itself.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from sim.params import ThrustCurve
+
+PWM_NEUTRAL_US = 1500
+PWM_RANGE_US = 400
+PWM_MIN_US = 1100
+PWM_MAX_US = 1900
+
+
+def _branch(thrust: np.ndarray, command: np.ndarray, edge_command: float) -> tuple[np.ndarray, np.ndarray]:
+    """(thrust, command) of one branch starting at (0, edge_command), thrust strictly increasing
+    in magnitude; where the curve has a plateau the command closest to the deadband wins."""
+    order = np.argsort(np.abs(command - edge_command), kind="stable")
+    magnitude = np.abs(thrust[order])
+    values, first = np.unique(magnitude, return_index=True)
+    commands = command[order][first]
+    xp = np.concatenate(([0.0], values[values > 0.0]))
+    fp = np.concatenate(([edge_command], commands[values > 0.0]))
+    return xp, fp
+
+
+class ThrusterMap:
+    """Inverse thrust curve and PWM map for ``len(reversed)`` identical thrusters."""
+
+    def __init__(self, curve: ThrustCurve, reversed: Sequence[bool]) -> None:  # noqa: A002 - the params name
+        command = np.asarray(curve.command, dtype=float)
+        thrust = np.asarray(curve.thrust_n, dtype=float)
+        if command.ndim != 1 or command.shape != thrust.shape or command.size < 2:
+            raise ValueError(
+                f"thrust curve: expected equal-length command and thrust_n tables of at least 2 points, "
+                f"got {command.shape} and {thrust.shape}"
+            )
+        if not (np.all(np.isfinite(command)) and np.all(np.isfinite(thrust))):
+            raise ValueError("thrust curve: expected finite numbers")
+        if np.any(np.diff(command) <= 0.0):
+            raise ValueError("thrust curve: expected command strictly increasing")
+        if np.any(np.diff(thrust) < 0.0):
+            raise ValueError("thrust curve: expected thrust_n non-decreasing in command")
+        if command[0] < -1.0 or command[-1] > 1.0:
+            raise ValueError(f"thrust curve: expected commands within [-1, 1], got {command[0]}..{command[-1]}")
+        if not (thrust[0] < 0.0 < thrust[-1]):
+            raise ValueError("thrust curve: expected reverse (< 0) and forward (> 0) thrust")
+        zero = np.flatnonzero(thrust == 0.0)
+        if zero.size:
+            lower_edge, upper_edge = float(command[zero[0]]), float(command[zero[-1]])
+        else:  # no deadband: both branches start where the curve crosses zero
+            lower_edge = upper_edge = float(np.interp(0.0, thrust, command))
+        positive = thrust > 0.0
+        negative = thrust < 0.0
+        self._pos_thrust, self._pos_command = _branch(thrust[positive], command[positive], upper_edge)
+        self._neg_thrust, self._neg_command = _branch(thrust[negative], command[negative], lower_edge)
+        self.curve = curve
+        self.deadband = (lower_edge, upper_edge)
+        self.sign = np.where(np.asarray(reversed, dtype=bool), -1.0, 1.0)
+        if self.sign.ndim != 1 or self.sign.size == 0:
+            raise ValueError("reversed: expected one flag per thruster")
+        self.sign.flags.writeable = False
+
+    @property
+    def n_thrusters(self) -> int:
+        return int(self.sign.size)
+
+    def curve_command(self, thrust_n: np.ndarray) -> np.ndarray:
+        """The curve's own inverse (no reversed flag): command in [-1, 1] for thrust (N), any shape."""
+        f = np.asarray(thrust_n, dtype=float)
+        forward = np.interp(f, self._pos_thrust, self._pos_command)
+        reverse = np.interp(-f, self._neg_thrust, self._neg_command)
+        return np.where(f > 0.0, forward, np.where(f < 0.0, reverse, 0.0))
+
+    def normalised(self, thrust_n: np.ndarray) -> np.ndarray:
+        """Normalised commands (..., n) for thrusts along each thruster's direction (..., n)."""
+        f = np.asarray(thrust_n, dtype=float)
+        if f.shape[-1:] != (self.n_thrusters,):
+            raise ValueError(f"thrust_n: expected shape (..., {self.n_thrusters}), got {f.shape}")
+        return self.sign * self.curve_command(f) + 0.0  # + 0.0: no negative zero
+
+    @staticmethod
+    def pwm_us(normalised: np.ndarray) -> np.ndarray:
+        """ESC pulse widths: round(1500 + 400 c), clipped to 1100..1900 us, as integers."""
+        pwm = np.rint(PWM_NEUTRAL_US + PWM_RANGE_US * np.asarray(normalised, dtype=float))
+        return np.clip(pwm, PWM_MIN_US, PWM_MAX_US).astype(np.int64)
+
+    def thrust_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(f_min_n, f_max_n), (n,) each: the thrust range along each thruster's direction (N).
+
+        A reversed thruster produces thrust T(-c) along its direction for command c, so over
+        c in [-1, 1] its range along the direction is the curve's own range: the limits are
+        the same for every thruster.
+        """
+        lo = np.full(self.n_thrusters, -self.curve.max_reverse_n)
+        hi = np.full(self.n_thrusters, self.curve.max_forward_n)
+        return lo, hi
