@@ -1,0 +1,372 @@
+"""One MCAP file per run, written on its own thread so that logging never blocks the tick.
+
+The caller's side of :meth:`RunLog.log` is a length check and a ``deque.append`` (well
+under a microsecond); JSON encoding (NaN -> null, numpy -> lists) and writing happen on the
+writer thread. When the queue holds ``queue_size`` items, ``log`` counts a drop and returns
+False at once. Every ``flush_interval_s`` the open chunk is finished, so a process killed
+with SIGKILL leaves a file whose messages up to the last flush are recoverable with
+:func:`station.logging.reader.recover` (DESIGN section 6: with 1 MiB chunks and no flush, a
+run killed after 2 s at 1 kHz kept nothing).
+
+Backend chosen by measurement (``python -m station.bench.logging``, this 2-core machine,
+two full runs; 13-field 275-byte /vehicle/state dicts with one NaN, zstd, 1 MiB chunks,
+0.5 s flushes; throughput counts from the first log() call to the closed file, encoding
+included):
+
+    backend                                   sustained msg/s   paced 50,000 msg/s: drops, log() p50 / p99
+    sdk  (foxglove-sdk 0.30.3 Rust writer)     98,000-107,000    0, 0.13 / 0.8 us
+    mcap (mcap 1.6.0 pure-Python writer)       80,000            0, 0.15 / 1.0-1.3 us
+    ratio sdk / mcap                           1.22-1.34
+
+    encode + write in the caller, no thread:   sdk 7.7 us/msg, mcap 10.8-13.7 us/msg
+
+so the default is ``backend="sdk"``; ``"mcap"`` stays selectable (same files, same tests).
+
+Contract for callers: a message dict is encoded later, on the writer thread, so pass a
+fresh dict per call and do not change it afterwards. Log times are nanoseconds, integers
+>= 0, non-decreasing per channel as the caller gives them (they are written as given;
+a decrease is counted in :attr:`RunLog.out_of_order`).
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from station.logging.backends import BACKENDS, COMPRESSIONS, Backend, open_backend
+from station.logging.encoding import encode_json
+from station.logging.foxglove_messages import frame_transform, log_level, log_message
+from station.logging.schemas import EVENTS_TOPIC, FRAME_TRANSFORM_SCHEMA, LOG_SCHEMA, TF_TOPIC
+
+_CONTROL = None  # queue items (_CONTROL, 0, fn) run fn(backend) on the writer thread, in order
+EVENT_RESERVE = 256  # events may exceed the bound by this much so a failsafe cause still gets in
+
+
+def _encode_tf(log_time_ns: int, payload: Any) -> bytes:
+    translation, rotation, parent, child = payload
+    return encode_json(frame_transform(log_time_ns, translation, rotation, parent, child))
+
+
+def _encode_event(log_time_ns: int, payload: Any) -> bytes:
+    level, message, name = payload
+    return encode_json(log_message(log_time_ns, level, message, name))
+
+
+def _encode_plain(log_time_ns: int, payload: Any) -> bytes:
+    return encode_json(payload)
+
+
+class RunLog:
+    """A run's MCAP log: JSON messages with JSON Schema, written by a background thread.
+
+    path: the .mcap file to create (parent folders are made). Refuses to overwrite an
+    existing file unless ``overwrite=True``.
+    queue_size: bound of the queue between callers and the writer thread (items).
+    flush_interval_s: the open chunk is finished at least this often (seconds).
+    backend: "sdk" (foxglove-sdk, default, faster) or "mcap" (pure Python).
+    chunk_size: target uncompressed chunk size, bytes. compression: "zstd" | "lz4" | "none".
+    poll_interval_s: how long the idle writer thread waits before looking at the queue again.
+
+    ``/tf`` (foxglove.FrameTransform) and ``/events`` (foxglove.Log) channels always exist.
+    Use as a context manager (start on enter, close on exit) or call start() and close().
+    """
+
+    def __init__(
+        self,
+        path: Path | str,
+        *,
+        queue_size: int = 16384,
+        flush_interval_s: float = 0.5,
+        backend: str = "sdk",
+        chunk_size: int = 1024 * 1024,
+        compression: str = "zstd",
+        overwrite: bool = False,
+        poll_interval_s: float = 0.002,
+    ) -> None:
+        _require(isinstance(queue_size, int) and queue_size >= 1, "queue_size", queue_size, "an integer >= 1")
+        for key, value in (("flush_interval_s", flush_interval_s), ("poll_interval_s", poll_interval_s)):
+            ok = isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+            _require(ok, key, value, "a finite number of seconds > 0")
+        _require(backend in BACKENDS, "backend", backend, f"one of {', '.join(BACKENDS)}")
+        _require(compression in COMPRESSIONS, "compression", compression, f"one of {', '.join(COMPRESSIONS)}")
+        _require(
+            isinstance(chunk_size, int) and chunk_size >= 1024, "chunk_size", chunk_size, "bytes >= 1024"
+        )
+        self.path = Path(path)
+        self._queue: collections.deque[tuple[Any, Any, Any]] = collections.deque()
+        self._maxsize = queue_size
+        self._flush_interval_s = float(flush_interval_s)
+        self._poll_interval_s = float(poll_interval_s)
+        self._options = {"chunk_size": chunk_size, "compression": compression, "overwrite": overwrite}
+        self._backend_name = backend
+        self._backend: Backend | None = None
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._closed = False
+        self._failed = False
+        self._dropped = 0
+        self._written = 0
+        self._errors = 0
+        self._out_of_order = 0
+        self.last_error: str | None = None
+        self._topics: list[str] = []
+        self._encoders: list[Callable[[int, Any], bytes]] = []
+        self._last_time: list[int] = []
+        self._tf = self._add(TF_TOPIC, FRAME_TRANSFORM_SCHEMA, _encode_tf)
+        self._events = self._add(EVENTS_TOPIC, LOG_SCHEMA, _encode_event)
+
+    # ---- lifecycle -------------------------------------------------------------------
+    def start(self) -> RunLog:
+        """Create the file and start the writer thread. Raises FileExistsError, OSError."""
+        if self._closed:
+            raise RuntimeError(f"{self.path}: run log already closed")
+        if self._thread is not None:
+            return self
+        try:
+            self._open()
+        except BaseException:
+            self._failed = True
+            raise
+        self._thread = threading.Thread(target=self._run, name=f"runlog:{self.path.name}", daemon=True)
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        """Write everything queued, the summary and the footer; then the file is complete.
+
+        Idempotent. Takes no lock, so it may be called from a signal handler while the
+        interrupted code was inside :meth:`log`. After close, ``log`` returns False.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        if self._failed:
+            return
+        if self._thread is None:
+            if self._backend is None:
+                self._open()
+            self._drain(None)
+            self._finish()
+            return
+        self._stop.set()
+        if self._thread is not threading.current_thread():
+            self._thread.join()
+
+    def __enter__(self) -> RunLog:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ---- caller side -------------------------------------------------------------------
+    def add_channel(self, topic: str, schema: dict[str, Any]) -> int:
+        """Register a JSON channel with its JSON Schema (schema name = ``schema["title"]``).
+
+        Returns the handle to pass to :meth:`log`. Raises ValueError for a topic already
+        registered or a schema that is not a titled ``"type": "object"`` JSON Schema.
+        """
+        if not isinstance(topic, str) or not topic:
+            raise ValueError(f"topic = {topic!r}: expected a non-empty string such as '/vehicle/state'")
+        if (
+            not isinstance(schema, dict)
+            or schema.get("type") != "object"
+            or not isinstance(schema.get("title"), str)
+        ):
+            raise ValueError(
+                f'{topic}: schema must be a JSON Schema dict with "type": "object" and a "title"'
+            )
+        return self._add(topic, schema, _encode_plain)
+
+    def log(self, handle: int, log_time_ns: int, message: dict[str, Any]) -> bool:
+        """Queue ``message`` on channel ``handle`` at ``log_time_ns``; never blocks.
+
+        Returns False (and counts a drop) when the queue is full or the log is closed.
+        """
+        if self._closed or len(self._queue) >= self._maxsize:
+            self._dropped += 1
+            return False
+        self._queue.append((handle, log_time_ns, message))
+        return True
+
+    def log_tf(
+        self,
+        log_time_ns: int,
+        translation: Sequence[float],
+        rotation: Sequence[float],
+        parent: str = "world",
+        child: str = "base_link",
+    ) -> bool:
+        """Pose of ``child`` in ``parent`` on ``/tf`` (foxglove.FrameTransform).
+
+        translation: (x, y, z) metres; for the vehicle (north, east, down) in NED.
+        rotation: quaternion (x, y, z, w), body (FRD) to earth (NED); see
+        :func:`station.logging.foxglove_messages.quaternion_from_rpy`.
+        A pose with a non-finite component is not written (counted in ``errors``).
+        """
+        return self._put(self._tf, log_time_ns, (translation, rotation, parent, child), self._maxsize)
+
+    def log_event(self, log_time_ns: int, level: str, message: str, name: str = "rov-station") -> bool:
+        """A human-readable event on ``/events`` (foxglove.Log).
+
+        level: "debug" | "info" | "warning" | "error" | "fatal" (ValueError otherwise).
+        Events may use ``EVENT_RESERVE`` slots beyond the queue bound, so a failsafe cause
+        is still recorded while telemetry is being dropped.
+        """
+        payload = (log_level(level), message, name)
+        return self._put(self._events, log_time_ns, payload, self._maxsize + EVENT_RESERVE)
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """An MCAP metadata record ``name`` of string keys and values (e.g. resolved config)."""
+        bad = [k for k, v in data.items() if not isinstance(k, str) or not isinstance(v, str)]
+        if not isinstance(name, str) or bad:
+            raise TypeError(f"metadata {name!r}: keys and values must be strings; not so for {bad!r}")
+        record = dict(data)
+        self._control(lambda backend: backend.add_metadata(name, record))
+
+    def add_attachment(
+        self, name: str, media_type: str, data: bytes, log_time_ns: int, create_time_ns: int | None = None
+    ) -> None:
+        """An MCAP attachment (e.g. a config file as ``text/x-toml``); create time defaults to log time."""
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            raise TypeError(f"attachment {name!r}: data must be bytes, got {type(data).__name__}")
+        blob = bytes(data)
+        created = log_time_ns if create_time_ns is None else create_time_ns
+        self._control(lambda backend: backend.add_attachment(name, media_type, blob, log_time_ns, created))
+
+    # ---- counters ----------------------------------------------------------------------
+    @property
+    def dropped(self) -> int:
+        """Messages refused because the queue was full or the log closed (exact for one producer thread)."""
+        return self._dropped
+
+    @property
+    def written(self) -> int:
+        """Messages handed to the MCAP writer."""
+        return self._written
+
+    @property
+    def queued(self) -> int:
+        """Items waiting for the writer thread."""
+        return len(self._queue)
+
+    @property
+    def errors(self) -> int:
+        """Messages that could not be encoded or written (see ``last_error``)."""
+        return self._errors
+
+    @property
+    def out_of_order(self) -> int:
+        """Messages whose log time was earlier than the previous one on the same channel."""
+        return self._out_of_order
+
+    # ---- writer side -------------------------------------------------------------------
+    def _add(self, topic: str, schema: dict[str, Any], encoder: Callable[[int, Any], bytes]) -> int:
+        if topic in self._topics:
+            raise ValueError(f"topic {topic!r} is already registered in {self.path}")
+        handle = len(self._topics)
+        self._topics.append(topic)
+        self._encoders.append(encoder)
+        self._last_time.append(0)
+        self._control(lambda backend: _check_handle(handle, backend.add_channel(topic, schema)))
+        return handle
+
+    def _put(self, handle: int, log_time_ns: int, payload: object, bound: int) -> bool:
+        if self._closed or len(self._queue) >= bound:
+            self._dropped += 1
+            return False
+        self._queue.append((handle, log_time_ns, payload))
+        return True
+
+    def _control(self, fn: Callable[[Backend], None]) -> None:
+        if self._closed:
+            raise RuntimeError(f"{self.path}: run log already closed")
+        self._queue.append((_CONTROL, 0, fn))
+
+    def _open(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self._backend = open_backend(self._backend_name, self.path, **self._options)  # type: ignore[arg-type]
+        except FileExistsError:
+            raise FileExistsError(
+                f"{self.path}: file exists; choose another path or pass overwrite=True"
+            ) from None
+
+    def _run(self) -> None:
+        next_flush = time.monotonic() + self._flush_interval_s
+        unflushed = False
+        while True:
+            n = self._drain(256)
+            unflushed = unflushed or n > 0
+            now = time.monotonic()
+            if now >= next_flush:
+                if unflushed:
+                    self._guard(self._backend.flush)  # type: ignore[union-attr]
+                    unflushed = False
+                next_flush = now + self._flush_interval_s
+            if n == 0:
+                if self._stop.is_set() and not self._queue:
+                    break
+                self._stop.wait(self._poll_interval_s)
+            else:
+                time.sleep(0)  # let a waiting tick take the GIL between batches
+        self._finish()
+
+    def _drain(self, limit: int | None) -> int:
+        """Write up to ``limit`` queued items (all when None); returns how many were taken."""
+        backend = self._backend
+        assert backend is not None
+        queue, encoders, last_time = self._queue, self._encoders, self._last_time
+        n = 0
+        while queue and (limit is None or n < limit):
+            handle, log_time_ns, payload = queue.popleft()
+            n += 1
+            if handle is _CONTROL:
+                self._guard(payload, backend)
+                continue
+            try:
+                if type(handle) is not int or not 0 <= handle < len(encoders):
+                    raise ValueError("expected a handle returned by add_channel")
+                data = encoders[handle](log_time_ns, payload)
+                backend.write(handle, log_time_ns, data)
+            except Exception as exc:  # a bad message must never stop the log
+                self._error(f"{self._topic(handle)} at {log_time_ns!r}: {type(exc).__name__}: {exc}")
+                continue
+            self._written += 1
+            if log_time_ns < last_time[handle]:
+                self._out_of_order += 1
+            else:
+                last_time[handle] = log_time_ns
+        return n
+
+    def _finish(self) -> None:
+        self._guard(self._backend.close)  # type: ignore[union-attr]
+
+    def _guard(self, fn: Callable[..., None], *args: Any) -> None:
+        try:
+            fn(*args)
+        except Exception as exc:  # the writer thread reports, never dies
+            self._error(f"{self.path}: {type(exc).__name__}: {exc}")
+
+    def _error(self, text: str) -> None:
+        self._errors += 1
+        self.last_error = text
+
+    def _topic(self, handle: Any) -> str:
+        if isinstance(handle, int) and 0 <= handle < len(self._topics):
+            return self._topics[handle]
+        return f"<unknown channel handle {handle!r}>"
+
+
+def _check_handle(expected: int, got: int) -> None:
+    if expected != got:
+        raise RuntimeError(f"backend channel {got} does not match handle {expected}")
+
+
+def _require(ok: bool, key: str, value: object, expected: str) -> None:
+    if not ok:
+        raise ValueError(f"RunLog {key} = {value!r}: expected {expected}")
