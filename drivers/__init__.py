@@ -6,10 +6,14 @@ Like python-can's interface registry: a plain dict of name -> "module:Class".
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
 
 from drivers.base import Driver, DriverBase
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
+
+if TYPE_CHECKING:
+    from sim.params import VehicleParams
 
 DRIVERS: dict[str, str] = {
     "sim": "drivers.sim_driver:SimDriver",
@@ -44,8 +48,11 @@ def driver_class(name: str) -> type:
     return getattr(module, class_name)
 
 
-def create_driver(name: str, **settings: Any) -> Driver:
-    return driver_class(name)(**settings)  # type: ignore[no-any-return]
+def create_driver(
+    name: str, settings: Mapping[str, Any], *, vehicle: VehicleParams, now: Callable[[], float]
+) -> Driver:
+    """Construct the driver ``name`` with its settings table, the vehicle and the station clock."""
+    return driver_class(name)(settings, vehicle=vehicle, now=now)  # type: ignore[no-any-return]
 
 
 __all__ = [

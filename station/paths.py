@@ -19,6 +19,6 @@ def config_dir() -> Path:
 def shipped(kind: str, name_or_path: str | Path, suffix: str = ".toml") -> Path:
     """Resolve ``name_or_path``: an existing path as given, else ``configs/<kind>/<name><suffix>``."""
     path = Path(name_or_path)
-    if path.suffix or path.exists() or len(path.parts) > 1:
+    if path.suffix or path.is_file() or len(path.parts) > 1:
         return path
     return config_dir() / kind / f"{name_or_path}{suffix}"

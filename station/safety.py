@@ -147,6 +147,8 @@ class Supervisor:
     # -- monitoring ----------------------------------------------------------------------
     def trip(self, t_s: float, cause: str) -> None:
         """Enter FAILSAFE (from an armed state) for ``cause``; repeated causes accumulate."""
+        if self.state not in ACTIVE_STATES and self.state != SafetyState.FAILSAFE:
+            return  # nothing is thrusting: a stale sensor while disarmed is not a failsafe
         kind = cause.split(":")[0]
         known = {c.split(":")[0] for c in self.failsafe_causes}
         is_new = kind not in known

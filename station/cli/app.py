@@ -18,7 +18,12 @@ app = typer.Typer(
 )
 
 # Each module registers its commands on `app` when imported (one job per module).
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = (
+    "station.cli.check_config",
+    "station.cli.sim",
+    "station.cli.run",
+    "station.cli.bench",
+)
 
 
 def _version(value: bool) -> None:

@@ -1,0 +1,37 @@
+"""``rov-station bench``: print every benchmark's table (figures, never assertions)."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+
+from station.bench import BenchRow, print_table
+from station.cli.app import app
+
+SECTIONS = ("control", "loop", "sim", "batch", "logging", "mavlink", "can")
+
+
+@app.command("bench")
+def bench_command(
+    quick: Annotated[bool, typer.Option("--quick", help="Shorter runs (noisier figures).")] = False,
+    only: Annotated[Optional[list[str]], typer.Option(help=f"Sections to run: {', '.join(SECTIONS)}.")] = None,
+) -> None:
+    """Measure the station: tick cost, loop lateness, sim speed, batch, logger, links."""
+    console = Console()
+    chosen = only or list(SECTIONS)
+    unknown = sorted(set(chosen) - set(SECTIONS))
+    if unknown:
+        typer.echo(f"rov-station: error: --only {', '.join(unknown)}: expected one of {', '.join(SECTIONS)}", err=True)
+        raise typer.Exit(2)
+    rows: list[BenchRow] = []
+    for section in chosen:
+        console.print(f"[bold]running {section}...[/bold]")
+        try:
+            module = importlib.import_module(f"station.bench.{section}")
+            rows.extend(module.run(quick=quick))
+        except Exception as exc:  # one broken section must not hide the others' figures
+            rows.append(BenchRow(section, "failed", float("nan"), "", f"{type(exc).__name__}: {exc}"))
+    print_table(rows, title="rov-station bench", console=console)

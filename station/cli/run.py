@@ -1,0 +1,81 @@
+"""``rov-station run --config FILE``: the real-time loop with the configured driver.
+
+Operators type commands at the console (see station/operator.py): arm, depth 1.5,
+heading 90, mission pool_box, hold, estop, stop. Ctrl-C or SIGTERM: neutral thrust,
+disarm, log closed. ``--arm`` and ``--mission`` script a run without typing.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+
+from station.cli.app import app
+from station.cli.common import EXIT_FAILURE, bad_input, config_error, stop_on_signals
+from station.config.base import ConfigError
+from station.config.station import load_station
+from station.loop import TickResult
+from station.operator import HELP, console as operator_console
+from station.runtime import build_station
+
+
+@app.command("run")
+def run_command(
+    config: Annotated[str, typer.Option("--config", help="Station file (configs/station/*.toml).")],
+    mission: Annotated[Optional[str], typer.Option(help="Start this mission once armed.")] = None,
+    arm: Annotated[bool, typer.Option("--arm", help="Arm at start (otherwise type 'arm').")] = False,
+    duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="MCAP log (default runs/run-<time>.mcap).")] = None,
+    console_input: Annotated[bool, typer.Option("--console/--no-console", help="Read operator commands from stdin.")] = True,
+) -> None:
+    """Run the station in real time against the vehicle its config names."""
+    console = Console(stderr=True)
+    try:
+        resolved = load_station(config, mission=mission)
+    except ConfigError as exc:
+        raise config_error(exc) from None
+    if duration is not None and not duration > 0:
+        raise bad_input(f"--duration {duration}: expected a positive number of seconds")
+    log_path = out or Path(resolved.config.log.dir) / f"run-{time.strftime('%Y%m%d-%H%M%S')}.mcap"
+    try:
+        station = build_station(resolved, lockstep=False, log_path=log_path)
+    except (ValueError, OSError) as exc:
+        raise bad_input(str(exc)) from None
+    except Exception as exc:  # the driver could not open its link
+        console.print(f"[red]could not start: {exc}[/red]")
+        raise typer.Exit(EXIT_FAILURE) from exc
+    loop = station.loop
+    stop = threading.Event()
+    if arm:
+        loop.arm()
+    if resolved.mission is not None and arm:
+        loop.start_mission(resolved.mission)
+    if console_input and sys.stdin is not None and not sys.stdin.closed:
+        console.print(HELP)
+        operator_console(sys.stdin, loop.request, lambda text: console.print(text), stop)
+
+    last_state = [loop.supervisor.state]
+
+    def on_tick(result: TickResult) -> None:
+        if result.safety_state != last_state[0]:
+            console.print(f"safety: {last_state[0].name} -> {result.safety_state.name} ({loop.supervisor.cause})")
+            last_state[0] = result.safety_state
+
+    try:
+        with stop_on_signals(loop.stop):
+            loop.run(duration, on_tick=on_tick)
+    except Exception as exc:
+        console.print(f"[red]loop failed: {exc}[/red]")
+        station.close()
+        raise typer.Exit(EXIT_FAILURE) from exc
+    finally:
+        stop.set()
+    station.close()
+    console.print(f"stopped: {loop.stats.ticks} ticks, {loop.stats.overruns} overruns; log {log_path}")
+

@@ -1,0 +1,156 @@
+"""Station files (``configs/station/*.toml``): which vehicle, controller and driver, at what
+rate, with which safety limits. Loading one resolves and validates everything it names
+(vehicle, controller, mission, driver settings) before anything moves."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, ValidationError
+
+from station.config.base import ConfigError, ConfigModel, errors_from_validation, read_toml, validate_data
+from station.config.shaping import ShapingSection
+from station.paths import shipped
+
+HERE_KEYS = ("vehicle", "controller", "mission")
+
+
+class SafetySection(ConfigModel):
+    failsafe_action: Literal["neutral", "hold_depth", "surface"] = "hold_depth"
+    depth_stale_s: float = Field(0.5, gt=0.0, le=60.0)
+    attitude_stale_s: float = Field(0.5, gt=0.0, le=60.0)
+    dvl_stale_s: float = Field(1.0, gt=0.0, le=600.0)
+    require_dvl: bool = False
+    max_consecutive_overruns: int = Field(25, ge=1)
+
+
+class EstimatorSection(ConfigModel):
+    depth_rate_cutoff_hz: float = Field(2.0, gt=0.0, le=100.0)
+    velocity_decay_s: float = Field(1.0, gt=0.0)
+
+
+class AllocationSection(ConfigModel):
+    priority: bool = True  # heave and yaw first, then surge and sway with what is left
+    weights: list[float] | None = None  # per thruster, > 0; higher costs more
+
+
+class LogSection(ConfigModel):
+    dir: str = "runs"
+    queue_size: int = Field(16384, ge=64)
+    flush_interval_s: float = Field(0.5, gt=0.0, le=1.0)
+    enabled: bool = True
+
+
+class StationConfig(ConfigModel):
+    rate_hz: float = Field(50.0, ge=1.0, le=1000.0)
+    vehicle: str = "bluerov2_heavy"
+    controller: str = "fsmc"
+    mission: str | None = None
+    driver: dict[str, Any] = Field(default_factory=lambda: {"name": "sim"})
+    reference: ShapingSection = ShapingSection()
+    safety: SafetySection = SafetySection()
+    estimator: EstimatorSection = EstimatorSection()
+    allocation: AllocationSection = AllocationSection()
+    log: LogSection = LogSection()
+
+
+@dataclass(frozen=True)
+class ResolvedStation:
+    """A station file with everything it names loaded and validated."""
+
+    config: StationConfig
+    path: Path | None
+    vehicle: Any  # station.config.vehicle.VehicleConfig
+    vehicle_path: Path
+    controller: Any  # station.config.controller.ControllerConfig
+    controller_path: Path
+    mission: Any | None  # station.config.mission.MissionConfig
+    mission_path: Path | None
+    driver_name: str
+    driver_settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def source_files(self) -> list[Path]:
+        files = [self.path, self.vehicle_path, self.controller_path, self.mission_path]
+        return [p for p in files if p is not None]
+
+
+def _relative_to(base: Path | None, kind: str, value: str) -> Path:
+    """Resolve a name (shipped config) or a path relative to the station file."""
+    candidate = Path(value)
+    if base is not None and not candidate.is_absolute() and (candidate.suffix or len(candidate.parts) > 1):
+        return base.parent / candidate
+    return shipped(kind, value)
+
+
+def resolve_station(config: StationConfig, path: Path | None = None) -> ResolvedStation:
+    """Load the vehicle, controller, mission and driver settings a station config names."""
+    from drivers import UnknownDriverError, driver_class
+    from station.config.controller import load_controller
+    from station.config.mission import load_mission
+    from station.config.vehicle import load_vehicle
+
+    where = path if path is not None else Path("<station>")
+    vehicle_path = _relative_to(path, "vehicles", config.vehicle)
+    vehicle = load_vehicle(vehicle_path)
+    controller_path = _relative_to(path, "controllers", config.controller)
+    controller = load_controller(controller_path)
+    mission_path = None if config.mission is None else _relative_to(path, "missions", config.mission)
+    mission = None if mission_path is None else load_mission(mission_path)
+
+    settings = dict(config.driver)
+    name = settings.pop("name", None)
+    if not isinstance(name, str):
+        raise ConfigError(where, [("driver.name", name, "expected a driver name: sim, mavlink or socketcan")])
+    try:
+        cls = driver_class(name)
+    except UnknownDriverError as exc:
+        raise ConfigError(where, [("driver.name", name, str(exc))]) from None
+    settings_model = getattr(cls, "Settings", None)
+    if settings_model is not None:
+        try:
+            settings_model.model_validate(settings)
+        except ValidationError as exc:
+            problems = [(f"driver.{k}" if k else "driver", v, e) for k, v, e in errors_from_validation(settings, exc)]
+            raise ConfigError(where, problems) from None
+    n_thrusters = len(vehicle.to_params().thrusters)
+    weights = config.allocation.weights
+    if weights is not None and len(weights) != n_thrusters:
+        raise ConfigError(
+            where,
+            [("allocation.weights", weights, f"expected {n_thrusters} weights, one per thruster of the vehicle")],
+        )
+    if weights is not None and any(w <= 0 for w in weights):
+        raise ConfigError(where, [("allocation.weights", weights, "expected every weight > 0")])
+    return ResolvedStation(
+        config=config,
+        path=path,
+        vehicle=vehicle,
+        vehicle_path=vehicle_path,
+        controller=controller,
+        controller_path=controller_path,
+        mission=mission,
+        mission_path=mission_path,
+        driver_name=name,
+        driver_settings=settings,
+    )
+
+
+def load_station_config(path: str | Path) -> StationConfig:
+    path = Path(shipped("station", path))
+    return validate_data(StationConfig, read_toml(path), path)
+
+
+def load_station(path: str | Path, **overrides: Any) -> ResolvedStation:
+    """Read a station file, apply top-level ``overrides`` (CLI options), resolve it all."""
+    path = Path(shipped("station", path))
+    data = read_toml(path)
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        if key in HERE_KEYS and Path(str(value)).exists():
+            value = str(Path(str(value)).resolve())  # a path typed on the command line: from the cwd
+        data[key] = value
+    return resolve_station(validate_data(StationConfig, data, path), path)

@@ -1,0 +1,189 @@
+"""Wiring: build a ControlLoop, its driver, clock and log from a resolved station config.
+
+This is the only module that knows every part; the parts know only their neighbours.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from drivers import create_driver
+from station.allocation import Allocator
+from station.clock import LockstepClock, RealClock
+from station.config.station import ResolvedStation
+from station.control import make_controller, nominal_model
+from station.estimator import Estimator, EstimatorSettings
+from station.loop import ControlLoop
+from station.reference import ReferenceShaper
+from station.safety import FailsafeAction, SafetySettings, Supervisor
+from station.telemetry import TickLogger
+from station.thruster_map import ThrusterMap
+
+# The 4-DOF law commands surge, sway, heave and yaw; roll and pitch are left to the hull's
+# restoring moments, so allocation solves only those four rows.
+FOUR_DOF_MASK = (True, True, True, False, False, True)
+PRIORITY = (("z", "n"), ("x", "y"))
+
+
+@dataclass
+class Station:
+    """A built station: the loop and what it owns."""
+
+    loop: ControlLoop
+    resolved: ResolvedStation
+    log: Any | None
+    log_path: Path | None
+    lockstep: bool
+
+    def close(self) -> None:
+        """Neutral, disarm, close the driver and the log. Safe to call more than once."""
+        try:
+            self.loop.shutdown()
+        finally:
+            try:
+                self.loop.driver.close()
+            finally:
+                if self.log is not None:
+                    self.log.close()
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for dist in ("rov-station", "numpy", "pymavlink", "python-can", "cantools", "mcap", "foxglove-sdk", "pydantic"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def build_station(
+    resolved: ResolvedStation,
+    *,
+    lockstep: bool,
+    log_path: Path | None = None,
+    driver_overrides: dict[str, Any] | None = None,
+) -> Station:
+    """Everything the loop needs, from validated configuration. Nothing moves yet: the
+    driver is open (telemetry flows) but disarmed."""
+    cfg = resolved.config
+    params = resolved.vehicle.to_params()
+    settings = dict(resolved.driver_settings)
+    if resolved.driver_name == "sim":
+        settings["lockstep"] = lockstep
+    elif lockstep:
+        raise ValueError(f"driver {resolved.driver_name!r} talks to a real vehicle: it cannot run in lockstep")
+    settings.update(driver_overrides or {})
+
+    clock = LockstepClock() if lockstep else RealClock()
+    driver = create_driver(resolved.driver_name, settings, vehicle=params, now=clock.now)
+    if lockstep:
+        clock.bind(driver.advance_to)  # type: ignore[attr-defined]
+
+    thruster_map = ThrusterMap(params.thrust_curve, [t.reversed for t in params.thrusters])
+    f_min, f_max = thruster_map.thrust_limits()
+    allocator = Allocator(
+        params.allocation_array(),
+        f_min,
+        f_max,
+        weights=cfg.allocation.weights,
+        dof_mask=FOUR_DOF_MASK,
+        priority=PRIORITY if cfg.allocation.priority else None,
+    )
+    controller = make_controller(resolved.controller, nominal_model(params))
+    limits = (resolved.mission.shaping if resolved.mission and resolved.mission.shaping else cfg.reference).limits()
+    start = resolved.mission.start.as_array() if resolved.mission else (0.0, 0.0, 0.0, 0.0)
+    est = cfg.estimator
+    safety = cfg.safety
+    estimator = Estimator(
+        EstimatorSettings(
+            depth_stale_s=safety.depth_stale_s,
+            attitude_stale_s=safety.attitude_stale_s,
+            dvl_stale_s=safety.dvl_stale_s,
+            depth_rate_cutoff_hz=est.depth_rate_cutoff_hz,
+            velocity_decay_s=est.velocity_decay_s,
+        ),
+        start_north_m=start[0],
+        start_east_m=start[1],
+    )
+    supervisor = Supervisor(
+        SafetySettings(
+            failsafe_action=FailsafeAction(safety.failsafe_action),
+            require_dvl=safety.require_dvl,
+            max_consecutive_overruns=safety.max_consecutive_overruns,
+        )
+    )
+
+    run_log = None
+    tick_logger = None
+    if log_path is not None and cfg.log.enabled:
+        from station.logging.writer import RunLog
+
+        run_log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
+                         overwrite=True)
+        run_log.start()
+        t0_ns = time.time_ns()
+        tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns)
+        _write_run_metadata(run_log, resolved, lockstep, t0_ns)
+
+    loop = ControlLoop(
+        driver=driver,
+        clock=clock,
+        estimator=estimator,
+        shaper=ReferenceShaper(start, limits),
+        controller=controller,
+        allocator=allocator,
+        thruster_map=thruster_map,
+        supervisor=supervisor,
+        rate_hz=cfg.rate_hz,
+        logger=tick_logger,
+        controller_name=resolved.controller.kind,
+    )
+    try:
+        driver.open()
+    except BaseException:
+        if run_log is not None:
+            run_log.close()
+        raise
+    return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
+
+
+def _write_run_metadata(run_log: Any, resolved: ResolvedStation, lockstep: bool, t0_ns: int) -> None:
+    cfg = resolved.config
+    run_log.add_metadata("run", {
+        "start_time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0_ns / 1e9)),
+        "start_time_ns": str(t0_ns),
+        "clock": "lockstep" if lockstep else "realtime",
+        "rate_hz": str(cfg.rate_hz),
+        "driver": resolved.driver_name,
+        "vehicle": resolved.vehicle.name if hasattr(resolved.vehicle, "name") else str(resolved.vehicle_path),
+        "controller": resolved.controller.kind,
+        "mission": resolved.mission.name if resolved.mission else "",
+        "host": platform.node(),
+    })
+    run_log.add_metadata("versions", _versions())
+    run_log.add_metadata("config", {
+        "station": cfg.model_dump_json(),
+        "vehicle": resolved.vehicle.model_dump_json(),
+        "controller": resolved.controller.model_dump_json(),
+        "mission": resolved.mission.model_dump_json() if resolved.mission else "",
+        "driver_settings": json.dumps(resolved.driver_settings, default=str),
+    })
+    for path in resolved.source_files:
+        try:
+            data = Path(path).read_bytes()
+        except OSError:
+            continue
+        run_log.add_attachment(Path(path).name, "application/toml", data, t0_ns)
+
+
+def rms(values: list[float]) -> float:
+    return math.sqrt(sum(v * v for v in values) / len(values)) if values else math.nan

@@ -1,0 +1,159 @@
+"""Turns one tick's values into the log's topic messages (field names: docs/architecture.md
+and station/logging/schemas.py). Plain dicts of floats: encoding happens on the log thread."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from drivers.messages import Health, Measurement, ThrusterCommands
+from station.control.types import AXES, AxisOutput, AxisReference
+from station.estimator import EstimatedState
+from station.reference import AXIS_NAMES
+from station.safety import SafetyState, Transition
+
+WRENCH_NAMES = ("X", "Y", "Z", "K", "M", "N")
+EVENT_LEVELS = {"debug", "info", "warning", "error", "fatal"}
+
+
+def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of the ZYX Euler rotation body -> NED."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
+
+
+class TickLogger:
+    """Writes each tick to a RunLog (station.logging.writer) on the standard topics."""
+
+    def __init__(self, run_log: Any, thruster_names: Sequence[str], controller_name: str, t0_ns: int) -> None:
+        from station.logging.schemas import TOPICS
+
+        self.log = run_log
+        self.thruster_names = list(thruster_names)
+        self.controller_name = controller_name
+        self.t0_ns = t0_ns
+        self._ch = {
+            topic: run_log.add_channel(topic, schema)
+            for topic, schema in TOPICS.items()
+            if topic not in ("/tf", "/events")
+        }
+
+    def time_ns(self, t_s: float) -> int:
+        return self.t0_ns + int(round(t_s * 1e9))
+
+    def event(self, t_s: float, level: str, message: str) -> None:
+        self.log.log_event(self.time_ns(t_s), level if level in EVENT_LEVELS else "info", message)
+
+    def transition(self, tr: Transition, action: str) -> None:
+        level = "warning" if tr.state in (SafetyState.FAILSAFE, SafetyState.ESTOP) else "info"
+        self.event(tr.time_s, level, f"safety: {tr.previous.name} -> {tr.state.name} ({tr.cause})")
+
+    def tick(
+        self,
+        *,
+        t_s: float,
+        tick: int,
+        planned_s: float,
+        compute_s: float,
+        lateness_s: float,
+        overrun: bool,
+        overruns: int,
+        period_s: float,
+        measurement: Measurement,
+        state: EstimatedState,
+        health: Health | None,
+        reference: AxisReference,
+        reference_source: str,
+        output: AxisOutput | None,
+        tau: np.ndarray,
+        achieved: np.ndarray,
+        scale: float,
+        thrust_n: np.ndarray,
+        commands: ThrusterCommands,
+        saturated: np.ndarray,
+        safety_state: SafetyState,
+        armed: bool,
+        cause: str,
+        failsafe_action: str,
+    ) -> None:
+        t = self.time_ns(t_s)
+        log, ch = self.log.log, self._ch
+        m = measurement
+        dvl = m.dvl_velocity_m_s
+        log(ch["/vehicle/measurement"], t, {
+            "depth_m": m.depth_m, "heading_rad": m.heading_rad, "roll_rad": m.roll_rad,
+            "pitch_rad": m.pitch_rad, "yaw_rate_rad_s": m.yaw_rate_rad_s,
+            "dvl_u_m_s": dvl[0], "dvl_v_m_s": dvl[1], "dvl_w_m_s": dvl[2], "dvl_valid": m.dvl_valid,
+            "altitude_m": m.altitude_m, "depth_age_s": state.depth_age_s,
+            "attitude_age_s": state.attitude_age_s, "dvl_age_s": state.dvl_age_s,
+            "armed": m.armed, "mode": m.mode,
+        })
+        log(ch["/vehicle/state"], t, {
+            "north_m": state.north_m, "east_m": state.east_m, "depth_m": state.depth_m,
+            "heading_rad": state.heading_rad, "heading_deg": math.degrees(state.heading_rad),
+            "u_m_s": state.u_m_s, "v_m_s": state.v_m_s, "w_m_s": state.w_m_s, "r_rad_s": state.r_rad_s,
+            "depth_stale": state.depth_stale, "heading_stale": state.heading_stale,
+            "dvl_stale": state.dvl_stale, "heave_source": state.heave_source,
+        })
+        if health is not None:
+            log(ch["/vehicle/health"], t, {
+                "ok": health.ok, "link_age_s": health.link_age_s, "faults": list(health.faults),
+                "battery_v": health.battery_v, "latency_s": health.latency_s,
+                "counters": dict(health.counters),
+            })
+        pos, vel, acc = (reference.position.tolist(), reference.velocity.tolist(),
+                         reference.acceleration.tolist())
+        ref_msg: dict[str, Any] = {"source": reference_source, "heading_deg_d": math.degrees(pos[3])}
+        for i, name in enumerate(AXIS_NAMES):
+            ref_msg[name] = {"x_d": pos[i], "dx_d": vel[i], "ddx_d": acc[i]}
+        log(ch["/control/reference"], t, ref_msg)
+        axes_msg: dict[str, Any] = {"controller": self.controller_name}
+        if output is not None:
+            cols = (output.e1.tolist(), output.e2.tolist(), output.s.tolist(), output.k.tolist(),
+                    output.u.tolist(), output.force.tolist())
+            for i, axis in enumerate(AXES):
+                axes_msg[axis] = {"e1": cols[0][i], "e2": cols[1][i], "s": cols[2][i],
+                                  "k": cols[3][i], "u": cols[4][i], "F": cols[5][i]}
+        else:
+            for axis in AXES:
+                axes_msg[axis] = {"e1": None, "e2": None, "s": None, "k": None, "u": None, "F": 0.0}
+        log(ch["/control/axes"], t, axes_msg)
+        req, ach = tau.tolist(), achieved.tolist()
+        log(ch["/control/wrench"], t, {
+            "requested": dict(zip(WRENCH_NAMES, req)), "achieved": dict(zip(WRENCH_NAMES, ach)),
+            "scale": scale,
+        })
+        thrust, sat = thrust_n.tolist(), saturated.tolist()
+        log(ch["/thrusters"], t, {
+            "thrusters": [
+                {"name": name, "thrust_n": thrust[i], "command": commands.normalised[i],
+                 "pwm_us": commands.pwm_us[i], "saturated": sat[i]}
+                for i, name in enumerate(self.thruster_names)
+            ],
+            "any_saturated": any(sat),
+        })
+        log(ch["/loop"], t, {
+            "tick": tick, "planned_s": planned_s, "start_s": t_s, "compute_s": compute_s,
+            "lateness_s": lateness_s, "overrun": overrun, "overruns": overruns, "period_s": period_s,
+            "dropped_log_messages": self.log.dropped,
+        })
+        log(ch["/safety"], t, {
+            "state": safety_state.name, "state_code": int(safety_state), "armed": armed,
+            "cause": cause, "failsafe_action": failsafe_action,
+        })
+        if state.is_finite():
+            self.log.log_tf(
+                t,
+                (state.north_m, state.east_m, state.depth_m),
+                quaternion_from_euler(m.roll_rad, m.pitch_rad, state.heading_rad),
+            )

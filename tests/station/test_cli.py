@@ -1,0 +1,97 @@
+"""The command line as a user types it: real subprocesses of the installed entry point."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from station.logging.reader import read_run
+from station.paths import config_dir
+
+EXE = shutil.which("rov-station") or str(Path(sys.executable).parent / "rov-station")
+
+
+def rov(*args, timeout=120, **kw):
+    return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def test_version():
+    out = rov("--version")
+    assert out.returncode == 0
+    assert out.stdout.startswith("rov-station ")
+
+
+def test_sim_writes_a_log_and_prints_a_summary(tmp_path):
+    log = tmp_path / "first.mcap"
+    out = rov("sim", "--mission", "paper_yaw", "--duration", "20", "--out", str(log), "--no-progress")
+    assert out.returncode == 0, out.stderr
+    for word in ("surge", "sway", "heave", "yaw", "RMS", "overruns", str(log), "dropped"):
+        assert word in out.stdout, word
+    run = read_run(log)
+    assert len(run.messages["/loop"]) == 1000
+
+
+def test_sim_bad_value_exits_2_naming_the_key(tmp_path):
+    out = rov("sim", "--rate", "5000", "--out", str(tmp_path / "x.mcap"))
+    assert out.returncode == 2
+    assert "rate_hz" in out.stderr and "5000" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_sim_bad_file_exits_2_naming_file_and_key(tmp_path):
+    bad = tmp_path / "bad_mission.toml"
+    bad.write_text('name = "x"\nduration_s = 10\n[[steps]]\nt_s = 1\ndepth_m = -3\n')
+    out = rov("sim", "--mission", str(bad), "--out", str(tmp_path / "x.mcap"))
+    assert out.returncode == 2
+    assert str(bad) in out.stderr and "steps[0].depth_m" in out.stderr and "-3" in out.stderr
+
+
+def test_sim_missing_file_exits_2(tmp_path):
+    out = rov("sim", "--vehicle", str(tmp_path / "nope.toml"))
+    assert out.returncode == 2
+    assert "nope.toml" in out.stderr and "does not exist" in out.stderr
+
+
+def test_check_config_accepts_every_shipped_file():
+    files = sorted(str(p) for p in config_dir().rglob("*.toml") if "foxglove" not in p.parts)
+    out = rov("check-config", *files)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("ok: ") == len(files)
+
+
+def test_check_config_rejects_a_broken_file(tmp_path):
+    folder = tmp_path / "controllers"
+    folder.mkdir()
+    bad = folder / "fsmc_bad.toml"
+    text = (config_dir() / "controllers" / "fsmc.toml").read_text()
+    bad.write_text(text + "\nunexpected_key = 1\n")
+    out = rov("check-config", str(bad))
+    assert out.returncode == 2
+    assert str(bad) in out.stderr and "unexpected_key" in out.stderr
+
+
+def test_sigint_during_a_realtime_run_leaves_a_complete_log_ending_neutral(tmp_path):
+    log = tmp_path / "rt.mcap"
+    proc = subprocess.Popen([EXE, "sim", "--realtime", "--mission", "paper_yaw", "--duration", "60",
+                             "--out", str(log), "--no-progress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # wait until the run is under way: the log has flushed at least one chunk of ticks
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and (not log.exists() or log.stat().st_size < 20_000):
+        time.sleep(0.1)
+    assert log.exists(), "the run never started writing its log"
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 0, stderr
+    run = read_run(log)  # a complete file: summary and footer present
+    thrusters = run.messages["/thrusters"]
+    assert thrusters, "no thruster messages"
+    last = thrusters[-1][1]
+    assert all(t["command"] == 0.0 and t["pwm_us"] == 1500 for t in last["thrusters"])
+    assert any("(shutdown)" in m["message"] for _, m in run.messages["/events"])
+    assert len(run.messages["/loop"]) < 3000  # it really was interrupted

@@ -1,0 +1,164 @@
+"""The station loop on the simulator in lockstep: log contents, tracking, failsafes."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drivers.messages import DriverError, Measurement
+from station.config.station import load_station
+from station.logging.reader import read_run
+from station.logging.schemas import TOPICS
+from station.loop import Request
+from station.runtime import build_station
+from station.safety import SafetyState
+
+
+def build(tmp_path: Path | None, mission="paper_yaw", controller="fsmc", **station):
+    resolved = load_station("sim", mission=mission, controller=controller, **station)
+    start = resolved.mission.start
+    overrides = {"start_depth_m": start.depth_m, "start_heading_deg": start.heading_deg,
+                 "start_north_m": start.north_m, "start_east_m": start.east_m}
+    log = None if tmp_path is None else tmp_path / "run.mcap"
+    return build_station(resolved, lockstep=True, log_path=log, driver_overrides=overrides)
+
+
+@pytest.fixture(scope="module")
+def pool_box_run(tmp_path_factory):
+    """60 s of the pool_box mission, logged."""
+    tmp = tmp_path_factory.mktemp("loop")
+    st = build(tmp, mission="pool_box")
+    results = []
+    st.loop.arm()
+    st.loop.start_mission(st.resolved.mission)
+    st.loop.run(60.0, on_tick=results.append)
+    st.close()
+    return st, results, read_run(tmp / "run.mcap")
+
+
+def test_every_topic_has_its_schema_and_one_loop_message_per_tick(pool_box_run):
+    st, results, run = pool_box_run
+    for topic in TOPICS:
+        assert topic in run.channels, topic
+        assert run.channels[topic].schema_encoding == "jsonschema"
+        assert run.messages[topic], topic
+    loop = run.messages["/loop"]
+    assert len(loop) == st.loop.stats.ticks == 3000
+    assert [m["tick"] for _, m in loop] == list(range(3000))
+    for topic, msgs in run.messages.items():
+        times = [t for t, _ in msgs]
+        assert all(b >= a for a, b in zip(times, times[1:])), topic
+    assert run.metadata["run"]["clock"] == "lockstep"
+    assert "station" in run.metadata["config"] and run.metadata["versions"]["numpy"]
+    assert {a.name for a in run.attachments} >= {"sim.toml", "bluerov2_heavy.toml", "fsmc.toml", "pool_box.toml"}
+
+
+def test_mission_setpoints_are_tracked(pool_box_run):
+    _, results, run = pool_box_run
+    # pool_box: 1.5 m dive from t=2 s, 3 m north from t=20 s, turn east at 50 s; by 60 s all are held
+    last = results[-1]
+    assert last.safety_state == SafetyState.MISSION
+    assert last.state.depth_m == pytest.approx(1.5, abs=0.05)
+    assert last.state.north_m == pytest.approx(3.0, abs=0.15)
+    assert abs(last.state.east_m) < 0.15
+    assert math.degrees(last.state.heading_rad) == pytest.approx(90.0, abs=3.0)  # turned east at 50 s
+    # the log says the same thing the loop saw
+    t, depth = run.series("/vehicle/state", "depth_m")
+    assert depth[-1] == pytest.approx(last.state.depth_m, abs=1e-9)
+    _, ref_depth = run.series("/control/reference", "depth.x_d")
+    assert ref_depth[-1] == pytest.approx(1.5)
+
+
+def test_neutral_unless_armed(tmp_path):
+    st = build(None)
+    results = []
+    st.loop.run(2.0, on_tick=results.append)  # never armed
+    assert all(r.commands.is_neutral for r in results)
+    assert all(r.output is None for r in results)
+    st.close()
+
+
+def test_events_log_safety_transitions_with_cause(pool_box_run):
+    _, _, run = pool_box_run
+    texts = [m["message"] for _, m in run.messages["/events"]]
+    assert any("DISARMED -> ARMED" in t for t in texts)
+    assert any("ARMED -> MISSION" in t for t in texts)
+    assert any("-> DISARMED (shutdown)" in t for t in texts)
+
+
+class FlakyDriver:
+    """Wraps the sim driver; from ``t_fail`` on, misbehaves as told."""
+
+    def __init__(self, inner, t_fail, mode):
+        self.inner, self.t_fail, self.mode = inner, t_fail, mode
+        self.n_thrusters = inner.n_thrusters
+        self.written = []
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def read(self, now_s):
+        m = self.inner.read(now_s)
+        if now_s < self.t_fail:
+            self.frozen = m
+            return m
+        if self.mode == "silent_depth":
+            return Measurement(**{**{k: getattr(m, k) for k in m.__slots__},
+                                  "depth_m": self.frozen.depth_m, "depth_time_s": self.frozen.depth_time_s})
+        if self.mode == "nan":
+            return Measurement(**{**{k: getattr(m, k) for k in m.__slots__}, "yaw_rate_rad_s": math.nan})
+        raise DriverError("link went away")
+
+    def write(self, commands):
+        self.written.append(commands)
+        self.inner.write(commands)
+
+
+@pytest.mark.parametrize("mode,cause", [("silent_depth", "depth_stale"), ("nan", "nan"),
+                                        ("raise", "driver_error")])
+def test_failsafe_triggers_go_neutral_within_the_limit(mode, cause):
+    st = build(None, mission="paper_yaw", safety={"failsafe_action": "hold_depth", "depth_stale_s": 0.5})
+    flaky = FlakyDriver(st.loop.driver, t_fail=5.0, mode=mode)
+    st.loop.driver = flaky
+    st.loop.arm()
+    results = []
+    st.loop.run(8.0, on_tick=results.append)
+    failsafe_at = next(r.t_s for r in results if r.safety_state == SafetyState.FAILSAFE)
+    limit = 0.5 + 0.05 if mode == "silent_depth" else 0.05
+    assert 5.0 <= failsafe_at <= 5.0 + limit
+    assert st.loop.supervisor.failsafe_causes[0].startswith(cause)
+    # depth or driver lost: holding depth is impossible, so neutral; commands go neutral
+    after = [r for r in results if r.t_s > failsafe_at]
+    assert after and all(r.commands.is_neutral for r in after)
+    st.close()
+
+
+def test_failsafe_hold_depth_keeps_depth_when_the_cause_allows(tmp_path):
+    st = build(None, mission="paper_northbound", safety={"failsafe_action": "hold_depth"})
+    st.loop.arm()
+    st.loop.start_mission(st.resolved.mission)
+    st.loop.run(10.0)
+    st.loop.supervisor.trip(st.loop.clock.now(), "driver_fault: leak")
+    results = []
+    st.loop.run(10.0, on_tick=results.append)
+    assert all(r.safety_state == SafetyState.FAILSAFE for r in results)
+    assert results[-1].state.depth_m == pytest.approx(1.0, abs=0.1)
+    # no surge/sway force in a failsafe hold
+    wrenches = np.array([r.commands.wrench for r in results])
+    assert np.all(wrenches[:, 0] == 0.0) and np.all(wrenches[:, 1] == 0.0)
+    assert np.any(wrenches[:, 2] != 0.0)
+    st.close()
+
+
+def test_estop_latches_and_stays_neutral():
+    st = build(None)
+    st.loop.arm()
+    st.loop.run(1.0)
+    st.loop.request(Request("estop"))
+    results = []
+    st.loop.arm()  # refused: latched
+    st.loop.run(2.0, on_tick=results.append)
+    assert all(r.safety_state == SafetyState.ESTOP for r in results)
+    assert all(r.commands.is_neutral for r in results)
+    st.close()
