@@ -53,9 +53,11 @@ def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.n
     """Largest a in [0, 1] with lo <= base + a step <= hi for every thruster (last axis).
 
     base must already lie within [lo, hi]."""
+    bound = np.where(step > 0.0, hi, lo) - base  # the limit each thruster moves towards
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        room = np.where(step > 0.0, (hi - base) / step, np.where(step < 0.0, (lo - base) / step, np.inf))
-    return np.clip(np.min(room, axis=-1), 0.0, 1.0)
+        room = bound / step
+    room[step == 0.0] = np.inf  # (also clears 0/0 where a thruster sits at its limit)
+    return np.minimum(np.maximum(room.min(axis=-1), 0.0), 1.0)
 
 
 class Allocator:
@@ -106,6 +108,14 @@ class Allocator:
         # f = W^-1/2 (B W^-1/2)^+ tau over the allocated rows: (n, len(rows))
         self.pseudo_inverse = inv_sqrt_w[:, np.newaxis] * np.linalg.pinv(matrix[self.rows] * inv_sqrt_w)
         self.groups = self._groups(priority)
+        # per group: the rows of tau it reads and the matching (rows, n) block of B_w^+ transposed
+        self._group_maps = tuple(
+            (self.rows[columns], np.ascontiguousarray(self.pseudo_inverse[:, columns].T)) for columns in self.groups
+        )
+        self._B_T = np.ascontiguousarray(matrix.T)
+        # a thruster counts as saturated within a relative 1e-9 of a nonzero limit
+        self._hi_at = np.where(hi > 0.0, hi * (1.0 - _LIMIT_RTOL), np.inf)
+        self._lo_at = np.where(lo < 0.0, lo * (1.0 - _LIMIT_RTOL), -np.inf)
         for array in (self.B, self.f_min_n, self.f_max_n, self.weights, self.dof_mask, self.pseudo_inverse):
             array.flags.writeable = False
 
@@ -149,20 +159,28 @@ class Allocator:
         return np.asarray(tau, dtype=float)[..., self.rows] @ self.pseudo_inverse.T
 
     def allocate(self, tau: np.ndarray) -> Allocation:
-        """Thrusts for the wrench(es) tau (..., 6), within limits, direction kept."""
+        """Thrusts for the wrench(es) tau (..., 6), within limits, direction kept.
+
+        A NaN in tau propagates to the thrusts (the safety layer fails safe on it)."""
         demand = np.asarray(tau, dtype=float)
         if demand.shape[-1:] != (6,):
             raise ValueError(f"tau: expected shape (..., 6), got {demand.shape}")
-        allocated = demand[..., self.rows]
         lo, hi = self.f_min_n, self.f_max_n
-        thrust = np.zeros(demand.shape[:-1] + (self.n_thrusters,))
-        scale = np.ones(demand.shape[:-1])
-        for columns in self.groups:
-            step = allocated[..., columns] @ self.pseudo_inverse[:, columns].T
+        (rows, block), *lower = self._group_maps
+        thrust = demand[..., rows] @ block
+        if ((thrust <= hi) & (thrust >= lo)).all():
+            scale = np.ones(demand.shape[:-1])  # feasible as asked: the common case
+        else:
+            scale = _feasible_scale(np.zeros_like(thrust), thrust, lo, hi)
+            thrust = np.minimum(np.maximum(scale[..., np.newaxis] * thrust, lo), hi)
+        for rows, block in lower:  # lower-priority groups fill the margin left
+            step = demand[..., rows] @ block
+            candidate = thrust + step
+            if ((candidate <= hi) & (candidate >= lo)).all():
+                thrust = candidate
+                continue
             factor = _feasible_scale(thrust, step, lo, hi)
-            thrust = np.clip(thrust + factor[..., np.newaxis] * step, lo, hi)
+            thrust = np.minimum(np.maximum(thrust + factor[..., np.newaxis] * step, lo), hi)
             scale = np.minimum(scale, factor)
-        saturated = ((thrust >= hi * (1.0 - _LIMIT_RTOL)) & (hi > 0.0)) | (
-            (thrust <= lo * (1.0 - _LIMIT_RTOL)) & (lo < 0.0)
-        )
-        return Allocation(thrust_n=thrust, achieved=thrust @ self.B.T, saturated=saturated, scale=scale)
+        saturated = (thrust >= self._hi_at) | (thrust <= self._lo_at)
+        return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=scale)

@@ -70,8 +70,13 @@ class ThrusterMap:
             lower_edge = upper_edge = float(np.interp(0.0, thrust, command))
         positive = thrust > 0.0
         negative = thrust < 0.0
-        self._pos_thrust, self._pos_command = _branch(thrust[positive], command[positive], upper_edge)
-        self._neg_thrust, self._neg_command = _branch(thrust[negative], command[negative], lower_edge)
+        pos_thrust, pos_command = _branch(thrust[positive], command[positive], upper_edge)
+        neg_thrust, neg_command = _branch(thrust[negative], command[negative], lower_edge)
+        # one table for np.interp: reverse branch mirrored, then forward; thrust 0 appears
+        # twice (lower edge, then upper edge), so 0+ interpolates on the forward branch, 0-
+        # on the reverse one, and exactly 0 is masked to command 0 in curve_command
+        self._inverse_thrust = np.concatenate((-neg_thrust[::-1], pos_thrust))
+        self._inverse_command = np.concatenate((neg_command[::-1], pos_command))
         self.curve = curve
         self.deadband = (lower_edge, upper_edge)
         self.sign = np.where(np.asarray(reversed, dtype=bool), -1.0, 1.0)
@@ -86,9 +91,7 @@ class ThrusterMap:
     def curve_command(self, thrust_n: np.ndarray) -> np.ndarray:
         """The curve's own inverse (no reversed flag): command in [-1, 1] for thrust (N), any shape."""
         f = np.asarray(thrust_n, dtype=float)
-        forward = np.interp(f, self._pos_thrust, self._pos_command)
-        reverse = np.interp(-f, self._neg_thrust, self._neg_command)
-        return np.where(f > 0.0, forward, np.where(f < 0.0, reverse, 0.0))
+        return np.interp(f, self._inverse_thrust, self._inverse_command) * (f != 0.0)
 
     def normalised(self, thrust_n: np.ndarray) -> np.ndarray:
         """Normalised commands (..., n) for thrusts along each thruster's direction (..., n)."""
@@ -101,7 +104,7 @@ class ThrusterMap:
     def pwm_us(normalised: np.ndarray) -> np.ndarray:
         """ESC pulse widths: round(1500 + 400 c), clipped to 1100..1900 us, as integers."""
         pwm = np.rint(PWM_NEUTRAL_US + PWM_RANGE_US * np.asarray(normalised, dtype=float))
-        return np.clip(pwm, PWM_MIN_US, PWM_MAX_US).astype(np.int64)
+        return np.minimum(np.maximum(pwm, PWM_MIN_US), PWM_MAX_US).astype(np.int64)
 
     def thrust_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(f_min_n, f_max_n), (n,) each: the thrust range along each thruster's direction (N).

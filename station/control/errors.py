@@ -24,22 +24,29 @@ TWO_PI = 2.0 * math.pi
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
     """Angle(s) in radians wrapped to (-pi, pi]; any shape."""
-    a = np.asarray(angle, dtype=float)
-    wrapped = math.pi - np.mod(math.pi - a, TWO_PI)
+    wrapped = math.pi - np.mod(math.pi - np.asarray(angle, dtype=float), TWO_PI)
     # np.mod can round up to exactly 2 pi for tiny negative arguments: keep -pi out
-    return np.where(wrapped <= -math.pi, wrapped + TWO_PI, wrapped)
+    return wrapped + TWO_PI * (wrapped <= -math.pi)
 
 
 def earth_to_body(psi: np.ndarray, north: np.ndarray, east: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """R(psi)^T applied to an earth-frame horizontal vector: returns (x_body, y_body)."""
     c = np.cos(psi)
     s = np.sin(psi)
-    return c * north + s * east, -s * north + c * east
+    return c * north + s * east, c * east - s * north
 
 
-def _to_body(psi: np.ndarray, earth: np.ndarray) -> np.ndarray:
-    x, y = earth_to_body(psi, earth[..., 0], earth[..., 1])
-    return np.stack((x, y, earth[..., 2], earth[..., 3]), axis=-1)
+# Columns are taken as ``a.T[i]`` rather than ``a[..., i]``: the same view for any batch
+# shape, and a numpy scalar (not a 0-d array) for one vehicle, which is ten times cheaper.
+
+
+def _rotate_horizontal(out: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """In place: the north/east columns of ``out`` (..., 4) become body x/y by R(psi)^T."""
+    cols = out.T
+    north, east = cols[0].copy(), cols[1].copy()
+    cols[0] = c * north + s * east
+    cols[1] = c * east - s * north
+    return out
 
 
 def axis_errors(state: AxisState, ref: AxisReference) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -52,11 +59,12 @@ def axis_errors(state: AxisState, ref: AxisReference) -> tuple[np.ndarray, np.nd
     xdd_d_body: desired acceleration rotated likewise (m/s^2, rad/s^2), the x2d-dot of eq 21.
     """
     position = np.asarray(state.position, dtype=float)
-    velocity = np.asarray(state.velocity, dtype=float)
-    psi = position[..., 3]
-    delta = position - np.asarray(ref.position, dtype=float)
-    ex, ey = earth_to_body(psi, delta[..., 0], delta[..., 1])
-    e1 = np.stack((ex, ey, delta[..., 2], wrap_angle(delta[..., 3])), axis=-1)
-    e2 = velocity - _to_body(psi, np.asarray(ref.velocity, dtype=float))
-    xdd_d_body = _to_body(psi, np.asarray(ref.acceleration, dtype=float))
+    psi = position.T[3]
+    c = np.cos(psi)
+    s = np.sin(psi)
+    e1 = _rotate_horizontal(position - np.asarray(ref.position, dtype=float), c, s)
+    e1.T[3] = wrap_angle(e1.T[3])
+    desired_velocity = _rotate_horizontal(np.array(ref.velocity, dtype=float), c, s)
+    e2 = np.asarray(state.velocity, dtype=float) - desired_velocity
+    xdd_d_body = _rotate_horizontal(np.array(ref.acceleration, dtype=float), c, s)
     return e1, e2, xdd_d_body

@@ -35,25 +35,41 @@ RULE_CENTRES = np.array([[OUTPUT_CENTRES[label] for label in row] for row in RUL
 RULE_CENTRES.flags.writeable = False
 
 
+_SCALED_CENTRES = INPUT_CENTRES / HALF_WIDTH
+
+
+def _saturate(x: np.ndarray | float) -> np.ndarray:
+    # np.minimum(np.maximum(..)) rather than np.clip: the same result, a third of the cost
+    return np.minimum(np.maximum(x, -1.0), 1.0)
+
+
 def normalise(x: np.ndarray | float, slope: np.ndarray | float) -> np.ndarray:
     """Saturation with a linear region: clip(slope * x, -1, 1). slope > 0, per axis (..., 4)."""
-    return np.clip(np.multiply(slope, x), -1.0, 1.0)
+    return _saturate(np.multiply(slope, x))
 
 
 def memberships(x: np.ndarray) -> np.ndarray:
-    """Degrees of NB..PB for inputs already in [-1, 1]: shape (..., 5)."""
-    distance = np.abs(x[..., np.newaxis] - INPUT_CENTRES)
-    return np.maximum(1.0 - distance / HALF_WIDTH, 0.0)
+    """Degrees of NB..PB for inputs already in [-1, 1]: shape (..., 5).
+
+    mu_j(x) = max(0, 1 - |x - c_j| / half_width)."""
+    scaled = np.asarray(x, dtype=float)[..., np.newaxis] / HALF_WIDTH
+    return np.maximum(1.0 - np.abs(scaled - _SCALED_CENTRES), 0.0)
 
 
 def adapt_gain(e_norm: np.ndarray | float, de_norm: np.ndarray | float) -> np.ndarray:
     """k_norm in [0, 1] from normalised error and error rate (any matching shapes).
 
-    Inputs are saturated to [-1, 1] first, so any finite value is accepted.
+    Inputs are saturated to [-1, 1] first, so any finite or infinite value is accepted.
     """
-    mu_e = memberships(np.clip(np.asarray(e_norm, dtype=float), -1.0, 1.0))
-    mu_de = memberships(np.clip(np.asarray(de_norm, dtype=float), -1.0, 1.0))
-    # product inference over all 25 rules, centre-average defuzzification
-    weighted = np.einsum("...i,ij,...j->...", mu_e, RULE_CENTRES, mu_de)
+    return adapt_saturated_gain(_saturate(e_norm), _saturate(de_norm))
+
+
+def adapt_saturated_gain(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
+    """:func:`adapt_gain` for inputs already within [-1, 1] (e.g. from :func:`normalise`)."""
+    mu_e = memberships(e_norm)
+    mu_de = memberships(de_norm)
+    # product inference over all 25 rules: sum_ij mu_e_i c_ij mu_de_j, and its weights
+    weighted = ((mu_e @ RULE_CENTRES) * mu_de).sum(axis=-1)
     total = mu_e.sum(axis=-1) * mu_de.sum(axis=-1)
-    return np.clip(weighted / total, 0.0, 1.0)
+    # centre average; a convex combination of centres in [0, 1], clamped against rounding
+    return np.minimum(np.maximum(weighted / total, 0.0), 1.0)

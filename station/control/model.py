@@ -97,7 +97,7 @@ def f_vis(model: NominalModel, velocity: np.ndarray) -> np.ndarray:
     # eq 1-4 with Fossen signs; surge uses X_u|u| u|u| (DESIGN.md section 1)
     out = model.linear_damping * v + model.quadratic_damping * v * np.abs(v)
     if model.net_buoyancy_n != 0.0:
-        out[..., 2] += model.net_buoyancy_n  # heave feed-forward of W - B (positive down)
+        out.T[2] += model.net_buoyancy_n  # heave feed-forward of W - B (positive down)
     return out
 
 

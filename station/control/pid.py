@@ -17,7 +17,7 @@ The output is the force F per axis; AxisOutput carries s = 0, k = 0 and u = F / 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -51,18 +51,18 @@ class PidGains:
     kd: np.ndarray
     integral_limit: np.ndarray
     output_limit: np.ndarray
+    integral_bound: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd"):
             object.__setattr__(self, name, _axis_array(getattr(self, name), name, positive=False))
         for name in ("integral_limit", "output_limit"):
             object.__setattr__(self, name, _axis_array(getattr(self, name), name, positive=True))
-
-    @property
-    def integral_bound(self) -> np.ndarray:
-        """Bound on |I| itself (m s, rad s): integral_limit / ki, 0 where ki = 0."""
-        with np.errstate(divide="ignore"):
-            return np.where(self.ki > 0.0, self.integral_limit / np.where(self.ki > 0.0, self.ki, 1.0), 0.0)
+        # bound on |I| itself (m s, rad s): integral_limit / ki, 0 where ki = 0 (no integral)
+        integrating = self.ki > 0.0
+        bound = np.where(integrating, self.integral_limit / np.where(integrating, self.ki, 1.0), 0.0)
+        bound.flags.writeable = False
+        object.__setattr__(self, "integral_bound", bound)
 
 
 def pid_step(
@@ -71,13 +71,19 @@ def pid_step(
     """One PID step over (..., 4). Returns (force, new integral); inputs are not modified."""
     bound = gains.integral_bound
     proportional_derivative = -(gains.kp * e1 + gains.kd * velocity)
-    candidate = np.clip(integral + e1 * dt_s, -bound, bound)
+    limit = gains.output_limit
+    candidate = _clamp(integral + e1 * dt_s, bound)
     unclipped = proportional_derivative - gains.ki * candidate
     # conditional integration: freeze where saturated and integrating would push further out
-    winding = (np.abs(unclipped) > gains.output_limit) & (np.sign(unclipped) == -np.sign(e1))
-    new_integral = np.where(winding, np.clip(integral, -bound, bound), candidate)
-    force = np.clip(proportional_derivative - gains.ki * new_integral, -gains.output_limit, gains.output_limit)
+    winding = (np.abs(unclipped) > limit) & (np.sign(unclipped) == -np.sign(e1))
+    new_integral = np.where(winding, _clamp(integral, bound), candidate)
+    force = _clamp(proportional_derivative - gains.ki * new_integral, limit)
     return force, new_integral
+
+
+def _clamp(x: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """clip(x, -bound, bound), by np.minimum/np.maximum (cheaper than np.clip on small arrays)."""
+    return np.minimum(np.maximum(x, -bound), bound)
 
 
 class PidController:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from station.control.errors import axis_errors
-from station.control.fuzzy import adapt_gain, normalise
+from station.control.fuzzy import adapt_saturated_gain, normalise
 from station.control.model import NominalModel, alpha
 from station.control.switching import AxisSwitching
 from station.control.types import AxisOutput, AxisReference, AxisState
@@ -52,13 +52,16 @@ class SlidingGains:
     eps: np.ndarray
     switching: AxisSwitching
     force_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
+    force_floor: np.ndarray = field(init=False, repr=False, compare=False)  # -force_limit
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c", _axis_array(self.c, "c", positive=True))
         object.__setattr__(self, "eps", _axis_array(self.eps, "eps"))
-        object.__setattr__(
-            self, "force_limit", _axis_array(self.force_limit, "force_limit", positive=True, allow_inf=True)
-        )
+        limit = _axis_array(self.force_limit, "force_limit", positive=True, allow_inf=True)
+        object.__setattr__(self, "force_limit", limit)
+        floor = -limit
+        floor.flags.writeable = False
+        object.__setattr__(self, "force_floor", floor)
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,7 +95,7 @@ class FuzzyGain:
 
     def gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
         """Reaching-law gain k (..., 4) for the current errors (paper section 4)."""
-        k_norm = adapt_gain(normalise(e1, self.slope_e), normalise(e2, self.slope_de))
+        k_norm = adapt_saturated_gain(normalise(e1, self.slope_e), normalise(e2, self.slope_de))
         return self.k_min + (self.k_max - self.k_min) * k_norm
 
 
@@ -112,9 +115,11 @@ def sliding_mode_step(
     """
     s = gains.c * e1 + e2  # eq 19
     reaching = -gains.eps * gains.switching(s) - k * s  # eq 20
-    u = -(alpha(model, velocity) - xdd_d_body) + reaching - gains.c * e2  # eq 21
-    force = np.clip(model.inertia * u, -gains.force_limit, gains.force_limit)  # eq 13, clipped
-    return AxisOutput(e1=e1, e2=e2, s=s, k=np.broadcast_to(k, s.shape), u=force / model.inertia, force=force)
+    u = (xdd_d_body - alpha(model, velocity)) + reaching - gains.c * e2  # eq 21
+    force = np.minimum(np.maximum(model.inertia * u, gains.force_floor), gains.force_limit)  # eq 13, clipped
+    if np.shape(k) != s.shape:
+        k = np.broadcast_to(k, s.shape)
+    return AxisOutput(e1=e1, e2=e2, s=s, k=k, u=force / model.inertia, force=force)
 
 
 class SlidingModeController:

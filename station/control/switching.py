@@ -26,7 +26,7 @@ def sign_switch(s: np.ndarray, phi: np.ndarray | float) -> np.ndarray:
 
 def sat_switch(s: np.ndarray, phi: np.ndarray | float) -> np.ndarray:
     """sat(s / phi) = clip(s / phi, -1, 1)."""
-    return np.clip(np.divide(s, phi), -1.0, 1.0)
+    return np.minimum(np.maximum(np.divide(s, phi), -1.0), 1.0)  # = np.clip, cheaper
 
 
 def tanh_switch(s: np.ndarray, phi: np.ndarray | float) -> np.ndarray:
