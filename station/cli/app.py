@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.sim",
     "station.cli.run",
     "station.cli.bench",
+    "station.cli.recover",
 )
 
 

@@ -95,3 +95,18 @@ def test_sigint_during_a_realtime_run_leaves_a_complete_log_ending_neutral(tmp_p
     assert all(t["command"] == 0.0 and t["pwm_us"] == 1500 for t in last["thrusters"])
     assert any("(shutdown)" in m["message"] for _, m in run.messages["/events"])
     assert len(run.messages["/loop"]) < 3000  # it really was interrupted
+
+
+def test_recover_rescues_a_log_cut_short(tmp_path):
+    log = tmp_path / "full.mcap"
+    assert rov("sim", "--mission", "paper_yaw", "--duration", "10", "--out", str(log), "--no-progress").returncode == 0
+    data = log.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) * 2 // 3])  # what a SIGKILL leaves: no summary, no footer
+    fixed = tmp_path / "fixed.mcap"
+    out = rov("recover", str(cut), str(fixed))
+    assert out.returncode == 0, out.stderr
+    run = read_run(fixed)
+    assert 0 < len(run.messages["/loop"]) < 500
+    bad = rov("recover", str(tmp_path / "missing.mcap"), str(tmp_path / "o.mcap"))
+    assert bad.returncode == 2
