@@ -110,3 +110,34 @@ def test_recover_rescues_a_log_cut_short(tmp_path):
     assert 0 < len(run.messages["/loop"]) < 500
     bad = rov("recover", str(tmp_path / "missing.mcap"), str(tmp_path / "o.mcap"))
     assert bad.returncode == 2
+
+
+def test_run_realtime_with_the_configured_driver_and_sigterm(tmp_path):
+    log = tmp_path / "run.mcap"
+    proc = subprocess.Popen([EXE, "run", "--config", "sim", "--arm", "--mission", "paper_yaw",
+                             "--duration", "60", "--out", str(log), "--no-console"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = proc.stderr.readline()  # printed by the first armed tick: the loop is running
+    assert "-> MISSION" in first, first
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 0, stderr
+    assert "stopped:" in stderr
+    run = read_run(log)
+    assert run.metadata["run"]["clock"] == "realtime"
+    states = [m["state"] for _, m in run.messages["/safety"]]
+    assert "MISSION" in states and states[-1] in ("MISSION", "DISARMED")
+    last = run.messages["/thrusters"][-1][1]
+    assert all(t["pwm_us"] == 1500 for t in last["thrusters"])
+
+
+def test_run_operator_console_over_stdin(tmp_path):
+    log = tmp_path / "console.mcap"
+    script = "arm\ndepth 1.2 heading 45\nbogus\n"
+    out = subprocess.run([EXE, "run", "--config", "sim", "--duration", "3", "--out", str(log)],
+                         input=script, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "ok: arm" in out.stderr and "ok: setpoint" in out.stderr and "error:" in out.stderr
+    run = read_run(log)
+    _, heading_ref = run.series("/control/reference", "heading_deg_d")
+    assert heading_ref[-1] > 5.0  # the shaped heading reference is on its way to 45 degrees
