@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 from mcap.decoder import DecoderFactory
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
@@ -29,11 +28,28 @@ class RunLogError(ValueError):
     """A run log cannot be read; the message names the file and what is wrong with it."""
 
 
+class Undecodable:
+    """What :class:`JsonDecoderFactory` returns for message bytes that are not valid JSON."""
+
+    __slots__ = ("error",)
+
+    def __init__(self, error: str) -> None:
+        self.error = error
+
+
+def _decode_json(data: bytes) -> Any:
+    try:
+        return json.loads(data)
+    except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError
+        return Undecodable(str(exc))
+
+
 class JsonDecoderFactory(DecoderFactory):
-    """Decodes ``json`` messages (mcap ships no JSON decoder)."""
+    """Decodes ``json`` messages (mcap ships no JSON decoder); bytes that are not JSON decode
+    to an :class:`Undecodable` instead of stopping the whole read."""
 
     def decoder_for(self, message_encoding: str, schema: Schema | None) -> Callable[[bytes], Any] | None:
-        return json.loads if message_encoding == "json" else None
+        return _decode_json if message_encoding == "json" else None
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,6 +79,7 @@ class RunData:
     was logged may be absent (foxglove-sdk writes a channel record with its first message):
     use :meth:`on` for "messages of this topic, if any".
     channels: topic -> ChannelInfo. metadata: record name -> {key: value}.
+    undecodable: topic -> number of messages whose bytes were not JSON (left out).
     """
 
     path: Path
@@ -70,6 +87,7 @@ class RunData:
     channels: dict[str, ChannelInfo]
     metadata: dict[str, dict[str, str]]
     attachments: list[RunAttachment] = field(default_factory=list)
+    undecodable: dict[str, int] = field(default_factory=dict)
 
     def on(self, topic: str) -> list[tuple[int, Any]]:
         """Messages of ``topic`` (empty when the file has none)."""
@@ -129,8 +147,8 @@ def read_run(path: Path | str, topics: Iterable[str] | None = None) -> RunData:
     """
     path = Path(path)
     with path.open("rb") as f:
-        reader = make_reader(f, decoder_factories=[JsonDecoderFactory()])
         try:
+            reader = make_reader(f, decoder_factories=[JsonDecoderFactory()])
             summary = reader.get_summary()
             if summary is None:
                 raise RunLogError(
@@ -145,22 +163,28 @@ def read_run(path: Path | str, topics: Iterable[str] | None = None) -> RunData:
                 t for t in wanted if t in channels and channels[t].message_encoding == "json"
             )
             messages: dict[str, list[tuple[int, Any]]] = {t: [] for t in channels if t in wanted}
+            undecodable: dict[str, int] = {}
             if json_topics:
                 for _, channel, message, decoded in reader.iter_decoded_messages(topics=json_topics):
-                    messages[channel.topic].append((message.log_time, decoded))
+                    if isinstance(decoded, Undecodable):
+                        undecodable[channel.topic] = undecodable.get(channel.topic, 0) + 1
+                    else:
+                        messages[channel.topic].append((message.log_time, decoded))
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             attachments = [
                 RunAttachment(a.name, a.media_type, bytes(a.data), a.log_time, a.create_time)
                 for a in reader.iter_attachments()
             ]
-        except (McapError, EOFError, OSError, ValueError) as exc:
-            if isinstance(exc, RunLogError):
-                raise
+        except RunLogError:
+            raise
+        # The file's bytes are untrusted: whatever a damaged file makes the mcap reader,
+        # the decompressor or the JSON decoder raise is reported as a damaged file.
+        except Exception as exc:
             raise RunLogError(
                 f"{path}: not a complete MCAP file ({type(exc).__name__}: {exc});"
                 " a killed run can be rescued with station.logging.reader.recover"
             ) from None
-    return RunData(path, messages, channels, metadata, attachments)
+    return RunData(path, messages, channels, metadata, attachments, undecodable)
 
 
 def _channel_info(channel: Channel, schema: Schema | None) -> ChannelInfo:
@@ -183,7 +207,7 @@ def recover(path: Path | str, out_path: Path | str) -> int:
     """Copy every complete record of ``path`` (possibly truncated) into a new MCAP file.
 
     Schemas, channels, messages, metadata and attachments before the point where the file
-    stops making sense are kept; the rest (the chunk open when the writer died) is lost.
+    stops making sense (truncated, or a chunk whose CRC does not match) are kept; the rest (the chunk open when the writer died) is lost.
     Returns the number of messages recovered. Raises RunLogError when ``path`` does not
     even start with an MCAP header, and FileExistsError when ``out_path`` exists.
     """
@@ -194,7 +218,9 @@ def recover(path: Path | str, out_path: Path | str) -> int:
     with path.open("rb") as source:
         # A record cannot be longer than the file: this turns the SDK's u64::MAX
         # placeholder length of an unfinished chunk into a clean RecordLengthLimitExceeded.
-        records = iter(StreamReader(source, record_size_limit=max(size, 1)).records)
+        # Chunk CRCs are checked so that a damaged chunk ends the copy instead of being copied.
+        reader = StreamReader(source, validate_crcs=True, record_size_limit=max(size, 1))
+        records = iter(reader.records)
         first = _next_record(records)
         if not isinstance(first, Header):
             raise RunLogError(f"{path}: not an MCAP file (expected the MCAP magic and a header record)")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import math
+import tempfile
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -10,6 +12,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from station.logging import RunLog, RunLogError, read_run, recover
@@ -304,3 +308,55 @@ def test_recover_of_a_cut_file_keeps_the_flushed_chunks(tmp_path: Path, backend:
         got = [m["i"] for _, m in read_run(out).messages["/x"]]
         assert got == list(range(n))  # a prefix, nothing invented, nothing reordered
         assert 0 < n < 2000
+
+
+def test_recover_of_a_file_killed_before_its_first_chunk(tmp_path: Path) -> None:
+    path = tmp_path / "run.mcap"
+    with RunLog(path) as log:
+        log.log_event(1, "info", "x")
+    data = path.read_bytes()
+    header_end = 8 + 9 + int.from_bytes(data[9:17], "little")  # magic, opcode + length, body
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:header_end] + b"\x06" + b"\xff" * 8)  # the SDK's unfinished-chunk placeholder
+    out = tmp_path / "out.mcap"
+    assert recover(cut, out) == 0
+    assert read_run(out).messages == {}
+
+
+@functools.cache
+def _sample_file() -> bytes:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "run.mcap"
+        with RunLog(path, chunk_size=2048) as log:
+            h = log.add_channel("/x", {"title": "test.X", "type": "object"})
+            log.add_metadata("run", {"a": "b"})
+            for i in range(300):
+                log.log(h, i, {"i": i, "v": 0.5 * i})
+            log.add_attachment("a.txt", "text/plain", b"abc", 5)
+        return path.read_bytes()
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    cut=st.floats(0.0, 1.0), flips=st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), max_size=4)
+)
+def test_damaged_files_never_crash_the_reader_or_recover(cut: float, flips: list[tuple[float, int]]) -> None:
+    """Bytes on disk are untrusted: a cut or damaged file gives RunLogError or a recovered file."""
+    sample = _sample_file()
+    data = bytearray(sample[: int(len(sample) * cut)])
+    for where, value in flips:
+        if data:
+            data[min(len(data) - 1, int(where * len(data)))] = value
+    with tempfile.TemporaryDirectory() as tmp:
+        damaged, out = Path(tmp) / "damaged.mcap", Path(tmp) / "out.mcap"
+        damaged.write_bytes(bytes(data))
+        try:
+            read_run(damaged)
+        except RunLogError:
+            pass
+        try:
+            n = recover(damaged, out)
+        except RunLogError:
+            return
+        assert n >= 0
+        read_run(out)  # what recover writes is always a complete file
