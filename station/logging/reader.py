@@ -206,10 +206,11 @@ def _channel_info(channel: Channel, schema: Schema | None) -> ChannelInfo:
 def recover(path: Path | str, out_path: Path | str) -> int:
     """Copy every complete record of ``path`` (possibly truncated) into a new MCAP file.
 
-    Schemas, channels, messages, metadata and attachments before the point where the file
-    stops making sense (truncated, or a chunk whose CRC does not match) are kept; the rest (the chunk open when the writer died) is lost.
-    Returns the number of messages recovered. Raises RunLogError when ``path`` does not
-    even start with an MCAP header, and FileExistsError when ``out_path`` exists.
+    Schemas, channels, messages, metadata and attachments are kept up to the point where
+    the file stops making sense (truncated, or a chunk whose CRC does not match); the rest
+    (the chunk open when the writer died) is lost. Returns the number of messages
+    recovered. Raises RunLogError when ``path`` does not even start with an MCAP header,
+    and FileExistsError when ``out_path`` exists.
     """
     path, out_path = Path(path), Path(out_path)
     if path.resolve() == out_path.resolve():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import tempfile
@@ -350,10 +351,8 @@ def test_damaged_files_never_crash_the_reader_or_recover(cut: float, flips: list
     with tempfile.TemporaryDirectory() as tmp:
         damaged, out = Path(tmp) / "damaged.mcap", Path(tmp) / "out.mcap"
         damaged.write_bytes(bytes(data))
-        try:
+        with contextlib.suppress(RunLogError):
             read_run(damaged)
-        except RunLogError:
-            pass
         try:
             n = recover(damaged, out)
         except RunLogError:
