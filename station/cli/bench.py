@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import Annotated, Optional
 
 import typer
@@ -20,7 +21,7 @@ def bench_command(
     only: Annotated[Optional[list[str]], typer.Option(help=f"Sections to run: {', '.join(SECTIONS)}.")] = None,
 ) -> None:
     """Measure the station: tick cost, loop lateness, sim speed, batch, logger, links."""
-    console = Console()
+    console = Console(width=None if sys.stdout.isatty() else 150)  # pipes get whole rows
     chosen = only or list(SECTIONS)
     unknown = sorted(set(chosen) - set(SECTIONS))
     if unknown:
