@@ -12,6 +12,7 @@ import numpy as np
 from drivers.messages import Health, Measurement, ThrusterCommands
 from station.control.types import AXES, AxisOutput, AxisReference
 from station.estimator import EstimatedState
+from station.logging.foxglove_messages import quaternion_from_rpy
 from station.reference import AXIS_NAMES
 from station.safety import SafetyState, Transition
 
@@ -19,17 +20,14 @@ WRENCH_NAMES = ("X", "Y", "Z", "K", "M", "N")
 EVENT_LEVELS = {"debug", "info", "warning", "error", "fatal"}
 
 
-def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of the ZYX Euler rotation body -> NED."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    )
+def world_pose(north_m: float, east_m: float, depth_m: float, roll: float, pitch: float, yaw: float
+               ) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """The vehicle pose in the log's ``world`` frame: NED turned half a turn about north, so
+    that world z points up (as Foxglove's 3D panel draws it) with x north and y west.
+    base_link stays FRD. Returns (translation, quaternion x, y, z, w)."""
+    qx, qy, qz, qw = quaternion_from_rpy(roll, pitch, yaw)  # body -> NED
+    # q_world_ned = (1, 0, 0, 0): a rotation of pi about x; q_world = q_world_ned * q_ned
+    return (north_m, -east_m, -depth_m), (qw, -qz, qy, -qx)
 
 
 class TickLogger:
@@ -152,8 +150,7 @@ class TickLogger:
             "cause": cause, "failsafe_action": failsafe_action,
         })
         if state.is_finite():
-            self.log.log_tf(
-                t,
-                (state.north_m, state.east_m, state.depth_m),
-                quaternion_from_euler(m.roll_rad, m.pitch_rad, state.heading_rad),
+            translation, rotation = world_pose(
+                state.north_m, state.east_m, state.depth_m, m.roll_rad, m.pitch_rad, state.heading_rad
             )
+            self.log.log_tf(t, translation, rotation)
