@@ -168,8 +168,40 @@ def _step_metrics(
     return out, amplitude, step_time
 
 
+CHUNK_RUNS = 128
+
+
 def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -> Evaluation:
-    """Every metric of ``signals`` over the window of ``settings``."""
+    """Every metric of ``signals`` over the window of ``settings``.
+
+    A batch of runs (batch shape (N,)) is evaluated in chunks of CHUNK_RUNS runs, which
+    keeps the float64 working copies small; the results are the same as in one piece.
+    """
+    position = np.asarray(signals.position)
+    if position.ndim != 3 or position.shape[1] <= CHUNK_RUNS:
+        return _evaluate(signals, settings)
+    n = position.shape[1]
+    failsafe = np.broadcast_to(np.asarray(signals.failsafe_events, dtype=float), (n,))
+    parts = [
+        _evaluate(
+            RunSignals(
+                signals.t_s, signals.reference, position[:, a : a + CHUNK_RUNS],
+                np.asarray(signals.force)[:, a : a + CHUNK_RUNS], np.asarray(signals.commands)[:, a : a + CHUNK_RUNS],
+                np.asarray(signals.saturated)[:, a : a + CHUNK_RUNS], failsafe[a : a + CHUNK_RUNS],
+            ),
+            settings,
+        )
+        for a in range(0, n, CHUNK_RUNS)
+    ]
+    first = parts[0]
+
+    def join(name: str) -> dict[str, np.ndarray]:
+        return {k: np.concatenate([getattr(p, name)[k] for p in parts]) for k in getattr(first, name)}
+
+    return Evaluation(join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window)
+
+
+def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:
     t_all = np.asarray(signals.t_s, dtype=float)
     mask = _window(t_all, settings)
     t_s = t_all[mask]

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal as sps
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,20 +113,26 @@ def sample_rate_hz(t_s: np.ndarray) -> float:
 def high_frequency_share(t_s: np.ndarray, c: np.ndarray, cutoff_hz: float) -> np.ndarray:
     """Share of the signal's power above ``cutoff_hz``, in [0, 1].
 
-    The periodogram (``scipy.signal.periodogram``, mean removed, boxcar window) of each
-    signal; power in the bins above the cutoff over the power in all bins above 0 Hz.
-    A constant signal has no power and gives 0. Assumes uniform sampling (the median step).
+    The one-sided periodogram of each signal (mean removed, boxcar window: what
+    ``scipy.signal.periodogram(c, fs, detrend="constant")`` returns, computed here with one
+    real FFT along the time axis); power in the bins above the cutoff over the power in all
+    bins above 0 Hz. A constant signal has no power and gives 0. Assumes uniform sampling
+    (the median step).
     """
     c = np.asarray(c, dtype=float)
     t_s = _check_time(t_s, c)
     fs = sample_rate_hz(t_s)
     if not 0 < cutoff_hz < fs / 2:
         raise ValueError(f"cutoff = {cutoff_hz!r} Hz: expected between 0 and the Nyquist {fs / 2:g} Hz")
-    freq, pxx = sps.periodogram(c, fs=fs, detrend="constant", axis=0)
-    total = pxx[freq > 0].sum(axis=0)
-    high = pxx[freq > cutoff_hz].sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        share = np.where(total > 0, high / np.where(total > 0, total, 1.0), 0.0)
+    n = c.shape[0]
+    spectrum = np.fft.rfft(c - c.mean(axis=0), axis=0)
+    power = spectrum.real**2 + spectrum.imag**2
+    freq = np.fft.rfftfreq(n, 1.0 / fs)
+    weight = np.where((freq > 0) & ~((n % 2 == 0) & (np.arange(freq.size) == freq.size - 1)), 2.0, 1.0)
+    power *= _expand(weight, power)
+    total = power[freq > 0].sum(axis=0)
+    high = power[freq > cutoff_hz].sum(axis=0)
+    share = np.where(total > 0, high / np.where(total > 0, total, 1.0), 0.0)
     return np.asarray(share)
 
 

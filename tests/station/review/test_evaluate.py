@@ -107,3 +107,18 @@ def test_tracking_error_wraps_heading() -> None:
     assert e.shape == (1, 1, 4)
     assert e[0, 0, 3] == pytest.approx(math.radians(2.0))
     assert e[0, 0, 0] == 1.0
+
+
+def test_chunked_evaluation_equals_one_piece(monkeypatch: pytest.MonkeyPatch) -> None:
+    import station.review.evaluate as ev_mod
+
+    sig = synthetic(7)
+    rng = np.random.default_rng(5)
+    pos = sig.position + 0.01 * rng.standard_normal(sig.position.shape)
+    sig = RunSignals(sig.t_s, sig.reference, pos, sig.force, sig.commands, sig.saturated, np.arange(7))
+    whole = evaluate(sig)
+    monkeypatch.setattr(ev_mod, "CHUNK_RUNS", 3)
+    chunked = ev_mod.evaluate(sig)
+    for group in ("axes", "thrusters", "run"):
+        for key, value in getattr(whole, group).items():
+            np.testing.assert_array_equal(getattr(chunked, group)[key], value, err_msg=f"{group}.{key}")

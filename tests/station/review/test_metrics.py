@@ -150,3 +150,16 @@ def test_first_order_rise_time_scales_with_tau_not_amplitude(tau: float, amp: fl
     assert info.rise_time_s == pytest.approx(tau * math.log(9.0), abs=2 * dt)
     assert info.overshoot_pct == 0.0
     assert m.iae(t * speed, y - amp) == pytest.approx(speed * m.iae(t, y - amp), rel=1e-9)
+
+
+@pytest.mark.parametrize("n", [500, 501])
+def test_high_frequency_share_matches_scipy_periodogram(n: int) -> None:
+    from scipy.signal import periodogram
+
+    rng = np.random.default_rng(3)
+    fs = 50.0
+    t = np.arange(n) / fs
+    c = np.cumsum(rng.standard_normal((n, 3)), axis=0) * 0.01 + 0.05 * rng.standard_normal((n, 3))
+    freq, pxx = periodogram(c, fs=fs, detrend="constant", axis=0)
+    expected = pxx[freq > 2.0].sum(axis=0) / pxx[freq > 0].sum(axis=0)
+    np.testing.assert_allclose(m.high_frequency_share(t, c, 2.0), expected, rtol=1e-10)

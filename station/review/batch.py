@@ -1,0 +1,295 @@
+"""The vectorised Monte Carlo runner: N vehicles through the station's own control step.
+
+One tick for all N vehicles at once, no processes:
+
+    measure   true state of sim.batch.BatchPlant + white sensor noise (per-vehicle streams)
+    estimate  depth, heading, yaw rate and DVL body velocity as measured; north/east dead
+              reckoned from the DVL velocity rotated by the measured heading
+    reference the mission's shaped reference (station.reference.reference_trajectory)
+    control   the station's controller (station.control.make_controller) on (N, 4) arrays
+    allocate  station.allocation.Allocator, wired as station.runtime wires it
+    map       station.thruster_map.ThrusterMap -> normalised commands -> the plant
+
+The estimator is deliberately simple and vectorised here (the station's Estimator steps one
+vehicle in plain floats): every sensor is read at the control rate, the DVL always has bottom
+lock, and no signal goes stale. A row whose control output is not finite latches to neutral
+thrust and counts one failsafe event, as the station's supervisor would. Each vehicle's
+noise comes from its own generator, so a vehicle gives the same run alone or in a batch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.batch import BatchPlant, perturbed
+from sim.params import VehicleParams
+from station.allocation import Allocator
+from station.config.controller import ControllerConfig
+from station.config.mission import MissionConfig
+from station.config.station import load_station_config
+from station.control import AxisOutput, AxisReference, AxisState, make_controller, nominal_model
+from station.paths import shipped
+from station.reference import ShapingLimits, reference_trajectory
+from station.review.evaluate import RunSignals
+from station.runtime import FOUR_DOF_MASK, PRIORITY
+from station.thruster_map import ThrusterMap
+
+NOISE_BLOCK_TICKS = 256
+N_NOISE = 6  # depth, heading, yaw rate, dvl u, v, w
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True, slots=True)
+class BatchSettings:
+    """How the batch is stepped: control rate (Hz), plant model and physics step (s),
+    reference limits (used when the mission has no ``[shaping]``), allocation options, and
+    whether the sensors are noisy."""
+
+    rate_hz: float = 50.0
+    plant: str = "6dof"
+    physics_dt_s: float = 0.01
+    limits: ShapingLimits = ShapingLimits()
+    allocation_weights: tuple[float, ...] | None = None
+    allocation_priority: bool = True
+    sensor_noise: bool = True
+
+    @classmethod
+    def from_station(cls, station: str = "sim", *, plant: str | None = None) -> BatchSettings:
+        """The settings of a station file (``configs/station/<name>.toml``): its rate, its sim
+        driver's plant and physics step, its reference limits and allocation options."""
+        cfg = load_station_config(shipped("station", station))
+        driver = cfg.driver
+        weights = cfg.allocation.weights
+        return cls(
+            rate_hz=cfg.rate_hz,
+            plant=plant or str(driver.get("plant", "6dof")),
+            physics_dt_s=float(driver.get("physics_dt_s", 0.01)),
+            limits=cfg.reference.limits(),
+            allocation_weights=None if weights is None else tuple(weights),
+            allocation_priority=cfg.allocation.priority,
+        )
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleCase:
+    """One vehicle of a batch: its parameters, a constant NED current (m/s), and the seed of
+    its sensor-noise stream."""
+
+    params: VehicleParams
+    current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    noise_seed: int = 0
+
+
+def nominal_case(params: VehicleParams, *, current_m_s: float = 0.0, seed: int = 0) -> VehicleCase:
+    """The nominal vehicle; a current of ``current_m_s`` flowing east (across a north leg)."""
+    return VehicleCase(params, (0.0, float(current_m_s), 0.0), seed)
+
+
+def monte_carlo_cases(
+    params: VehicleParams, runs: int, *, perturb: float, current_m_s: float, seed: int
+) -> list[VehicleCase]:
+    """``runs`` vehicles: mass, added mass and damping each scaled uniformly in
+    [1 - perturb, 1 + perturb] (sim.batch.perturbed); a horizontal current of magnitude
+    uniform in [0, current_m_s] and uniform direction; an own noise stream each. The same
+    seed gives the same vehicles."""
+    if runs < 1:
+        raise ValueError(f"runs = {runs}: expected at least 1")
+    if not (math.isfinite(current_m_s) and current_m_s >= 0.0):
+        raise ValueError(f"current = {current_m_s!r} m/s: expected a finite speed >= 0")
+    seq = np.random.SeedSequence(seed)
+    param_seq, current_seq, noise_seq = seq.spawn(3)
+    rng = np.random.default_rng(param_seq)
+    crng = np.random.default_rng(current_seq)
+    speeds = crng.uniform(0.0, current_m_s, runs)
+    angles = crng.uniform(-math.pi, math.pi, runs)
+    noise_seeds = noise_seq.generate_state(runs)
+    return [
+        VehicleCase(
+            perturbed(params, rng, perturb),
+            (float(speeds[i] * math.cos(angles[i])), float(speeds[i] * math.sin(angles[i])), 0.0),
+            int(noise_seeds[i]),
+        )
+        for i in range(runs)
+    ]
+
+
+@dataclass(frozen=True, slots=True)
+class BatchResult:
+    """A batch run. t_s (T,); reference (T, 4) arrays; per tick and vehicle: position (T, N, 4)
+    true earth-frame [north, east, depth, heading], estimate (T, N, 4) what the controller
+    saw, s, k, force (T, N, 4) from the controller, commands and saturated (T, N, n);
+    failsafe_events (N,)."""
+
+    t_s: np.ndarray
+    reference: AxisReference
+    position: np.ndarray
+    estimate: np.ndarray
+    s: np.ndarray
+    k: np.ndarray
+    force: np.ndarray
+    commands: np.ndarray
+    saturated: np.ndarray
+    failsafe_events: np.ndarray
+    thruster_names: tuple[str, ...]
+
+    @property
+    def size(self) -> int:
+        return int(self.position.shape[1])
+
+    def signals(self) -> RunSignals:
+        """What the metrics judge: the true position against the reference."""
+        return RunSignals(
+            self.t_s, self.reference.position, self.position, self.force, self.commands,
+            self.saturated, self.failsafe_events,
+        )
+
+
+class _PerRow:
+    """One controller per row (each its own gains), stepped row by row and stacked."""
+
+    def __init__(self, controllers: Sequence[object]) -> None:
+        self.controllers = list(controllers)
+
+    def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
+        outs = [
+            c.update(  # type: ignore[attr-defined]
+                AxisState(state.position[i : i + 1], state.velocity[i : i + 1]),
+                AxisReference(ref.position[i : i + 1], ref.velocity[i : i + 1], ref.acceleration[i : i + 1]),
+                dt_s,
+            )
+            for i, c in enumerate(self.controllers)
+        ]
+        return AxisOutput(*(np.concatenate([getattr(o, f) for o in outs]) for f in AxisOutput.__slots__))
+
+
+def _noise_block(gens: list[np.random.Generator], ticks: int) -> np.ndarray:
+    """(ticks, N, 6) standard normals, each vehicle's column from its own generator."""
+    return np.stack([g.standard_normal((ticks, N_NOISE)) for g in gens], axis=1)
+
+
+def mission_reference(
+    mission: MissionConfig, settings: BatchSettings, duration_s: float | None = None
+) -> tuple[np.ndarray, AxisReference]:
+    """The shaped reference of ``mission`` at the batch's rate: mission [shaping] if it has
+    one, else the settings' limits (as station.runtime chooses)."""
+    shaping = getattr(mission, "shaping", None)
+    limits = shaping.limits() if shaping is not None else settings.limits
+    return reference_trajectory(mission, settings.dt_s, duration_s, limits)
+
+
+def run_batch(
+    mission: MissionConfig,
+    controller: ControllerConfig | Sequence[ControllerConfig],
+    cases: Sequence[VehicleCase],
+    settings: BatchSettings = BatchSettings(),
+    *,
+    nominal: VehicleParams | None = None,
+    duration_s: float | None = None,
+    progress: Progress | None = None,
+) -> BatchResult:
+    """Fly ``mission`` with every vehicle of ``cases`` as one batch.
+
+    ``controller`` is one configuration for every vehicle, or one per vehicle (the tuning
+    search). Every controller is built on the nominal model of ``nominal`` (default: the
+    first case's parameters): the Monte Carlo perturbs the plant, never the controller's
+    knowledge of it. Recorded arrays are float32 (1,000 vehicles x 3,000 ticks fit in
+    memory); the computation is float64.
+    """
+    cases = list(cases)
+    if not cases:
+        raise ValueError("cases is empty: expected at least one vehicle")
+    n = len(cases)
+    nominal = cases[0].params if nominal is None else nominal
+    model = nominal_model(nominal)
+    if isinstance(controller, Sequence):
+        if len(controller) != n:
+            raise ValueError(f"{len(controller)} controller configurations for {n} vehicles: expected one each")
+        law: object = _PerRow([make_controller(c, model) for c in controller])
+    else:
+        law = make_controller(controller, model)
+
+    dt = settings.dt_s
+    t_s, ref = mission_reference(mission, settings, duration_s)
+    steps = t_s.shape[0]
+    start = np.asarray(mission.start.as_array(), dtype=float)
+    plant = BatchPlant(
+        [c.params for c in cases],
+        currents_ned_m_s=np.array([c.current_ned_m_s for c in cases]),
+        physics_dt_s=settings.physics_dt_s,
+        model=settings.plant,  # type: ignore[arg-type]
+        initial_eta=np.array([start[0], start[1], start[2], 0.0, 0.0, start[3]]),
+    )
+    thruster_map = ThrusterMap(nominal.thrust_curve, [t.reversed for t in nominal.thrusters])
+    f_min, f_max = thruster_map.thrust_limits()
+    allocator = Allocator(
+        nominal.allocation_array(), f_min, f_max,
+        weights=settings.allocation_weights,
+        dof_mask=FOUR_DOF_MASK,
+        priority=PRIORITY if settings.allocation_priority else None,
+    )
+    sensors = nominal.sensors
+    noise_sd = np.array([
+        sensors.depth.noise_sd_m, sensors.ahrs.heading_noise_sd_rad, sensors.ahrs.yaw_rate_noise_sd_rad_s,
+        sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s,
+    ]) * (1.0 if settings.sensor_noise else 0.0)
+    gens = [np.random.default_rng(c.noise_seed) for c in cases]
+
+    n_thr = nominal.n_thrusters
+    rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
+    commands_rec = np.empty((steps, n, n_thr), np.float32)
+    saturated_rec = np.empty((steps, n, n_thr), dtype=bool)
+    tripped = np.zeros(n, dtype=bool)
+    north_east = np.broadcast_to(start[:2], (n, 2)).copy()
+    tau = np.zeros((n, 6))
+    noise = np.empty((0, n, N_NOISE))
+    with np.errstate(all="ignore"):
+        for k in range(steps):
+            if k % NOISE_BLOCK_TICKS == 0:
+                noise = _noise_block(gens, min(NOISE_BLOCK_TICKS, steps - k)) * noise_sd
+            w = noise[k % NOISE_BLOCK_TICKS]
+            eta, nu = plant.eta, plant.nu
+            heading = eta[:, 5] + w[:, 1]
+            heading = math.pi - np.mod(math.pi - heading, 2.0 * math.pi)
+            velocity = np.stack((nu[:, 0] + w[:, 3], nu[:, 1] + w[:, 4], nu[:, 2] + w[:, 5], nu[:, 5] + w[:, 2]), axis=-1)
+            if k > 0:  # dead reckoning: DVL body velocity rotated by the measured heading
+                c, s = np.cos(heading), np.sin(heading)
+                north_east[:, 0] += dt * (c * velocity[:, 0] - s * velocity[:, 1])
+                north_east[:, 1] += dt * (s * velocity[:, 0] + c * velocity[:, 1])
+            estimate = np.stack((north_east[:, 0], north_east[:, 1], eta[:, 2] + w[:, 0], heading), axis=-1)
+            reference = AxisReference(
+                np.broadcast_to(ref.position[k], (n, 4)),
+                np.broadcast_to(ref.velocity[k], (n, 4)),
+                np.broadcast_to(ref.acceleration[k], (n, 4)),
+            )
+            out = law.update(AxisState(estimate, velocity), reference, dt)  # type: ignore[attr-defined]
+            force = out.force
+            tripped |= ~np.isfinite(force).all(axis=-1)
+            force = np.where(tripped[:, None], 0.0, force)
+            tau[:, 0], tau[:, 1], tau[:, 2], tau[:, 5] = force[:, 0], force[:, 1], force[:, 2], force[:, 3]
+            alloc = allocator.allocate(tau)
+            commands = thruster_map.normalised(alloc.thrust_n)
+            plant.set_commands(commands)
+
+            rec["position"][k] = np.stack((eta[:, 0], eta[:, 1], eta[:, 2], eta[:, 5]), axis=-1)
+            rec["estimate"][k] = estimate
+            rec["s"][k] = out.s
+            rec["k"][k] = out.k
+            rec["force"][k] = force
+            commands_rec[k] = commands
+            saturated_rec[k] = alloc.saturated
+            plant.step(dt)
+            if progress is not None:
+                progress(k + 1, steps)
+    return BatchResult(
+        t_s=t_s, reference=ref, commands=commands_rec, saturated=saturated_rec,
+        failsafe_events=tripped.astype(float), thruster_names=tuple(t.name for t in nominal.thrusters),
+        **rec,
+    )
