@@ -54,9 +54,9 @@ def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.n
 
     base must already lie within [lo, hi]."""
     bound = np.where(step > 0.0, hi, lo) - base  # the limit each thruster moves towards
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        room = bound / step
-    room[step == 0.0] = np.inf  # (also clears 0/0 where a thruster sits at its limit)
+    # a thruster that does not move (step 0) never binds: its room stays infinite
+    with np.errstate(over="ignore"):  # a denormal step overflows to inf: unbounded room
+        room = np.divide(bound, step, out=np.full(step.shape, np.inf), where=step != 0.0)
     return np.minimum(np.maximum(room.min(axis=-1), 0.0), 1.0)
 
 
@@ -113,6 +113,7 @@ class Allocator:
             (self.rows[columns], np.ascontiguousarray(self.pseudo_inverse[:, columns].T)) for columns in self.groups
         )
         self._B_T = np.ascontiguousarray(matrix.T)
+        self._pinv_T = np.ascontiguousarray(self.pseudo_inverse.T)
         # a thruster counts as saturated within a relative 1e-9 of a nonzero limit
         self._hi_at = np.where(hi > 0.0, hi * (1.0 - _LIMIT_RTOL), np.inf)
         self._lo_at = np.where(lo < 0.0, lo * (1.0 - _LIMIT_RTOL), -np.inf)
@@ -156,7 +157,19 @@ class Allocator:
 
     def unconstrained(self, tau: np.ndarray) -> np.ndarray:
         """B_w^+ tau without limits: (..., n) thrust in N."""
-        return np.asarray(tau, dtype=float)[..., self.rows] @ self.pseudo_inverse.T
+        return np.asarray(tau, dtype=float)[..., self.rows] @ self._pinv_T
+
+    def _saturate(self, demand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Scaled thrusts and the smallest group scale, group by group, highest first."""
+        lo, hi = self.f_min_n, self.f_max_n
+        thrust = np.zeros(demand.shape[:-1] + (self.n_thrusters,))
+        scale = np.ones(demand.shape[:-1])
+        for rows, block in self._group_maps:
+            step = demand[..., rows] @ block
+            factor = _feasible_scale(thrust, step, lo, hi)
+            thrust = np.minimum(np.maximum(thrust + factor[..., np.newaxis] * step, lo), hi)
+            scale = np.minimum(scale, factor)
+        return thrust, scale
 
     def allocate(self, tau: np.ndarray) -> Allocation:
         """Thrusts for the wrench(es) tau (..., 6), within limits, direction kept.
@@ -166,21 +179,10 @@ class Allocator:
         if demand.shape[-1:] != (6,):
             raise ValueError(f"tau: expected shape (..., 6), got {demand.shape}")
         lo, hi = self.f_min_n, self.f_max_n
-        (rows, block), *lower = self._group_maps
-        thrust = demand[..., rows] @ block
+        thrust = demand[..., self.rows] @ self._pinv_T  # B_w^+ tau, all groups at once
         if ((thrust <= hi) & (thrust >= lo)).all():
             scale = np.ones(demand.shape[:-1])  # feasible as asked: the common case
         else:
-            scale = _feasible_scale(np.zeros_like(thrust), thrust, lo, hi)
-            thrust = np.minimum(np.maximum(scale[..., np.newaxis] * thrust, lo), hi)
-        for rows, block in lower:  # lower-priority groups fill the margin left
-            step = demand[..., rows] @ block
-            candidate = thrust + step
-            if ((candidate <= hi) & (candidate >= lo)).all():
-                thrust = candidate
-                continue
-            factor = _feasible_scale(thrust, step, lo, hi)
-            thrust = np.minimum(np.maximum(thrust + factor[..., np.newaxis] * step, lo), hi)
-            scale = np.minimum(scale, factor)
+            thrust, scale = self._saturate(demand)
         saturated = (thrust >= self._hi_at) | (thrust <= self._lo_at)
         return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=scale)

@@ -91,14 +91,15 @@ class ThrusterMap:
     def curve_command(self, thrust_n: np.ndarray) -> np.ndarray:
         """The curve's own inverse (no reversed flag): command in [-1, 1] for thrust (N), any shape."""
         f = np.asarray(thrust_n, dtype=float)
-        return np.interp(f, self._inverse_thrust, self._inverse_command) * (f != 0.0)
+        return np.where(f == 0.0, 0.0, np.interp(f, self._inverse_thrust, self._inverse_command))
 
     def normalised(self, thrust_n: np.ndarray) -> np.ndarray:
         """Normalised commands (..., n) for thrusts along each thruster's direction (..., n)."""
         f = np.asarray(thrust_n, dtype=float)
         if f.shape[-1:] != (self.n_thrusters,):
             raise ValueError(f"thrust_n: expected shape (..., {self.n_thrusters}), got {f.shape}")
-        return self.sign * self.curve_command(f) + 0.0  # + 0.0: no negative zero
+        command = np.interp(f, self._inverse_thrust, self._inverse_command)
+        return np.where(f == 0.0, 0.0, self.sign * command)  # exactly 0 (not -0) at zero thrust
 
     @staticmethod
     def pwm_us(normalised: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ value (and, where there is one, a baseline measured in the same run, as a ratio)
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -42,4 +43,5 @@ def print_table(rows: Iterable[BenchRow], *, title: str = "benchmarks", console:
         table.add_column(column, justify=justify)  # type: ignore[arg-type]
     for row in rows:
         table.add_row(row.section, row.name, _format(row.value), row.unit, row.note)
-    (console or Console()).print(table)
+    # a pipe or a log file gets wide rows instead of rich's 80-column default
+    (console or Console(width=None if sys.stdout.isatty() else 160)).print(table)

@@ -10,8 +10,16 @@ saturation with a configurable slope; one output k_norm in [0, 1].
   k_norm = sum_ij mu_i(e) mu_j(de) c_ij / sum_ij mu_i(e) mu_j(de).
 
 The paper shows the shapes only as figures and gives no numbers: the centres, widths and
-output centres here are our choice. The rule evaluation is one tensor contraction over the
-5 x 5 table, vectorised over any leading shape; no Python loop runs per rule.
+output centres here are our choice.
+
+Evaluation. The input sets form a partition of unity on [-1, 1]: at any input exactly two
+neighbouring sets i, i+1 are active, with degrees 1 - t and t, and all degrees sum to 1. So
+the product weights of the 25 rules are zero except for four, (1 - t_e)(1 - t_de),
+t_e (1 - t_de), (1 - t_e) t_de and t_e t_de, they sum to 1 (the centre-average denominator),
+and the centre average is the bilinear interpolation of the rule table at (t_e, t_de).
+:func:`adapt_saturated_gain` computes exactly that, four table look-ups per evaluation,
+vectorised over any leading shape, with no Python loop over rules; :func:`memberships` and
+the tests keep the 25-rule definition beside it.
 """
 
 from __future__ import annotations
@@ -56,20 +64,36 @@ def memberships(x: np.ndarray) -> np.ndarray:
     return np.maximum(1.0 - np.abs(scaled - _SCALED_CENTRES), 0.0)
 
 
+RULE_CENTRES_FLAT = RULE_CENTRES.ravel()  # index 5 i + j for row e = i, column de = j
+_N_SETS = len(SET_NAMES)
+
+
 def adapt_gain(e_norm: np.ndarray | float, de_norm: np.ndarray | float) -> np.ndarray:
     """k_norm in [0, 1] from normalised error and error rate (any matching shapes).
 
-    Inputs are saturated to [-1, 1] first, so any finite or infinite value is accepted.
+    Inputs are saturated to [-1, 1] first, so any finite or infinite value is accepted; NaN
+    propagates to the output.
     """
     return adapt_saturated_gain(_saturate(e_norm), _saturate(de_norm))
 
 
+def _grid(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower active set index (0..3) and the upper set's degree t in [0, 1] for x in [-1, 1]."""
+    position = (np.asarray(x, dtype=float) - INPUT_CENTRES[0]) / HALF_WIDTH  # centres at 0..4
+    # fmax maps NaN to 0 for the index only; the NaN stays in t and reaches the output
+    lower = np.minimum(np.fmax(position, 0.0).astype(np.intp), _N_SETS - 2)
+    return lower, position - lower
+
+
 def adapt_saturated_gain(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
     """:func:`adapt_gain` for inputs already within [-1, 1] (e.g. from :func:`normalise`)."""
-    mu_e = memberships(e_norm)
-    mu_de = memberships(de_norm)
-    # product inference over all 25 rules: sum_ij mu_e_i c_ij mu_de_j, and its weights
-    weighted = ((mu_e @ RULE_CENTRES) * mu_de).sum(axis=-1)
-    total = mu_e.sum(axis=-1) * mu_de.sum(axis=-1)
-    # centre average; a convex combination of centres in [0, 1], clamped against rounding
-    return np.minimum(np.maximum(weighted / total, 0.0), 1.0)
+    i, t_e = _grid(e_norm)
+    j, t_de = _grid(de_norm)
+    cell = i * _N_SETS + j
+    take = RULE_CENTRES_FLAT.take
+    # centre average of the four active rules (product weights summing to 1)
+    low = take(cell)
+    low = low + (take(cell + 1) - low) * t_de  # row i
+    high = take(cell + _N_SETS)
+    high = high + (take(cell + _N_SETS + 1) - high) * t_de  # row i + 1
+    return np.minimum(np.maximum(low + (high - low) * t_e, 0.0), 1.0)

@@ -150,3 +150,10 @@ def test_batch_matches_single() -> None:
     assert batch.thrust_n.shape == (200, 8) and batch.scale.shape == (200,)
     assert batch.thrust_n[123] == pytest.approx(one.thrust_n)
     assert batch.scale[123] == pytest.approx(float(one.scale))
+
+
+def test_nan_propagates_without_an_exception() -> None:
+    allocation = Allocator(B_WU, LO, HI, priority=(("z", "n"), ("x", "y"))).allocate(
+        np.array([np.nan, 0, 10.0, 0, 0, 0])
+    )
+    assert np.isnan(allocation.thrust_n[:4]).all()

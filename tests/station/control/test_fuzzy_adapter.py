@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from station.control.fuzzy import adapt_gain, normalise
+from station.control.fuzzy import adapt_gain, memberships, normalise
 
 CENTRES = [-1.0, -0.5, 0.0, 0.5, 1.0]
 S, M, L = 0.0, 0.5, 1.0
@@ -78,3 +78,25 @@ def test_batch_shape_is_kept() -> None:
     k = adapt_gain(e, de)
     assert k.shape == (100, 4)
     assert float(k[17, 2]) == pytest.approx(float(adapt_gain(e[17, 2], de[17, 2])))
+
+
+def test_closed_form_equals_the_25_rule_definition() -> None:
+    """Product inference over all 25 rules with the explicit memberships, centre average."""
+    rng = np.random.default_rng(11)
+    e = rng.uniform(-1.3, 1.3, size=500)
+    de = rng.uniform(-1.3, 1.3, size=500)
+    mu_e = memberships(np.clip(e, -1, 1))
+    mu_de = memberships(np.clip(de, -1, 1))
+    weights = mu_e[:, :, None] * mu_de[:, None, :]  # (500, 5, 5)
+    expected = (weights * np.array(TABLE)).sum(axis=(1, 2)) / weights.sum(axis=(1, 2))
+    assert adapt_gain(e, de) == pytest.approx(expected, abs=1e-12)
+
+
+def test_memberships_hand_values() -> None:
+    assert memberships(np.array(0.3)) == pytest.approx([0.0, 0.0, 0.4, 0.6, 0.0])
+    assert memberships(np.array(-1.0)) == pytest.approx([1.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_nan_propagates_without_a_crash() -> None:
+    k = adapt_gain(np.array([np.nan, 0.0]), np.array([0.0, np.nan]))
+    assert np.isnan(k).all()
