@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 DOF_NAMES = ("x", "y", "z", "k", "m", "n")  # surge, sway, heave, roll, pitch, yaw
+DEFAULT_TIME_CONSTANT_S = 0.15  # thruster lag; a modelling choice, no published T200 figure
+DEFAULT_HULL_HEIGHT_M = 0.25  # free-surface band of the buoyancy (see VehicleParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,7 +50,7 @@ class ThrusterParams:
     position_m: tuple[float, float, float]  # body FRD, from the body origin (CO)
     direction: tuple[float, float, float]  # unit vector of positive thrust, body FRD
     reversed: bool = False  # positive command spins it the other way (ESC/propeller handedness)
-    time_constant_s: float = 0.15  # first-order lag of thrust behind its command
+    time_constant_s: float = DEFAULT_TIME_CONSTANT_S  # first-order lag behind its command
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +74,8 @@ class AhrsParams:
     yaw_rate_noise_sd_rad_s: float = 0.002
     latency_s: float = 0.01
     dropout_probability: float = 0.0
+    attitude_noise_sd_rad: float = 0.003  # roll and pitch white noise
+    yaw_rate_bias_rad_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +93,7 @@ class DvlParams:
     burst_period_s: float = 10.0  # periodic cycling: a short gap every period
     burst_length_s: float = 0.25
     water_depth_m: float = 4.0  # flat bottom at this depth (pool)
+    altitude_noise_sd_m: float = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,6 +135,10 @@ class VehicleParams:
     # thruster's direction (after its `reversed` flag is applied to the command).
     allocation_matrix: tuple[tuple[float, ...], ...]
     sensors: SensorSuiteParams = field(default_factory=SensorSuiteParams)
+    # Free surface: buoyancy scales with the submerged fraction clip(0.5 + down / hull_height,
+    # 0, 1), so a positively buoyant vehicle floats at the surface; 0 disables it (always
+    # fully submerged).
+    hull_height_m: float = DEFAULT_HULL_HEIGHT_M
 
     @property
     def n_thrusters(self) -> int:
