@@ -29,13 +29,6 @@ def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
     return wrapped + TWO_PI * (wrapped <= -math.pi)
 
 
-def earth_to_body(psi: np.ndarray, north: np.ndarray, east: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """R(psi)^T applied to an earth-frame horizontal vector: returns (x_body, y_body)."""
-    c = np.cos(psi)
-    s = np.sin(psi)
-    return c * north + s * east, c * east - s * north
-
-
 # Columns are taken as ``a.T[i]`` rather than ``a[..., i]``: the same view for any batch
 # shape, and a numpy scalar (not a 0-d array) for one vehicle, which is ten times cheaper.
 
@@ -64,7 +57,16 @@ def axis_errors(state: AxisState, ref: AxisReference) -> tuple[np.ndarray, np.nd
     s = np.sin(psi)
     e1 = _rotate_horizontal(position - np.asarray(ref.position, dtype=float), c, s)
     e1.T[3] = wrap_angle(e1.T[3])
-    desired_velocity = _rotate_horizontal(np.array(ref.velocity, dtype=float), c, s)
+    desired_velocity = _rotate_horizontal(_fresh(ref.velocity, position.shape), c, s)
     e2 = np.asarray(state.velocity, dtype=float) - desired_velocity
-    xdd_d_body = _rotate_horizontal(np.array(ref.acceleration, dtype=float), c, s)
+    xdd_d_body = _rotate_horizontal(_fresh(ref.acceleration, position.shape), c, s)
     return e1, e2, xdd_d_body
+
+
+def _fresh(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """A float copy of ``values``, broadcast up to ``shape`` when it has fewer dimensions
+    (one reference for a batch of vehicles)."""
+    array = np.asarray(values, dtype=float)
+    if array.shape != shape:
+        array = np.broadcast_to(array, np.broadcast_shapes(array.shape, shape))
+    return np.array(array)

@@ -87,7 +87,10 @@ def _clamp(x: np.ndarray, bound: np.ndarray) -> np.ndarray:
 
 
 class PidController:
-    """Vectorised PID over the four axes (and any leading batch shape)."""
+    """Vectorised PID over the four axes (and any leading batch shape).
+
+    The integral starts at zero on the first step, after :meth:`reset`, and whenever the
+    batch shape of the errors changes (a different number of vehicles)."""
 
     def __init__(self, model: NominalModel, gains: PidGains) -> None:
         self.model = model

@@ -88,3 +88,15 @@ def test_batch_of_headings() -> None:
     assert e1[:, 0] == pytest.approx([1.0, 0.0, -1.0, 0.0], abs=1e-12)
     assert e1[:, 1] == pytest.approx([0.0, -1.0, 0.0, 1.0], abs=1e-12)
     assert e1[:, 3] == pytest.approx(headings)
+
+
+def test_nested_batch_and_one_reference_for_many_vehicles() -> None:
+    rng = np.random.default_rng(4)
+    position = rng.normal(size=(2, 3, 4))
+    velocity = rng.normal(size=(2, 3, 4))
+    ref = AxisReference(rng.normal(size=4), rng.normal(size=4), rng.normal(size=4))
+    e1, e2, acc = axis_errors(AxisState(position, velocity), ref)
+    assert e1.shape == e2.shape == acc.shape == (2, 3, 4)
+    one = axis_errors(AxisState(position[1, 2], velocity[1, 2]), ref)
+    for batch, single in zip((e1, e2, acc), one, strict=True):
+        assert batch[1, 2] == pytest.approx(single)
