@@ -4,8 +4,7 @@ Control at 50 Hz in a plain loop (no estimator, no clock): read eta/nu from the 
 law, allocate [X, Y, Z, 0, 0, N], map to normalised commands, step the sim one period.
 References are trapezoidal (velocity- and acceleration-limited) profiles computed here, or a
 plain step. The vehicle is the BlueROV2 Heavy built by hand from vehicle-data.md (von Benzon
-2022 set B, Wu 2018 geometry, T200 16 V curve), and once more from the shipped vehicle file
-when the vehicle loader is present.
+2022 set B, Wu 2018 geometry, T200 16 V curve), and once more from the shipped vehicle file.
 """
 
 from __future__ import annotations
@@ -20,6 +19,7 @@ from sim.params import ThrustCurve, ThrusterParams, VehicleParams
 from sim.vehicle import SimVehicle
 from station.allocation import Allocator
 from station.config.controller import load_controller
+from station.config.vehicle import load_vehicle
 from station.control import make_controller, nominal_model
 from station.control.errors import wrap_angle
 from station.control.types import AxisReference, AxisState
@@ -69,13 +69,6 @@ def heavy_by_hand() -> VehicleParams:
         ),
         allocation_matrix=tuple(tuple(row) for row in B.tolist()),
     )
-
-
-def shipped_heavy() -> VehicleParams:
-    vehicle = pytest.importorskip(
-        "station.config.vehicle", reason="the vehicle-file loader (station/config/vehicle.py) is not in the tree"
-    )
-    return vehicle.load_vehicle("bluerov2_heavy").to_params()  # type: ignore[no-any-return]
 
 
 def trapezoid(t: float, distance: float, v_max: float, a_max: float) -> tuple[float, float, float]:
@@ -205,6 +198,6 @@ def test_heading_179_to_minus_179_turns_2_degrees(heavy: VehicleParams, name: st
 
 
 def test_shipped_vehicle_file_holds_depth_too() -> None:
-    params = shipped_heavy()
+    params = load_vehicle("bluerov2_heavy").to_params()
     run = fly(params, "fsmc", [0.0, 0.0, 0.0, 0.0], profile([0.0, 0.0, 0.0, 0.0], 2, 2.0, 0.3, 0.2))
     assert np.all(np.abs(run.position[run.time_s >= 25.0, 2] - 2.0) < 0.05)
