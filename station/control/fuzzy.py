@@ -66,6 +66,8 @@ def memberships(x: np.ndarray) -> np.ndarray:
 
 RULE_CENTRES_FLAT = RULE_CENTRES.ravel()  # index 5 i + j for row e = i, column de = j
 _N_SETS = len(SET_NAMES)
+# the closed form below needs evenly spaced centres, one half-width apart (a partition of unity)
+assert np.allclose(np.diff(INPUT_CENTRES), HALF_WIDTH)
 
 
 def adapt_gain(e_norm: np.ndarray | float, de_norm: np.ndarray | float) -> np.ndarray:
