@@ -1,0 +1,457 @@
+"""A simulated vehicle behind an ArduSub-like MAVLink endpoint, in virtual time.
+
+:class:`ArduSubVehicle` owns no socket and no clock: the caller hands it datagrams
+(:meth:`receive`), advances it one autopilot loop at a time (:meth:`step`) and collects the
+frames it sends (:meth:`take_outgoing`). :mod:`sim.ardusub.runner` puts it on a UDP socket at
+wall-clock pace; tests drive it faster than real time.
+
+What it does, as ArduSub does (reference/ardusub-mavlink.md): system id 1, MAV_TYPE_SUBMARINE,
+autopilot ARDUPILOTMEGA, HEARTBEAT at 1 Hz with custom_mode = mode number; the default streams
+of :mod:`sim.ardusub.streams`; COMMAND_LONG/COMMAND_INT ARM_DISARM (400), DO_SET_MODE (176),
+SET_MESSAGE_INTERVAL (511) and REQUEST_MESSAGE (512), each answered with COMMAND_ACK (other
+commands: UNSUPPORTED); the legacy SET_MODE message (ACKed with command = 11, as ArduPilot
+does); MANUAL_CONTROL and RC_CHANNELS_OVERRIDE, only from SYSID_MYGCS and only when addressed
+to this system; TIMESYNC answered; STATUSTEXT on arm, disarm and failsafe. Commands are taken
+from any system id (ArduSub does not filter COMMAND_LONG by sender).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from collections.abc import Callable
+
+import numpy as np
+
+from sim.ardusub import telemetry
+from sim.ardusub.failsafe import SEVERITY_INFO, Action, Failsafes
+from sim.ardusub.mixer import (
+    PWM_TRIM_US,
+    PilotAxes,
+    factor_table,
+    manual_control_to_rc,
+    mix,
+    motor_directions,
+    output_to_pwm,
+)
+from sim.ardusub.modes import ALT_HOLD, MANUAL, MODE_NAMES, ModeController, NavState
+from sim.ardusub.settings import (
+    MOTOR_FUNCTION_BASE,
+    N_RC_CHANNELS,
+    N_SERVOS,
+    RCIN_FUNCTION_BASE,
+    ArduSubSettings,
+)
+from sim.ardusub.streams import HEARTBEAT_PERIOD_S, StreamScheduler
+from sim.ardusub.wire import WireCodec, mavlink
+from sim.sensors import AttitudeSample, DepthSample, DvlSample
+from sim.vehicle import SimVehicle
+
+VELOCITY_AIDING_TIMEOUT_S = 1.0
+IDLE_CURRENT_A = 0.4
+IGNORE_LOW = 65535  # RC override channels 1-8: "ignore"; 0 = release
+IGNORE_HIGH = (0, 65535)  # channels 9-18: ignore; 65534 = release
+RELEASE_HIGH = 65534
+
+
+class ArduSubVehicle:
+    """ArduSub-like autopilot around one :class:`sim.vehicle.SimVehicle`."""
+
+    def __init__(
+        self,
+        plant: SimVehicle,
+        settings: ArduSubSettings | None = None,
+        *,
+        signing_key: bytes | None = None,
+        unix_time: Callable[[], float] = time.time,
+    ) -> None:
+        self.plant = plant
+        self.settings = s = settings or ArduSubSettings()
+        self.codec = WireCodec(s.system_id, s.component_id, signing_key=signing_key, unix_time=unix_time)
+        self.dt_s = 1.0 / s.loop_rate_hz
+        self._factors = factor_table(s.frame_config)
+        self._functions = s.resolved_servo_functions()
+        n_thr = plant.n_thrusters
+        self._wiring = s.wiring if s.wiring is not None else tuple(range(min(len(self._functions), n_thr)))
+        self._check_outputs(n_thr)
+        self._directions = self._resolve_directions()
+        self.streams = StreamScheduler(max_rate_hz=s.loop_rate_hz, start_s=plant.time_s)
+        self.failsafes = Failsafes(s.failsafe, boot_time_s=plant.time_s)
+        self.modes = ModeController(s.gains)
+        self.armed = False
+        self.mode = MANUAL
+        self.counters: Counter[str] = Counter()
+        self.statustexts: list[tuple[float, int, str]] = []
+        self._overrides: dict[int, tuple[int, float]] = {}
+        self._outbox: list[bytes] = []
+        self._servo_us = (0,) * N_SERVOS
+        self._rc_us: tuple[int, ...] = (0,) * N_RC_CHANNELS
+        self._throttle = 0.0
+        self._consumed_mah = 0.0
+        self._battery_a = IDLE_CURRENT_A
+        self._depth = DepthSample(plant.time_s, float(plant.eta[2]))
+        eta = plant.eta
+        self._attitude = AttitudeSample(plant.time_s, float(eta[3]), float(eta[4]), float(eta[5]), 0.0)
+        self._dvl: DvlSample | None = None
+        self._next_heartbeat_s = plant.time_s
+        self._next_timesync_s = plant.time_s + s.timesync_period_s
+        self._sent_dvl_time_s = -math.inf
+
+    # -- wiring --------------------------------------------------------------------------
+    def _check_outputs(self, n_thrusters: int) -> None:
+        n_motors = self.settings.n_motors
+        used_motors = {f - MOTOR_FUNCTION_BASE for f in self._functions if MOTOR_FUNCTION_BASE <= f < 45}
+        if used_motors and n_motors != n_thrusters:
+            raise ValueError(
+                f"FRAME_CONFIG {self.settings.frame_config} has {n_motors} motors but the vehicle has "
+                f"{n_thrusters} thrusters: expected FRAME_CONFIG 1 for 6 thrusters, 2 for 8"
+            )
+        if any(m >= n_motors for m in used_motors):
+            raise ValueError(f"SERVOn_FUNCTION names motor {max(used_motors) + 1}, frame has {n_motors}")
+        if len(self._wiring) > len(self._functions):
+            raise ValueError(f"wiring has {len(self._wiring)} entries for {len(self._functions)} servo outputs")
+        if any(not 0 <= t < n_thrusters for t in self._wiring) or len(set(self._wiring)) != len(self._wiring):
+            raise ValueError(
+                f"wiring = {self._wiring}: expected distinct thruster indices 0..{n_thrusters - 1}"
+            )
+
+    def _resolve_directions(self) -> np.ndarray:
+        if self.settings.motor_directions is not None:
+            directions = np.ones(self.settings.n_motors)
+            given = self.settings.motor_directions
+            directions[: len(given)] = given
+            return directions
+        motor_to_thruster: dict[int, int] = {}
+        for servo, thruster in enumerate(self._wiring):
+            function = self._functions[servo]
+            if MOTOR_FUNCTION_BASE <= function < MOTOR_FUNCTION_BASE + 12:
+                motor_to_thruster[function - MOTOR_FUNCTION_BASE] = thruster
+        if not motor_to_thruster:
+            return np.ones(self.settings.n_motors)
+        params = self.plant.params
+        flags = tuple(t.reversed for t in params.thrusters)
+        motors = sorted(motor_to_thruster)
+        derived = motor_directions(
+            self._factors[motors], params.allocation_array(), flags, tuple(motor_to_thruster[m] for m in motors)
+        )
+        directions = np.ones(self.settings.n_motors)
+        directions[motors] = derived
+        return directions
+
+    @property
+    def motor_directions(self) -> tuple[int, ...]:
+        """MOT_n_DIRECTION in use (given, or derived from the geometry)."""
+        return tuple(int(d) for d in self._directions)
+
+    @property
+    def time_s(self) -> float:
+        return self.plant.time_s
+
+    @property
+    def mode_name(self) -> str:
+        return MODE_NAMES.get(self.mode, f"MODE({self.mode})")
+
+    @property
+    def servo_us(self) -> tuple[int, ...]:
+        return self._servo_us
+
+    # -- receiving -----------------------------------------------------------------------
+    def receive(self, datagram: bytes) -> bool:
+        """Handle one datagram; True if it held a valid frame from the ground station."""
+        result = self.codec.decode(datagram)
+        for reason, count in result.errors.items():
+            self.counters[f"rx_{reason}"] += count
+        from_gcs = False
+        gcs = self.settings.gcs_system_id
+        for msg in result.messages:
+            self.counters["rx_frames"] += 1
+            sysid = msg.get_srcSystem()
+            if sysid == gcs:
+                from_gcs = True
+            else:
+                self.counters["rx_other_system"] += 1
+            self._dispatch(msg, sysid == gcs)
+        return from_gcs
+
+    def _dispatch(self, msg: mavlink.MAVLink_message, from_gcs: bool) -> None:
+        t = self.time_s
+        mtype = msg.get_type()
+        own = self.settings.system_id
+        if mtype == "HEARTBEAT":
+            if from_gcs:
+                self.failsafes.gcs_heartbeat(t)
+        elif mtype == "MANUAL_CONTROL":
+            if from_gcs and msg.target == own:
+                rc = manual_control_to_rc(
+                    msg.x, msg.y, msg.z, msg.r, gain=self.settings.pilot_gain, throttle_gain=self.settings.throttle_gain
+                )
+                for channel, value in rc.items():
+                    self._overrides[channel] = (value, t)
+                self.failsafes.pilot_input(t)
+            else:
+                self.counters["rx_control_refused"] += 1
+        elif mtype == "RC_CHANNELS_OVERRIDE":
+            if from_gcs and msg.target_system == own:
+                self._apply_override(msg, t)
+                self.failsafes.pilot_input(t)
+            else:
+                self.counters["rx_control_refused"] += 1
+        elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
+            if msg.target_system in (own, 0):
+                self._command(msg)
+        elif mtype == "SET_MODE":
+            if msg.target_system == own:
+                ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._set_mode(msg.custom_mode)
+                result = mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_FAILED
+                self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg)
+        elif mtype == "TIMESYNC":
+            if msg.tc1 == 0:
+                self._send(self.codec.mav.timesync_encode(int(t * 1e9), msg.ts1))
+
+    def _apply_override(self, msg: mavlink.MAVLink_message, t: float) -> None:
+        for channel in range(1, N_RC_CHANNELS + 1):
+            value = getattr(msg, f"chan{channel}_raw")
+            if channel <= 8:
+                if value == IGNORE_LOW:
+                    continue
+                if value == 0:
+                    self._overrides.pop(channel, None)
+                    continue
+            else:
+                if value in IGNORE_HIGH:
+                    continue
+                if value == RELEASE_HIGH:
+                    self._overrides.pop(channel, None)
+                    continue
+            self._overrides[channel] = (int(value), t)
+
+    # -- commands ------------------------------------------------------------------------
+    def _command(self, msg: mavlink.MAVLink_message) -> None:
+        cmd = msg.command
+        m = mavlink
+        if cmd == m.MAV_CMD_COMPONENT_ARM_DISARM:
+            if msg.param1 == 1.0:
+                self._arm()
+            elif msg.param1 == 0.0:
+                self._disarm()
+            else:
+                self._ack(cmd, m.MAV_RESULT_DENIED, msg)
+                return
+            self._ack(cmd, m.MAV_RESULT_ACCEPTED, msg)
+        elif cmd == m.MAV_CMD_DO_SET_MODE:
+            ok = bool(int(msg.param1) & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._set_mode(int(msg.param2))
+            self._ack(cmd, m.MAV_RESULT_ACCEPTED if ok else m.MAV_RESULT_FAILED, msg)
+        elif cmd == m.MAV_CMD_SET_MESSAGE_INTERVAL:
+            ok = self.streams.set_interval(int(msg.param1), float(msg.param2), self.time_s)
+            self._ack(cmd, m.MAV_RESULT_ACCEPTED if ok else m.MAV_RESULT_DENIED, msg)
+        elif cmd == m.MAV_CMD_REQUEST_MESSAGE:
+            reply = telemetry.encode(self.codec.mav, int(msg.param1), self._snapshot())
+            self._ack(cmd, m.MAV_RESULT_ACCEPTED if reply is not None else m.MAV_RESULT_DENIED, msg)
+            if reply is not None:
+                self._send(reply)
+        else:
+            self._ack(cmd, m.MAV_RESULT_UNSUPPORTED, msg)
+
+    def _ack(self, command: int, result: int, msg: mavlink.MAVLink_message) -> None:
+        self._send(
+            self.codec.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        )
+
+    def _arm(self) -> None:
+        if not self.armed:
+            self.armed = True
+            self.modes.reset(self._nav())
+            self._text(SEVERITY_INFO, "Arming motors")
+
+    def _disarm(self) -> None:
+        if self.armed:
+            self.armed = False
+            self._text(SEVERITY_INFO, "Disarming motors")
+
+    def _set_mode(self, mode: int) -> bool:
+        if mode not in MODE_NAMES:
+            return False
+        if mode != self.mode:
+            self.mode = mode
+            self.modes.reset(self._nav())
+            self._send(telemetry.heartbeat(self.codec.mav, self._snapshot()))  # as ArduPilot does on a mode change
+        return True
+
+    # -- the autopilot loop --------------------------------------------------------------
+    def step(self) -> None:
+        """One autopilot loop: failsafes, modes, mixer, outputs, physics, sensors, telemetry."""
+        t = self.time_s
+        for event in self.failsafes.update(t, self.armed):
+            if event.text:
+                self._text(event.severity, event.text)
+            if event.action == Action.NEUTRAL:
+                for channel in range(1, N_RC_CHANNELS + 1):
+                    self._overrides[channel] = (PWM_TRIM_US, t)
+            elif event.action == Action.DISARM or event.action == Action.SURFACE:
+                self._disarm()  # SURFACE mode is not simulated: ArduSub disarms when it cannot enter it
+            elif event.action == Action.DEPTH_HOLD:
+                self._set_mode(ALT_HOLD)
+        rc = self._rc_channels(t)
+        sticks = {ch: (rc[ch - 1] or PWM_TRIM_US) for ch in range(1, 7)}
+        if self.armed:
+            axes = self.modes.update(self.mode, sticks, self._nav(), t, self.dt_s)
+            motor_us = output_to_pwm(mix(self._factors, axes, self._directions))
+        else:
+            axes = PilotAxes()
+            motor_us = np.full(len(self._factors), PWM_TRIM_US)
+        self._throttle = axes.throttle
+        self._servo_us = self._servo_outputs(motor_us, rc)
+        self.plant.set_commands(self._thruster_commands())
+        self.plant.step(self.dt_s)
+        self._take_samples()
+        self._battery(self.dt_s)
+        self._telemetry()
+
+    def _rc_channels(self, t: float) -> tuple[int, ...]:
+        """RC input per channel now: the override while it is fresh, else 0 (no signal)."""
+        timeout = self.settings.rc_override_time_s
+        rc = []
+        for channel in range(1, N_RC_CHANNELS + 1):
+            entry = self._overrides.get(channel)
+            rc.append(entry[0] if entry is not None and t - entry[1] < timeout else 0)
+        self._rc_us = tuple(rc)
+        return self._rc_us
+
+    def _servo_outputs(self, motor_us: np.ndarray, rc: tuple[int, ...]) -> tuple[int, ...]:
+        out = [0] * N_SERVOS
+        for servo, function in enumerate(self._functions):
+            if MOTOR_FUNCTION_BASE <= function < MOTOR_FUNCTION_BASE + 12:
+                out[servo] = int(motor_us[function - MOTOR_FUNCTION_BASE])
+            elif RCIN_FUNCTION_BASE <= function < RCIN_FUNCTION_BASE + 16:
+                out[servo] = rc[function - RCIN_FUNCTION_BASE]
+        return tuple(out)
+
+    def _thruster_commands(self) -> np.ndarray:
+        commands = np.zeros(self.plant.n_thrusters)
+        for servo, thruster in enumerate(self._wiring):
+            pulse = self._servo_us[servo]
+            commands[thruster] = 0.0 if pulse <= 0 else (pulse - PWM_TRIM_US) / 400.0
+        return commands
+
+    def _take_samples(self) -> None:
+        for sample in self.plant.poll_sensors():
+            if isinstance(sample, DepthSample):
+                self._depth = sample
+            elif isinstance(sample, AttitudeSample):
+                self._attitude = sample
+            elif isinstance(sample, DvlSample) and sample.valid:
+                self._dvl = sample
+
+    def _battery(self, dt_s: float) -> None:
+        thrust_kgf = np.abs(self.plant.thrust_n) / 9.80665
+        # T200 at 16 V draws about 1.9 A * (thrust in kgf)^1.5 (vehicle-data.md section 3 table).
+        self._battery_a = IDLE_CURRENT_A + float(np.sum(1.9 * thrust_kgf**1.5))
+        self._consumed_mah += self._battery_a * dt_s / 3.6
+
+    def _nav(self) -> NavState:
+        nu = self.plant.nu
+        att = self._attitude
+        r_nb = _rotation(att.roll_rad, att.pitch_rad, att.heading_rad)
+        climb = -float((r_nb @ nu[0:3])[2])
+        return NavState(
+            depth_m=self._depth.depth_m,
+            climb_m_s=climb,
+            roll_rad=att.roll_rad,
+            pitch_rad=att.pitch_rad,
+            heading_rad=att.heading_rad,
+            roll_rate_rad_s=float(nu[3]),
+            pitch_rate_rad_s=float(nu[4]),
+            yaw_rate_rad_s=att.yaw_rate_rad_s,
+        )
+
+    def _snapshot(self) -> telemetry.Snapshot:
+        s = self.settings
+        nav = self._nav()
+        t = self.time_s
+        velocity = position = None
+        dvl = self._dvl
+        if dvl is not None and t - dvl.time_s < VELOCITY_AIDING_TIMEOUT_S:
+            att = self._attitude
+            v_ned = _rotation(att.roll_rad, att.pitch_rad, att.heading_rad) @ np.asarray(dvl.velocity_m_s)
+            velocity = (float(v_ned[0]), float(v_ned[1]), float(v_ned[2]))
+            eta = self.plant.eta
+            position = (float(eta[0]), float(eta[1]))
+        remaining = max(0, min(100, int(round(100.0 * (1.0 - self._consumed_mah / s.battery_capacity_mah)))))
+        battery_v = s.battery_full_v - 0.02 * self._battery_a
+        return telemetry.Snapshot(
+            time_s=t,
+            armed=self.armed,
+            mode=self.mode,
+            system_status=self._system_status(),
+            nav=nav,
+            velocity_ned_m_s=velocity,
+            position_ne_m=position,
+            servo_us=self._servo_us,
+            rc_us=self._rc_us,
+            throttle_pct=int(round(50 + 50 * self._throttle)),
+            battery_v=battery_v,
+            battery_a=self._battery_a,
+            battery_remaining_pct=remaining,
+            consumed_mah=self._consumed_mah,
+            pressure_pa=telemetry.pressure_pa(nav.depth_m, s.surface_pressure_pa, s.fluid_density_kg_m3),
+            temperature_c=s.water_temperature_c,
+        )
+
+    def _system_status(self) -> int:
+        if self.failsafes.any_active:
+            return mavlink.MAV_STATE_CRITICAL
+        return mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
+
+    def _telemetry(self) -> None:
+        t = self.time_s
+        mav = self.codec.mav
+        due = self.streams.due(t)
+        send_heartbeat = t + 1e-9 >= self._next_heartbeat_s
+        if not due and not send_heartbeat and t < self._next_timesync_s:
+            return
+        snap = self._snapshot()
+        if send_heartbeat:
+            self._next_heartbeat_s += HEARTBEAT_PERIOD_S
+            if self._next_heartbeat_s <= t:
+                self._next_heartbeat_s = t + HEARTBEAT_PERIOD_S
+            self._send(telemetry.heartbeat(mav, snap))
+        if t >= self._next_timesync_s:
+            self._next_timesync_s = t + self.settings.timesync_period_s
+            self._send(mav.timesync_encode(0, int(t * 1e9)))
+        for msg_id in due:
+            if msg_id == mavlink.MAVLINK_MSG_ID_VISION_SPEED_ESTIMATE:
+                if self._dvl is None or self._dvl.time_s <= self._sent_dvl_time_s:
+                    continue
+                self._sent_dvl_time_s = self._dvl.time_s
+            msg = telemetry.encode(mav, msg_id, snap)
+            if msg is not None:
+                self._send(msg)
+
+    # -- sending -------------------------------------------------------------------------
+    def _text(self, severity: int, text: str) -> None:
+        self.statustexts.append((self.time_s, severity, text))
+        self._send(telemetry.statustext(self.codec.mav, severity, text))
+
+    def _send(self, msg: mavlink.MAVLink_message) -> None:
+        self._outbox.append(self.codec.encode(msg))
+        self.counters["tx_frames"] += 1
+
+    def take_outgoing(self) -> list[bytes]:
+        """Frames produced since the last call, oldest first (one frame per datagram)."""
+        out, self._outbox = self._outbox, []
+        return out
+
+
+def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Rotation body FRD -> NED (Fossen's R(Theta), zyx Euler angles)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
+            [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
