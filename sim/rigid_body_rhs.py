@@ -67,23 +67,36 @@ def matvec(rows: Sequence[Sequence[tuple[int, Any]]], f: Sequence[Any]) -> list[
 
 
 class RigidBodyRhs:
-    """dy/dt of the 6-DOF model for a held wrench and current, for one vehicle or a batch."""
+    """dy/dt of the 6-DOF model for a held wrench and current, for one vehicle or a batch.
+
+    With diagonal inertia and added mass the Coriolis terms C_RB(nu_r) nu_r + C_A(nu_r) nu_r
+    (Fossen 3.63 and 6.43) collapse, for r_g = 0, to
+
+        force  = [q k3 w - r k2 v,  r k1 u - p k3 w,  p k2 v - q k1 u],   k_i = m + a_i
+        moment = [q r (J6 - J5) + v w (a3 - a2),  r p (J4 - J6) + w u (a1 - a3),
+                  p q (J5 - J4) + u v (a2 - a1)],                     J = I_o + a_rot
+
+    (Euler's equations plus the Munk moment), with a_i = -X_udot ... the diagonal of M_A;
+    the r_g terms m w x (w x r_g) and m r_g x (w x v) are added when r_g is not zero.
+    """
 
     __slots__ = (
-        "_added",
+        "_arms",
         "_b_arm",
         "_buoyancy",
         "_clip",
         "_cos",
         "_g_arm",
         "_has_r_g",
-        "_inertia",
         "_inv_height",
+        "_k",
         "_lin",
         "_m",
         "_minv",
+        "_munk",
         "_quad",
         "_r_g",
+        "_rot",
         "_sin",
         "_surface",
         "_weight",
@@ -95,13 +108,16 @@ class RigidBodyRhs:
         self._cos: Callable[[Any], Any] = np.cos if self.batch else math.cos
         self._sin: Callable[[Any], Any] = np.sin if self.batch else math.sin
         self._clip = np.clip if self.batch else clip_float
-        self._m = component_constant(body.mass)
-        self._inertia = tuple(component_constant(body.inertia[..., i]) for i in range(3))
+        m = np.asarray(body.mass, dtype=float)
+        a = [-np.asarray(body.added[..., i], dtype=float) for i in range(6)]  # diagonal of M_A, >= 0
+        inertia = [np.asarray(body.inertia[..., i], dtype=float) for i in range(3)]
+        j4, j5, j6 = inertia[0] + a[3], inertia[1] + a[4], inertia[2] + a[5]
+        self._m = component_constant(m)
+        self._k = tuple(component_constant(m + a[i]) for i in range(3))  # m - X_udot, ...
+        self._rot = tuple(component_constant(d) for d in (j6 - j5, j4 - j6, j5 - j4))
+        self._munk = tuple(component_constant(d) for d in (a[2] - a[1], a[0] - a[2], a[1] - a[0]))
         self._r_g = tuple(component_constant(body.r_g[..., i]) for i in range(3))
         self._has_r_g = bool(np.any(body.r_g != 0.0))
-        self._added = tuple(
-            component_constant(-body.added[..., i]) for i in range(6)
-        )  # diagonal of M_A, >= 0
         self._lin = tuple(component_constant(body.linear[..., i]) for i in range(6))
         self._quad = tuple(component_constant(body.quadratic[..., i]) for i in range(6))
         self._minv = sparse_rows(body.mass_inverse)
@@ -109,6 +125,10 @@ class RigidBodyRhs:
         self._weight, self._buoyancy = component_constant(w), component_constant(b)
         self._g_arm = tuple(component_constant(body.r_g[..., i] * w) for i in range(3))  # r_g W
         self._b_arm = tuple(component_constant(body.r_b[..., i]) for i in range(3))
+        # which moment arms (r_g W - r_b B) of Fossen 4.6 can be non-zero at all
+        self._arms = tuple(
+            bool(np.any(body.r_g[..., i] != 0.0) or np.any(body.r_b[..., i] != 0.0)) for i in range(3)
+        )
         h = np.asarray(body.hull_height, dtype=float)
         self._surface = bool(np.any(h > 0.0))
         self._inv_height = component_constant(np.where(h > 0.0, 1.0 / np.where(h > 0.0, h, 1.0), 0.0))
@@ -129,10 +149,9 @@ class RigidBodyRhs:
         de = r21 * u + r22 * v + r23 * w
         dd = r31 * u + r32 * v + r33 * w
         inv_cth = 1.0 / cth
-        sq, cr = sphi * q, cphi * r
-        dphi = p + (sq + cr) * sth * inv_cth
+        dpsi = (sphi * q + cphi * r) * inv_cth
+        dphi = p + dpsi * sth
         dtheta = cphi * q - sphi * r
-        dpsi = (sq + cr) * inv_cth
         if current_ned is None:
             ur, vr, wr = u, v, w
         else:
@@ -141,17 +160,21 @@ class RigidBodyRhs:
             cy = r12 * cn + r22 * ce + r32 * cd
             cz = r13 * cn + r23 * ce + r33 * cd
             ur, vr, wr = u - cx, v - cy, w - cz
-        m = self._m
-        ix, iy, iz = self._inertia
-        # C_RB(nu_r) nu_r, Fossen 3.63: [m (w x v + w x (w x r_g)); m r_g x (w x v) + w x (I w)]
-        wv1, wv2, wv3 = q * wr - r * vr, r * ur - p * wr, p * vr - q * ur
-        ipx, ipy, ipz = ix * p, iy * q, iz * r
-        c1, c2, c3 = m * wv1, m * wv2, m * wv3
-        c4 = q * ipz - r * ipy
-        c5 = r * ipx - p * ipz
-        c6 = p * ipy - q * ipx
+        # (C_RB(nu_r) + C_A(nu_r)) nu_r, class docstring
+        k1, k2, k3 = self._k
+        ku, kv, kw = k1 * ur, k2 * vr, k3 * wr
+        c1 = q * kw - r * kv
+        c2 = r * ku - p * kw
+        c3 = p * kv - q * ku
+        d4, d5, d6 = self._rot
+        e4, e5, e6 = self._munk
+        c4 = q * r * d4 + vr * wr * e4
+        c5 = r * p * d5 + wr * ur * e5
+        c6 = p * q * d6 + ur * vr * e6
         if self._has_r_g:
+            m = self._m
             xg, yg, zg = self._r_g
+            wv1, wv2, wv3 = q * wr - r * vr, r * ur - p * wr, p * vr - q * ur
             wg1, wg2, wg3 = q * zg - r * yg, r * xg - p * zg, p * yg - q * xg
             c1 = c1 + m * (q * wg3 - r * wg2)
             c2 = c2 + m * (r * wg1 - p * wg3)
@@ -159,32 +182,28 @@ class RigidBodyRhs:
             c4 = c4 + m * (yg * wv3 - zg * wv2)
             c5 = c5 + m * (zg * wv1 - xg * wv3)
             c6 = c6 + m * (xg * wv2 - yg * wv1)
-        # C_A(nu_r) nu_r, Fossen 6.43: [w x A1 v; v x A1 v + w x A2 w]
-        a1, a2, a3, a4, a5, a6 = self._added
-        av1, av2, av3 = a1 * ur, a2 * vr, a3 * wr
-        aw1, aw2, aw3 = a4 * p, a5 * q, a6 * r
-        c1 = c1 + q * av3 - r * av2
-        c2 = c2 + r * av1 - p * av3
-        c3 = c3 + p * av2 - q * av1
-        c4 = c4 + vr * av3 - wr * av2 + q * aw3 - r * aw2
-        c5 = c5 + wr * av1 - ur * av3 + r * aw1 - p * aw3
-        c6 = c6 + ur * av2 - vr * av1 + p * aw2 - q * aw1
         # g(eta), Fossen 4.6, with the buoyancy of the submerged fraction (free surface)
         if self._surface:
             buoyancy = self._buoyancy * self._clip(0.5 + down * self._inv_height, 0.0, 1.0)
         else:
             buoyancy = self._buoyancy
-        xb, yb, zb = self._b_arm
-        xw, yw, zw = self._g_arm
         net = self._weight - buoyancy
-        mx, my, mz = xw - xb * buoyancy, yw - yb * buoyancy, zw - zb * buoyancy
-        cth_sphi, cth_cphi = r32, r33
         g1 = net * sth
-        g2 = -net * cth_sphi
-        g3 = -net * cth_cphi
-        g4 = mz * cth_sphi - my * cth_cphi
-        g5 = mz * sth + mx * cth_cphi
-        g6 = -mx * cth_sphi - my * sth
+        g2 = -net * r32  # r32 = cos(theta) sin(phi)
+        g3 = -net * r33  # r33 = cos(theta) cos(phi)
+        g4: Any = 0.0
+        g5: Any = 0.0
+        g6: Any = 0.0
+        arm_x, arm_y, arm_z = self._arms
+        if arm_z:
+            mz = self._g_arm[2] - self._b_arm[2] * buoyancy
+            g4, g5 = mz * r32, mz * sth
+        if arm_y:
+            my = self._g_arm[1] - self._b_arm[1] * buoyancy
+            g4, g6 = g4 - my * r33, -my * sth
+        if arm_x:
+            mx = self._g_arm[0] - self._b_arm[0] * buoyancy
+            g5, g6 = g5 + mx * r33, g6 - mx * r32
         # tau - C nu_r - D(nu_r) nu_r - g, with -D nu_r = (linear + quadratic |nu_r|) nu_r
         l1, l2, l3, l4, l5, l6 = self._lin
         q1, q2, q3, q4, q5, q6 = self._quad
