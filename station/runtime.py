@@ -25,9 +25,11 @@ from station.safety import FailsafeAction, SafetySettings, Supervisor
 from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
-# The 4-DOF law commands surge, sway, heave and yaw; roll and pitch are left to the hull's
-# restoring moments, so allocation solves only those four rows.
-FOUR_DOF_MASK = (True, True, True, False, False, True)
+# The 4-DOF law commands surge, sway and heave forces and a yaw moment; allocation still
+# solves all six rows with K = M = 0, because horizontal thrust below the centre produces a
+# roll moment that the hull's small restoring moment cannot hold (measured: without these
+# rows a pool_box mission rolls the Heavy over). Heave and yaw come first when saturated.
+ALLOCATED_DOF = (True, True, True, True, True, True)
 PRIORITY = (("z", "n"), ("x", "y"))
 
 
@@ -95,7 +97,7 @@ def build_station(
         f_min,
         f_max,
         weights=cfg.allocation.weights,
-        dof_mask=FOUR_DOF_MASK,
+        dof_mask=ALLOCATED_DOF,
         priority=PRIORITY if cfg.allocation.priority else None,
     )
     controller = make_controller(resolved.controller, nominal_model(params))

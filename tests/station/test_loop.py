@@ -32,8 +32,10 @@ def pool_box_run(tmp_path_factory):
     results = []
     st.loop.arm()
     st.loop.start_mission(st.resolved.mission)
-    st.loop.run(60.0, on_tick=results.append)
+    truth = []
+    st.loop.run(60.0, on_tick=lambda r: (results.append(r), truth.append(st.loop.driver.sim.eta.copy())))
     st.close()
+    st.truth = np.array(truth)
     return st, results, read_run(tmp / "run.mcap")
 
 
@@ -68,6 +70,14 @@ def test_mission_setpoints_are_tracked(pool_box_run):
     assert depth[-1] == pytest.approx(last.state.depth_m, abs=1e-9)
     _, ref_depth = run.series("/control/reference", "depth.x_d")
     assert ref_depth[-1] == pytest.approx(1.5)
+
+
+def test_vehicle_stays_level_and_the_estimate_stays_near_the_truth(pool_box_run):
+    st, results, _ = pool_box_run
+    roll, pitch = st.truth[:, 3], st.truth[:, 4]
+    assert np.max(np.abs(roll)) < math.radians(10) and np.max(np.abs(pitch)) < math.radians(10)
+    est = np.array([r.state.position[:2] for r in results])
+    assert np.max(np.abs(est - st.truth[:, :2])) < 0.3  # DVL dead reckoning drift over 60 s
 
 
 def test_neutral_unless_armed(tmp_path):
