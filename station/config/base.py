@@ -1,7 +1,8 @@
 """Loading TOML configuration into frozen, validated models, with errors a person can act on.
 
 Every configuration model derives from :class:`ConfigModel`: frozen, unknown keys rejected,
-no silent type coercion from strings, NaN and infinity rejected. :func:`load_model` reads a
+NaN and infinity rejected (fields that must not accept a quoted number declare themselves
+strict). :func:`load_model` reads a
 file once and raises :class:`ConfigError` naming the file, the key, the value and what was
 expected.
 """
@@ -87,7 +88,7 @@ def _value_at(data: Any, loc: tuple[int | str, ...]) -> Any:
         try:
             data = data[part]
         except (KeyError, IndexError, TypeError):
-            return "<missing>"
+            return _Shown("<missing>")
     return data
 
 
@@ -115,7 +116,7 @@ def errors_from_validation(data: Any, exc: ValidationError) -> list[tuple[str, A
         else:
             msg = err["msg"].removeprefix("Value error, ")
             expected = msg[:1].lower() + msg[1:]
-        value = "<missing>" if err["type"] == "missing" else _value_at(data, tuple(clean))
+        value = _Shown("<missing>") if err["type"] == "missing" else _value_at(data, tuple(clean))
         # Cross-field validators say "key.path = value: expected ..." themselves.
         embedded = _EMBEDDED.match(expected)
         if embedded:
