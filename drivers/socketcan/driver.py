@@ -107,6 +107,7 @@ class SocketCanDriver(DriverBase):
         self._last_faults: tuple[str, ...] = ()
         self._cached: tuple[int, Measurement] = (-1, Measurement())
         self._atexit: Callable[[], None] | None = None
+        self._pending_disarm: tuple[int, int, float, float] | None = None  # token, seq0, sent, last sent
 
     # -- lifecycle -----------------------------------------------------------------------
     def open(self) -> None:
@@ -176,6 +177,7 @@ class SocketCanDriver(DriverBase):
         for frame in frames:
             self._send(frame)
         self._heartbeat_if_due()
+        self._follow_disarm()
 
     def arm(self) -> None:
         store = self._require_store()
@@ -184,7 +186,7 @@ class SocketCanDriver(DriverBase):
             raise DriverError("socketcan driver: cannot arm: no valid frame from the vehicle"
                               + ("" if math.isnan(link_age) else f" for {link_age:.2f} s"))
         self._send_neutral()
-        armed, result = self._request(True)
+        armed, result = self._request_arm()
         if not armed or result != "ACCEPTED" and result != "0":
             raise DriverError(f"socketcan driver: the vehicle refused to arm: {result}")
         status = store.latest(self.settings.status.message)
@@ -194,14 +196,17 @@ class SocketCanDriver(DriverBase):
         self._event("info", "vehicle armed (acknowledged)")
 
     def disarm(self) -> None:
+        """Thrust stops at once (neutral setpoints, heartbeat DISARMED) and a disarm request
+        goes out; it never blocks the tick. Its acknowledgement is followed up on each
+        :meth:`write`: the request is repeated every ``ARM_RESEND_S`` until the vehicle answers
+        or ``arm_timeout_s`` passes (station clock), with an event either way."""
         self.armed = False
         if self._bus is None:
             return
         self._send_neutral()
-        armed, result = self._request(False)
-        if armed:
-            raise DriverError(f"socketcan driver: the vehicle is still armed after a disarm request: {result}")
-        self._event("info", "vehicle disarmed (acknowledged)")
+        token, seq0 = self._new_request()
+        self._send(self._arm_frame(False))
+        self._pending_disarm = (token, seq0, self._now(), self._now())
 
     def health(self, now_s: float) -> Health:
         if self._store is None or self._bus is None:
@@ -321,40 +326,65 @@ class SocketCanDriver(DriverBase):
     def _arm_frame(self, want: bool) -> can.Message:
         return self._arm.encode({self._arm_request_signal: self._arm_values[want], self._arm_token_signal: self._token})
 
-    def _request(self, want: bool) -> tuple[bool, str]:
-        """Send an arm/disarm request and wait for its acknowledgement: (vehicle armed, result)."""
-        store = self._require_store()
+    def _new_request(self) -> tuple[int, int]:
+        """A fresh token and the acknowledgement sequence number it must exceed."""
+        self._pending_disarm = None
         self._token = (self._token + 1) % 256
-        token = self._token
-        ack_msg = self._ack["token"].message
-        before = store.latest(ack_msg)
-        seq0 = 0 if before is None else before.seq
+        before = self._require_store().latest(self._ack["token"].message)
+        return self._token, 0 if before is None else before.seq
 
-        def answered(st: FrameStore) -> bool:
-            ack = st.latest(ack_msg)
-            return ack is not None and ack.seq > seq0 and int(ack.values[self._ack["token"].signal]) == token
+    def _answer(self, token: int, seq0: int) -> tuple[bool, str] | None:
+        """(vehicle armed, result name) of the acknowledgement of request ``token``, if any."""
+        ack = self._require_store().latest(self._ack["token"].message)
+        if ack is None or ack.seq <= seq0 or int(ack.values[self._ack["token"].signal]) != token:
+            return None
+        result_ref = self._ack["result"]
+        result = choice_name(dbcmod.message(self._db, result_ref.message), result_ref.signal,
+                             ack.values[result_ref.signal])
+        return bool(ack.values[self._ack["armed"].signal]), result
 
+    def _request_arm(self) -> tuple[bool, str]:
+        """Send an arm request and wait (wall clock, on the store's condition) for its answer."""
+        store = self._require_store()
+        token, seq0 = self._new_request()
         timeout = self.settings.arm_timeout_s
         start = time.monotonic()
         deadline = start + timeout
         while True:
-            self._send(self._arm_frame(want))
+            self._send(self._arm_frame(True))
             remaining = deadline - time.monotonic()
-            if store.wait_until(answered, min(ARM_RESEND_S, max(remaining, 0.0))):
+            if store.wait_until(lambda st: self._answer(token, seq0) is not None,
+                                min(ARM_RESEND_S, max(remaining, 0.0))):
                 break
             if time.monotonic() >= deadline:
-                what = "arm" if want else "disarm"
                 raise DriverError(
-                    f"socketcan driver: no {ack_msg} for the {what} request within {timeout:g} s"
-                    + ("; thrusters are held neutral" if not want else "")
+                    f"socketcan driver: no {self._ack['token'].message} for the arm request within {timeout:g} s"
                 )
         self._latency_s = time.monotonic() - start
-        ack = store.latest(ack_msg)
-        assert ack is not None
-        armed = bool(ack.values[self._ack["armed"].signal])
-        result = choice_name(dbcmod.message(self._db, self._ack["result"].message), self._ack["result"].signal,
-                             ack.values[self._ack["result"].signal])
-        return armed, result
+        answer = self._answer(token, seq0)
+        assert answer is not None
+        return answer
+
+    def _follow_disarm(self) -> None:
+        if self._pending_disarm is None:
+            return
+        token, seq0, sent_s, last_s = self._pending_disarm
+        now = self._now()
+        answer = self._answer(token, seq0)
+        if answer is not None:
+            self._pending_disarm = None
+            armed, result = answer
+            if armed:
+                self._event("error", f"the vehicle is still armed after a disarm request: {result}")
+            else:
+                self._event("info", "vehicle disarmed (acknowledged)")
+        elif now - sent_s > self.settings.arm_timeout_s:
+            self._pending_disarm = None
+            self._event("warning", f"no {self._ack['token'].message} for the disarm request within "
+                                   f"{self.settings.arm_timeout_s:g} s; thrusters are held neutral")
+        elif now - last_s >= ARM_RESEND_S:
+            self._send(self._arm_frame(False))
+            self._pending_disarm = (token, seq0, sent_s, now)
 
     def _event(self, level: str, text: str) -> None:
         self._events.append((self._now(), level, text))

@@ -127,3 +127,49 @@ def feed(vehicle):
     """feed(driver, DEPTH={"Depth": 2.0}, ...): one of each sensor frame and a status frame
     (defaults below, overridden per message); returns once the driver has them all."""
     return lambda driver, **overrides: _send_sensors(vehicle, driver, **overrides)
+
+
+OTHER_DBC = """VERSION ""
+NS_ :
+BS_:
+BU_: TOP ROV
+BO_ 16 SETPOINTS: 4 TOP
+ SG_ Left : 0|16@1+ (1,0) [1100|1900] "us" ROV
+ SG_ Right : 16|16@1- (0.01,0) [-100|100] "%" ROV
+BO_ 17 BEAT: 1 TOP
+ SG_ State : 0|1@1+ (1,0) [0|1] "" ROV
+BO_ 18 ARMREQ: 2 TOP
+ SG_ Req : 0|1@1+ (1,0) [0|1] "" ROV
+ SG_ Tok : 8|8@1+ (1,0) [0|255] "" ROV
+BO_ 19 ARMACK: 2 ROV
+ SG_ On : 0|1@1+ (1,0) [0|1] "" TOP
+ SG_ Res : 1|3@1+ (1,0) [0|7] "" TOP
+ SG_ Tok : 8|8@1+ (1,0) [0|255] "" TOP
+BO_ 32 NAV: 4 ROV
+ SG_ DepthCm : 0|16@1+ (1,0) [0|30000] "cm" TOP
+ SG_ HeadingRad : 16|16@1+ (0.0001,0) [0|6.2832] "rad" TOP
+BO_ 33 STAT: 2 ROV
+ SG_ On : 0|1@1+ (1,0) [0|1] "" TOP
+ SG_ Wet : 1|1@1+ (1,0) [0|1] "" TOP
+ SG_ Volts : 8|8@1+ (0.1,0) [0|25] "V" TOP
+"""
+
+
+@pytest.fixture
+def other_vehicle(tmp_path):
+    """Another vehicle's protocol: depth in cm, heading in rad, one thruster fed PWM in us
+    and one in percent, no counters, no DVL. Returns (dbc path, [driver] table)."""
+    dbc = tmp_path / "other.dbc"
+    dbc.write_text(OTHER_DBC)
+    table = {
+        "dbc": str(dbc),
+        "measurement": {"depth_m": "NAV.DepthCm", "heading_rad": "NAV.HeadingRad", "roll_rad": None,
+                        "pitch_rad": None, "yaw_rate_rad_s": None, "dvl_velocity_m_s": None, "dvl_valid": None,
+                        "dvl_fom_m_s": None, "altitude_m": None, "altitude_valid": None},
+        "status": {"message": "STAT", "armed": "STAT.On", "battery_v": "STAT.Volts",
+                   "faults": {"leak": "STAT.Wet"}, "armed_faults": {}},
+        "commands": {"thrusters": ["SETPOINTS.Left", "SETPOINTS.Right"], "heartbeat_state": "BEAT.State",
+                     "arm_request": "ARMREQ.Req", "arm_token": "ARMREQ.Tok", "ack_token": "ARMACK.Tok",
+                     "ack_armed": "ARMACK.On", "ack_result": "ARMACK.Res"},
+    }
+    return dbc, table

@@ -154,28 +154,39 @@ def test_arm_refused_locally_when_the_vehicle_is_silent(make_driver):
         make_driver().arm()
 
 
-def test_disarm_sends_neutral_at_once_and_waits_for_the_ack(make_driver, vehicle, feed):
+def test_disarm_is_immediate_and_its_ack_is_followed_up(make_driver, vehicle, feed, clock):
     driver = make_driver()
     feed(driver)
     stop = threading.Event()
     answer_arm_requests(vehicle, stop=stop)
     try:
         driver.arm()
-        vehicle.received(0.1)
-        driver.disarm()
+        driver.drain_events()
+        driver.disarm()  # returns at once: never blocks the tick
+        assert not driver.armed
+        assert driver.store.wait_until(lambda s: s.latest("ARM_ACK").values["Armed"] == 0, 2.0)
     finally:
         stop.set()
-    assert not driver.armed
+    vehicle.received(0.1)
     driver.write(commands([0.5] * 8))
+    assert ("info", "vehicle disarmed (acknowledged)") in [(lv, t) for _, lv, t in driver.drain_events()]
     frames = [v for n, v in vehicle.received_decoded(0.5) if n.startswith("THR_CMD")]
     assert frames and all(v[f"T{i}"] == 0.0 for v in frames for i in range(1, 9) if f"T{i}" in v)
 
 
-def test_disarm_without_ack_raises_but_stays_disarmed(make_driver, vehicle, feed):
-    driver = make_driver(arm_timeout_s=0.2)
+def test_unanswered_disarm_is_repeated_then_reported(make_driver, vehicle, feed, clock):
+    driver = make_driver(arm_timeout_s=1.0)
     feed(driver)
-    with pytest.raises(DriverError, match="thrusters are held neutral"):
-        driver.disarm()
+    vehicle.received(0.0)
+    driver.disarm()
+    for _ in range(60):  # 1.2 s of ticks
+        clock.t += 0.02
+        driver.write(ThrusterCommands.neutral(8))
+    requests = [v for n, v in vehicle.received_decoded(0.2) if n == "ARM_REQUEST"]
+    assert len(requests) == 4 and {r["Request"] for r in requests} == {0}  # at 0, 0.25, 0.5, 0.75 s
+    assert len({r["Token"] for r in requests}) == 1
+    texts = [t for _, level, t in driver.drain_events() if level == "warning"]
+    assert any("no ARM_ACK for the disarm request within 1 s; thrusters are held neutral" in t for t in texts)
     assert not driver.armed
 
 
@@ -296,3 +307,66 @@ def test_exceptions_from_the_bus_are_a_fault_not_a_crash(make_driver, feed, cloc
     driver.store.on_error(can.CanOperationError("interface went down"))
     health = driver.health(clock())
     assert "rx_failed" in health.faults and "interface went down" in health.detail
+
+
+# -- another vehicle, another DBC: only data changes ----------------------------------------
+def test_a_vehicle_with_other_units_and_setpoints_needs_only_its_dbc(params, channel, clock, other_vehicle):
+    import dataclasses
+
+    import cantools
+
+    from drivers.socketcan import SocketCanDriver
+
+    dbc, table = other_vehicle
+    two = dataclasses.replace(params, thrusters=params.thrusters[:2])
+    db = cantools.database.load_file(str(dbc))
+    bus = can.Bus(interface="virtual", channel=channel)
+
+    def send(name, **values):
+        m = db.get_message_by_name(name)
+        bus.send(can.Message(arbitration_id=m.frame_id, is_extended_id=False, data=m.encode(values, strict=False)))
+
+    driver = SocketCanDriver({"interface": "virtual", "channel": channel, **table}, vehicle=two, now=clock)
+    try:
+        driver.open()
+        send("NAV", DepthCm=150, HeadingRad=3.5)
+        send("STAT", On=0, Wet=0, Volts=12.5)
+        assert driver.store.wait_for_frames(2, 2.0)
+        m = driver.read(clock())
+        assert m.depth_m == pytest.approx(1.5)
+        assert m.heading_rad == pytest.approx(3.5 - 2 * math.pi, abs=1e-4)
+        health = driver.health(clock())
+        assert health.ok, health.faults
+        assert health.battery_v == pytest.approx(12.5)
+        driver.armed = True  # as after an acknowledged arm
+        while bus.recv(0.0) is not None:
+            pass
+        driver.write(ThrusterCommands(normalised=(0.5, -0.25), pwm_us=(1700, 1400)))
+        sent = bus.recv(1.0)
+        values = db.get_message_by_frame_id(sent.arbitration_id).decode(bytes(sent.data))
+        assert values["Left"] == 1700 and values["Right"] == pytest.approx(-25.0)
+    finally:
+        driver.close()
+        bus.shutdown()
+
+
+def test_dronecan_profile_sends_raw_command_transfers(make_driver, vehicle, feed):
+    import dronecan
+
+    driver = make_driver(output="dronecan", dronecan={"node_id": 42, "esc_index": [7, 6, 5, 4, 3, 2, 1, 0]})
+    feed(driver)
+    driver.armed = True  # as after an acknowledged arm
+    vehicle.received(0.0)
+    target = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7, -1.0]
+    driver.write(commands(target))
+    frames = [m for m in vehicle.received(0.5) if m.is_extended_id]
+    assert len(frames) == 3  # 14 payload bytes + CRC over 7-byte frames
+    manager = dronecan.transport.TransferManager()
+    done = None
+    for m in frames:
+        assert m.arbitration_id & 0x7F == 42  # source node
+        done = manager.receive_frame(dronecan.transport.Frame(m.arbitration_id, bytes(m.data))) or done
+    transfer = dronecan.transport.Transfer()
+    transfer.from_frames(done)
+    cmd = list(transfer.payload.cmd)
+    assert cmd == [round(v * 8191) for v in reversed(target)]

@@ -81,30 +81,7 @@ def test_the_pool_file_drives_can0_over_socketcan():
     assert (s.interface, s.channel) == ("socketcan", "can0")
 
 
-def test_a_remapped_vehicle_validates_against_its_own_dbc(tmp_path):
-    dbc = tmp_path / "other.dbc"
-    dbc.write_text(
-        'VERSION ""\nNS_ :\nBS_:\nBU_: TOP ROV\n'
-        'BO_ 16 SETPOINTS: 8 TOP\n SG_ Left : 0|16@1+ (1,1000) [1100|1900] "us" ROV\n'
-        ' SG_ Right : 16|16@1- (0.01,0) [-100|100] "%" ROV\n'
-        'BO_ 17 BEAT: 1 TOP\n SG_ State : 0|1@1+ (1,0) [0|1] "" ROV\n'
-        'BO_ 18 ARMREQ: 2 TOP\n SG_ Req : 0|1@1+ (1,0) [0|1] "" ROV\n SG_ Tok : 8|8@1+ (1,0) [0|255] "" ROV\n'
-        'BO_ 19 ARMACK: 2 ROV\n SG_ On : 0|1@1+ (1,0) [0|1] "" TOP\n SG_ Res : 1|3@1+ (1,0) [0|7] "" TOP\n'
-        ' SG_ Tok : 8|8@1+ (1,0) [0|255] "" TOP\n'
-        'BO_ 32 NAV: 8 ROV\n SG_ DepthCm : 0|16@1+ (1,0) [0|30000] "cm" TOP\n'
-        ' SG_ HeadingRad : 16|16@1+ (0.0001,0) [0|6.2832] "rad" TOP\n'
-        'BO_ 33 STAT: 2 ROV\n SG_ On : 0|1@1+ (1,0) [0|1] "" TOP\n SG_ Wet : 1|1@1+ (1,0) [0|1] "" TOP\n'
-        ' SG_ Volts : 8|8@1+ (0.1,0) [0|25] "V" TOP\n'
-    )
-    s = SocketCanSettings.model_validate({
-        "interface": "virtual", "channel": "x", "dbc": str(dbc),
-        "measurement": {"depth_m": "NAV.DepthCm", "heading_rad": "NAV.HeadingRad", "roll_rad": None,
-                        "pitch_rad": None, "yaw_rate_rad_s": None, "dvl_velocity_m_s": None, "dvl_valid": None,
-                        "dvl_fom_m_s": None, "altitude_m": None, "altitude_valid": None},
-        "status": {"message": "STAT", "armed": "STAT.On", "battery_v": "STAT.Volts",
-                   "faults": {"leak": "STAT.Wet"}, "armed_faults": {}},
-        "commands": {"thrusters": ["SETPOINTS.Left", "SETPOINTS.Right"], "heartbeat_state": "BEAT.State",
-                     "arm_request": "ARMREQ.Req", "arm_token": "ARMREQ.Tok", "ack_token": "ARMACK.Tok",
-                     "ack_armed": "ARMACK.On", "ack_result": "ARMACK.Res"},
-    })
-    assert s.measurement.depth_m == "NAV.DepthCm"
+def test_a_remapped_vehicle_validates_against_its_own_dbc(other_vehicle):
+    dbc, table = other_vehicle
+    s = SocketCanSettings.model_validate({"interface": "virtual", "channel": "x", **table})
+    assert s.measurement.depth_m == "NAV.DepthCm" and s.dbc_file == dbc

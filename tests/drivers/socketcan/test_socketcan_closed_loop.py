@@ -1,0 +1,255 @@
+"""The station loop over CAN, in real time, with the FSMC: over python-can's virtual bus to a
+simulated CAN vehicle in this process, and over socketcand (TCP on loopback) to the vehicle
+in its own process. Arm, depth and heading steps, disarm; a vehicle that stops talking is a
+failsafe within the link timeout; a station that stops makes the vehicle go neutral."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+
+from sim.can_vehicle import CanVehicle, RealtimeRunner, virtual_channel
+from sim.vehicle import SimVehicle
+from station.config.station import load_station
+from station.loop import Request
+from station.runtime import build_station
+from station.safety import SafetyState
+
+pytestmark = pytest.mark.integration
+
+START_DEPTH_M = 0.6
+LINK_TIMEOUT_S = 0.3
+MISSION = f"""name = "can_steps"
+description = "depth and heading steps over CAN"
+duration_s = 8.0
+
+[start]
+depth_m = {START_DEPTH_M}
+heading_deg = 0.0
+
+[shaping]
+north = {{ max_velocity = 0.3, max_acceleration = 0.2 }}
+east = {{ max_velocity = 0.3, max_acceleration = 0.2 }}
+depth = {{ max_velocity = 0.4, max_acceleration = 0.4 }}
+heading = {{ max_velocity = 60.0, max_acceleration = 120.0 }}
+
+[[steps]]
+t_s = 0.5
+depth_m = 1.0
+heading_deg = 30.0
+label = "steps"
+"""
+HAS_VCAN = Path("/sys/class/net/vcan0").exists()
+NO_VCAN = "no vcan0 here: this kernel has no vcan module (`ip link add dev vcan0 type vcan` fails)"
+
+
+@pytest.fixture
+def mission(tmp_path):
+    path = tmp_path / "can_steps.toml"
+    path.write_text(MISSION)
+    return path
+
+
+def station_for(mission_path, log_path=None, **driver):
+    resolved = load_station("can_sim", mission=str(mission_path) if mission_path else None)
+    overrides = {"link_timeout_s": LINK_TIMEOUT_S, **driver}
+    return build_station(resolved, lockstep=False, log_path=log_path, driver_overrides=overrides)
+
+
+def run_script(station, script, duration_s):
+    """Run the real-time loop; ``script`` is [(t_s after start, action(loop, result))]."""
+    pending = sorted(script, key=lambda item: item[0])
+    results = []
+    t0 = None
+
+    def on_tick(result):
+        nonlocal t0
+        t0 = result.t_s if t0 is None else t0
+        results.append(result)
+        while pending and result.t_s - t0 >= pending[0][0]:
+            pending.pop(0)[1](station.loop, result)
+
+    station.loop.run(duration_s, on_tick=on_tick)
+    return results, t0
+
+
+def steps_scenario(station):
+    """Arm, run the step mission, disarm; returns the tick results."""
+    mission = station.resolved.mission
+    script = [
+        (0.4, lambda loop, r: loop.arm()),
+        (0.6, lambda loop, r: loop.start_mission(mission)),
+        (6.6, lambda loop, r: loop.request(Request("disarm"))),
+    ]
+    results, _ = run_script(station, script, 7.0)
+    return results
+
+
+def check_steps(results):
+    at_end = [r for r in results if r.safety_state == SafetyState.MISSION]
+    assert at_end, "never reached MISSION"
+    assert not any(r.safety_state == SafetyState.FAILSAFE for r in results)
+    last = at_end[-1]
+    assert last.state.depth_m == pytest.approx(1.0, abs=0.08)
+    assert math.degrees(last.state.heading_rad) == pytest.approx(30.0, abs=3.0)
+    assert results[-1].safety_state == SafetyState.DISARMED
+    assert results[-1].commands.is_neutral
+
+
+@pytest.fixture
+def in_process_vehicle(params):
+    channel = virtual_channel("closed-loop")
+    bus = can.Bus(interface="virtual", channel=channel)
+    vehicle = CanVehicle(SimVehicle(params, seed=5, initial_eta=(0, 0, START_DEPTH_M, 0, 0, 0)), bus)
+    runner = RealtimeRunner(vehicle).start()
+    yield vehicle, channel
+    runner.stop()
+    bus.shutdown()
+
+
+def test_steps_over_the_virtual_bus(in_process_vehicle, mission, tmp_path):
+    from station.logging.reader import read_run
+
+    vehicle, channel = in_process_vehicle
+    station = station_for(mission, tmp_path / "can.mcap", interface="virtual", channel=channel)
+    try:
+        results = steps_scenario(station)
+        assert not vehicle.armed and np.all(vehicle.applied_commands == 0.0)
+    finally:
+        station.close()
+    check_steps(results)
+    run = read_run(tmp_path / "can.mcap")
+    health = [m for _, m in run.messages["/vehicle/health"]]
+    assert health and health[-1]["counters"]["rx_frames"] > 500 and health[-1]["counters"]["rx_bad_length"] == 0
+    assert run.metadata["run"]["driver"] == "socketcan"
+
+
+def test_silent_vehicle_is_a_failsafe_within_the_link_timeout(in_process_vehicle):
+    vehicle, channel = in_process_vehicle
+    station = station_for(None, interface="virtual", channel=channel)
+    muted_at = []
+
+    def mute(loop, result):
+        vehicle.muted = True
+        muted_at.append(result.t_s)
+
+    try:
+        results, _ = run_script(station, [(0.4, lambda loop, r: loop.arm()), (1.0, mute)], 1.8)
+        causes = station.loop.supervisor.failsafe_causes
+    finally:
+        station.close()
+    failsafe = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
+    assert failsafe.t_s - muted_at[0] <= LINK_TIMEOUT_S + 2 * station.loop.period_s
+    assert causes[0].startswith("link_lost"), causes
+
+
+def test_silent_station_leaves_the_vehicle_neutral(in_process_vehicle):
+    vehicle, channel = in_process_vehicle
+    station = station_for(None, interface="virtual", channel=channel)
+    try:
+        script = [(0.4, lambda loop, r: loop.arm()),
+                  (0.6, lambda loop, r: loop.request(Request("setpoint", targets=(None, None, 1.2, None))))]
+        run_script(station, script, 1.5)  # then the station stops ticking, its link still open
+        assert vehicle.armed and np.any(vehicle.applied_commands != 0.0)
+        store = station.loop.driver.store
+
+        def timed_out(s):
+            status = s.latest("VEHICLE_STATUS")
+            return status is not None and status.values["CommandTimeout"] == 1
+
+        assert store.wait_until(timed_out, timeout_s=3.0)
+        assert np.all(vehicle.applied_commands == 0.0)
+    finally:
+        station.close()
+
+
+@pytest.mark.skipif(not HAS_VCAN, reason=NO_VCAN)
+def test_steps_over_vcan0(params, mission):
+    bus = can.Bus(interface="socketcan", channel="vcan0")
+    vehicle = CanVehicle(SimVehicle(params, seed=5, initial_eta=(0, 0, START_DEPTH_M, 0, 0, 0)), bus)
+    runner = RealtimeRunner(vehicle).start()
+    station = station_for(mission, interface="socketcan", channel="vcan0")
+    try:
+        results = steps_scenario(station)
+    finally:
+        station.close()
+        runner.stop()
+        bus.shutdown()
+    check_steps(results)
+
+
+# -- across a process boundary ------------------------------------------------------------
+@pytest.fixture(scope="module")
+def vehicle_process():
+    """``sim-vehicle can`` in its own process on an ephemeral loopback port."""
+    cmd = [sys.executable, "-m", "station.cli.sim_vehicle_can", "can", "--vehicle", "bluerov2_heavy",
+           "--serve", "127.0.0.1:0", "--start-depth", str(START_DEPTH_M), "--seed", "5"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    line = proc.stdout.readline()
+    assert "socketcand 127.0.0.1:" in line, line + proc.stderr.read()
+    port = int(line.split("socketcand 127.0.0.1:")[1].split()[0])
+    yield proc, port
+    if proc.poll() is None:
+        os.kill(proc.pid, signal.SIGCONT)
+        proc.terminate()
+    out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err
+
+
+def test_steps_over_socketcand_across_processes(vehicle_process, mission):
+    proc, port = vehicle_process
+    station = station_for(mission, interface="socketcand", channel="rov0", host="127.0.0.1", port=port)
+    try:
+        results = steps_scenario(station)
+        health = station.loop.driver.health(station.loop.clock.now())
+    finally:
+        station.close()
+    check_steps(results)
+    assert health.counters["rx_frames"] > 500 and health.counters["rx_stale_counter"] == 0
+
+
+def test_frozen_vehicle_process_is_a_failsafe_within_the_link_timeout(vehicle_process):
+    proc, port = vehicle_process
+    station = station_for(None, interface="socketcand", channel="rov0", host="127.0.0.1", port=port)
+    frozen_at = []
+
+    def freeze(loop, result):
+        os.kill(proc.pid, signal.SIGSTOP)  # the vehicle's electronics hang: no frames at all
+        frozen_at.append(result.t_s)
+
+    try:
+        results, _ = run_script(station, [(0.4, lambda loop, r: loop.arm()), (1.0, freeze)], 1.8)
+        causes = station.loop.supervisor.failsafe_causes
+    finally:
+        os.kill(proc.pid, signal.SIGCONT)
+        station.close()
+    failsafe = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
+    assert failsafe.t_s - frozen_at[0] <= LINK_TIMEOUT_S + 2 * station.loop.period_s
+    assert causes[0].startswith("link_lost"), causes
+
+
+def test_silent_station_across_processes_the_vehicle_reports_neutral(vehicle_process):
+    proc, port = vehicle_process
+    station = station_for(None, interface="socketcand", channel="rov0", host="127.0.0.1", port=port)
+    try:
+        run_script(station, [(0.4, lambda loop, r: loop.arm())], 1.0)
+        store = station.loop.driver.store
+        status = store.latest("VEHICLE_STATUS")
+        assert status is not None and status.values["Armed"] == 1 and status.values["CommandTimeout"] == 0
+
+        def neutral(s):
+            st = s.latest("VEHICLE_STATUS")
+            return st is not None and st.values["CommandTimeout"] == 1
+
+        assert store.wait_until(neutral, timeout_s=3.0)
+    finally:
+        station.close()
