@@ -101,7 +101,7 @@ def test_negative_c_names_the_key(tmp_path: Path) -> None:
 
 def test_phi_is_required_and_switching_checked(tmp_path: Path) -> None:
     path = write(tmp_path, "smc", SMC_AXIS.replace("phi = 0.1\n", ""))
-    with pytest.raises(ConfigError, match=r"surge.phi = '<missing>': required key is missing"):
+    with pytest.raises(ConfigError, match=r"surge.phi = <missing>: required key is missing"):
         load_controller(path)
     path = write(tmp_path, "smc", SMC_AXIS.replace('"sat"', '"bang"'))
     with pytest.raises(ConfigError, match=r"surge.switching = 'bang': input should be 'sign', 'sat' or 'tanh'"):
@@ -114,7 +114,7 @@ def test_unknown_kind_and_missing_axis(tmp_path: Path) -> None:
         load_controller(path)
     short = tmp_path / "short.toml"
     short.write_text('kind = "pid"\n[surge]\nkp = 1.0\nki = 0.0\nkd = 1.0\nintegral_limit = 1.0\noutput_limit = 5.0\n')
-    with pytest.raises(ConfigError, match="sway = '<missing>': required key is missing"):
+    with pytest.raises(ConfigError, match="sway = <missing>: required key is missing"):
         load_controller(short)
 
 
