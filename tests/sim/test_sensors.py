@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sim.params import VehicleParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample, wrap_angle
@@ -167,3 +169,12 @@ def test_same_seed_same_samples_other_seed_other_samples(heavy: VehicleParams) -
 )
 def test_wrap_angle(angle: float, wrapped: float) -> None:
     assert wrap_angle(angle) == pytest.approx(wrapped)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-1e6, 1e6))
+def test_wrap_angle_is_in_range_and_a_whole_number_of_turns_away(angle: float) -> None:
+    w = wrap_angle(angle)
+    assert -math.pi < w <= math.pi
+    turns = (angle - w) / (2 * math.pi)
+    assert turns == pytest.approx(round(turns), abs=1e-6)

@@ -4,14 +4,17 @@ input raises ConfigError naming the file and the key."""
 from __future__ import annotations
 
 import re
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from sim.params import VehicleParams
-from station.config.base import ConfigError
+from station.config.base import ConfigError, validate_data
 from station.config.vehicle import VehicleConfig, load_vehicle, thruster_matrix, vehicle_path
 
 # Wu 2018 allocation matrix (vehicle-data.md section 2, OsloMet-OceanLab/BlueROV2)
@@ -237,3 +240,48 @@ def test_config_model_is_frozen() -> None:
     with pytest.raises(ValidationError):
         config.mass_kg = 1.0  # type: ignore[misc]
     assert isinstance(config, VehicleConfig)
+
+
+JUNK = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.integers(-(10**6), 10**6),
+    st.booleans(),
+    st.text(max_size=4),
+    st.lists(st.floats(-2000, 2000), max_size=4),
+)
+MUTABLE_KEYS = (
+    "mass_kg",
+    "weight_n",
+    "inertia_kg_m2",
+    "r_b_m",
+    "hull_height_m",
+    "added_mass.X_udot",
+    "linear_damping.Z_w",
+    "quadratic_damping.N_rr",
+    "thrust_curve.pwm_us",
+    "thrust_curve.thrust_n",
+    "sensors.dvl.rate_hz",
+    "sensors.depth.noise_sd_m",
+    "allocation_matrix",
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(key=st.sampled_from(MUTABLE_KEYS), value=JUNK)
+def test_any_value_anywhere_loads_or_names_the_key(key: str, value: object) -> None:
+    """Whatever a file holds at a key, loading gives a config or a ConfigError naming that
+    key (or a key it is checked against), never another exception."""
+    data = tomllib.loads(heavy_text())
+    *parents, leaf = key.split(".")
+    node = data
+    for part in parents:
+        node = node[part]
+    node[leaf] = value
+    try:
+        config = validate_data(VehicleConfig, data, "fuzzed.toml")
+    except ConfigError as exc:
+        text = str(exc)
+        assert text.startswith("fuzzed.toml: ")
+        assert leaf in text or "weight_n" in text or "thrusters" in text, text
+    else:
+        assert isinstance(config.to_params(), VehicleParams)
