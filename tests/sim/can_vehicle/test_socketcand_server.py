@@ -116,8 +116,12 @@ def test_two_clients_share_the_bus(served):
     a, b = client(host, port), client(host, port)
     try:
         b.send(can.Message(arbitration_id=0x7FF, is_extended_id=False, data=b""))  # b starts streaming
-        a.send(can.Message(arbitration_id=0x321, is_extended_id=False, data=b"\x01"))
-        assert recv_until(b, lambda m: m.arbitration_id == 0x321) is not None
+        got = None
+        deadline = time.monotonic() + 2.0
+        while got is None and time.monotonic() < deadline:  # until b's stream is running
+            a.send(can.Message(arbitration_id=0x321, is_extended_id=False, data=b"\x01"))
+            got = recv_until(b, lambda m: m.arbitration_id == 0x321, timeout_s=0.1)
+        assert got is not None and bytes(got.data) == b"\x01"
     finally:
         a.shutdown()
         b.shutdown()
