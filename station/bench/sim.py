@@ -4,8 +4,8 @@
   6-DOF and 4-DOF; baseline in the same run: the same RK4 step on the matrix-form reference
   :func:`sim.rigid_body.derivative` (numpy on 6-element arrays), reported as a ratio;
 - one vehicle, plant alone at 50 Hz control (set commands, step 20 ms, poll the sensors):
-  real-time factor at physics steps of 5 ms (SimVehicle's default) and 10 ms (the sim
-  driver's default). The DESIGN target, >= 500x real time, is for the whole station with
+  real-time factor at physics steps of 5 ms (SimVehicle's default), 10 ms (the sim
+  driver's default) and 20 ms (one RK4 step per tick). The DESIGN target, >= 500x real time, is for the whole station with
   control and logging, so the plant has to leave room for those;
 - batch: vehicle-steps (physics steps) per second at 1, 100 and 1,000 vehicles, 6-DOF and
   4-DOF, against one SimVehicle stepped in a loop in the same run (ratio). Target >= 1e6
@@ -133,7 +133,7 @@ def run(quick: bool = False) -> list[BenchRow]:
         rows.append(BenchRow(SECTION, f"one vehicle physics step p99 ({model})", p99, "us", note))
     ticks = 500 if quick else 5_000
     for model in models:
-        for physics_dt in (PHYSICS_DT_S, 0.01):
+        for physics_dt in (PHYSICS_DT_S, 0.01, 0.02):
             rtf = real_time_factor(params, model, physics_dt, ticks)
             rows.append(
                 BenchRow(

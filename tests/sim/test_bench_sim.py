@@ -31,4 +31,4 @@ def test_run_reports_every_figure_with_its_unit(monkeypatch) -> None:  # type: i
     assert "20.0x faster" in names["one vehicle physics step p99 (6dof)"].note
     assert names["batch 1000 vehicles (4dof)"].unit == "vehicle-steps/s"
     assert "200.0x one SimVehicle" in names["batch 1000 vehicles (6dof)"].note  # 1e7 / (1e6 / 20 us)
-    assert len(rows) == 4 + 4 + 6
+    assert len(rows) == 4 + 6 + 6
