@@ -22,6 +22,7 @@ class EstimatorSettings:
     attitude_stale_s: float = 0.5
     dvl_stale_s: float = 1.0
     depth_rate_cutoff_hz: float = 2.0  # low-pass on the depth derivative (fallback heave speed)
+    attitude_rate_cutoff_hz: float = 5.0  # low-pass on the roll and pitch derivatives
     velocity_decay_s: float = 1.0  # u, v decay toward zero while the DVL is stale
 
 
@@ -49,6 +50,10 @@ class EstimatedState:
     heading_stale: bool
     dvl_stale: bool
     heave_source: str  # "dvl" or "depth"
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    roll_rate_rad_s: float = 0.0  # differentiated attitude, low-pass filtered
+    pitch_rate_rad_s: float = 0.0
 
     @property
     def position(self) -> tuple[float, float, float, float]:
@@ -80,6 +85,9 @@ class Estimator:
         self._last_depth: float | None = None
         self._last_depth_time = math.nan
         self._last_time: float | None = None
+        self._last_attitude = (math.nan, 0.0, 0.0)  # (time, roll, pitch) of the last sample
+        self._roll_rate = 0.0
+        self._pitch_rate = 0.0
 
     def reset_position(self, north_m: float, east_m: float) -> None:
         self._north, self._east = north_m, east_m
@@ -94,6 +102,7 @@ class Estimator:
         dvl_stale = dvl_age > s.dvl_stale_s or not m.dvl_valid
 
         self._update_depth_rate(m)
+        self._update_attitude_rate(m)
 
         if not dvl_stale:
             self._u, self._v, w_dvl = m.dvl_velocity_m_s
@@ -127,7 +136,24 @@ class Estimator:
             heading_stale=heading_stale,
             dvl_stale=dvl_stale,
             heave_source=heave_source,
+            roll_rad=m.roll_rad,
+            pitch_rad=m.pitch_rad,
+            roll_rate_rad_s=self._roll_rate,
+            pitch_rate_rad_s=self._pitch_rate,
         )
+
+    def _update_attitude_rate(self, m: Measurement) -> None:
+        """Differentiate roll and pitch once per new attitude sample, low-pass filtered."""
+        t_last, roll_last, pitch_last = self._last_attitude
+        t = m.attitude_time_s
+        if not (math.isfinite(t) and math.isfinite(m.roll_rad) and math.isfinite(m.pitch_rad)) or t == t_last:
+            return
+        if math.isfinite(t_last) and t > t_last:
+            dt = t - t_last
+            alpha = 1.0 - math.exp(-2.0 * math.pi * self.settings.attitude_rate_cutoff_hz * dt)
+            self._roll_rate += alpha * ((m.roll_rad - roll_last) / dt - self._roll_rate)
+            self._pitch_rate += alpha * ((m.pitch_rad - pitch_last) / dt - self._pitch_rate)
+        self._last_attitude = (t, m.roll_rad, m.pitch_rad)
 
     def _update_depth_rate(self, m: Measurement) -> None:
         """Differentiate depth once per new depth sample, low-pass filtered (first order)."""

@@ -22,6 +22,7 @@ from drivers.base import Driver
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
 from station.clock import Clock
 from station.config.mission import MissionConfig
+from station.control.level import LevelGains, level_moments
 from station.control.types import AxisOutput, AxisReference, AxisState
 from station.estimator import EstimatedState, Estimator
 from station.reference import MissionPlayer, ReferenceShaper
@@ -78,6 +79,7 @@ class ControlLoop:
         rate_hz: float = 50.0,
         logger: object | None = None,
         controller_name: str = "",
+        level_gains: LevelGains | None = LevelGains(),
     ) -> None:
         self.driver = driver
         self.clock = clock
@@ -90,6 +92,7 @@ class ControlLoop:
         self.period_s = 1.0 / rate_hz
         self.logger = logger
         self.controller_name = controller_name
+        self.level_gains = level_gains
         self.n_thrusters = driver.n_thrusters
         self._requests: queue.SimpleQueue[Request] = queue.SimpleQueue()
         self._pending: list[Request] = []  # taken from the queue, waiting for a pre-arm check
@@ -171,7 +174,10 @@ class ControlLoop:
             if not np.all(np.isfinite(force)):
                 sup.trip(start, "nan: non-finite control output")
             else:
-                tau = np.array([force[0], force[1], force[2], 0.0, 0.0, force[3]])
+                k_level, m_level = (0.0, 0.0) if self.level_gains is None else level_moments(
+                    self.level_gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s,
+                    state.pitch_rate_rad_s)
+                tau = np.array([force[0], force[1], force[2], k_level, m_level, force[3]])
                 alloc = self.allocator.allocate(tau)  # type: ignore[attr-defined]
                 thrust, achieved, saturated = alloc.thrust_n, alloc.achieved, alloc.saturated
                 scale = float(np.min(alloc.scale))

@@ -18,6 +18,7 @@ from station.allocation import Allocator
 from station.clock import LockstepClock, RealClock
 from station.config.station import ResolvedStation
 from station.control import make_controller, nominal_model
+from station.control.level import LevelGains
 from station.estimator import Estimator, EstimatorSettings
 from station.loop import ControlLoop
 from station.reference import ReferenceShaper
@@ -25,10 +26,11 @@ from station.safety import FailsafeAction, SafetySettings, Supervisor
 from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
-# The 4-DOF law commands surge, sway and heave forces and a yaw moment; allocation still
-# solves all six rows with K = M = 0, because horizontal thrust below the centre produces a
-# roll moment that the hull's small restoring moment cannot hold (measured: without these
-# rows a pool_box mission rolls the Heavy over). Heave and yaw come first when saturated.
+# The 4-DOF law commands surge, sway and heave forces and a yaw moment; the leveller adds
+# roll and pitch moments (K, M) and allocation solves all six rows, because horizontal
+# thrust below the centre and the Munk moment pitch and roll the vehicle more than the hull's
+# small restoring moment can hold (measured: with four rows and K = M = 0 a pool_box mission
+# rolls the Heavy over). Heave, yaw and levelling come first when saturated.
 ALLOCATED_DOF = (True, True, True, True, True, True)
 PRIORITY = (("z", "n"), ("x", "y"))
 
@@ -148,6 +150,9 @@ def build_station(
         rate_hz=cfg.rate_hz,
         logger=tick_logger,
         controller_name=resolved.controller.kind,
+        level_gains=None if not cfg.level.enabled else LevelGains(
+            roll_kp=cfg.level.roll_kp, roll_kd=cfg.level.roll_kd, pitch_kp=cfg.level.pitch_kp,
+            pitch_kd=cfg.level.pitch_kd, moment_limit_n_m=cfg.level.moment_limit_n_m),
     )
     try:
         driver.open()

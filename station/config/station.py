@@ -36,6 +36,17 @@ class AllocationSection(ConfigModel):
     weights: list[float] | None = None  # per thruster, > 0; higher costs more
 
 
+class LevelSection(ConfigModel):
+    """Roll/pitch levelling (station/control/level.py); off leaves them to the hull."""
+
+    enabled: bool = True
+    roll_kp: float = Field(6.0, ge=0.0)
+    roll_kd: float = Field(2.0, ge=0.0)
+    pitch_kp: float = Field(6.0, ge=0.0)
+    pitch_kd: float = Field(2.0, ge=0.0)
+    moment_limit_n_m: float = Field(15.0, gt=0.0)
+
+
 class LogSection(ConfigModel):
     dir: str = "runs"
     queue_size: int = Field(16384, ge=64)
@@ -53,6 +64,7 @@ class StationConfig(ConfigModel):
     safety: SafetySection = SafetySection()
     estimator: EstimatorSection = EstimatorSection()
     allocation: AllocationSection = AllocationSection()
+    level: LevelSection = LevelSection()
     log: LogSection = LogSection()
 
 

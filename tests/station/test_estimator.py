@@ -48,3 +48,16 @@ def test_never_seen_signals_are_stale_and_not_finite():
     assert s.depth_stale and s.heading_stale and s.dvl_stale
     assert math.isinf(s.depth_age_s)
     assert not s.is_finite()
+
+
+def test_roll_and_pitch_rates_from_differenced_attitude():
+    est = Estimator(EstimatorSettings(attitude_rate_cutoff_hz=5.0))
+    dt = 0.02
+    for k in range(200):
+        t = k * dt
+        m = Measurement(depth_m=1.0, depth_time_s=t, heading_rad=0.0, yaw_rate_rad_s=0.0,
+                        roll_rad=0.1 * t, pitch_rad=-0.05 * t, attitude_time_s=t)
+        s = est.update(m, t)
+    assert s.roll_rate_rad_s == pytest.approx(0.1, rel=1e-3)
+    assert s.pitch_rate_rad_s == pytest.approx(-0.05, rel=1e-3)
+    assert s.roll_rad == pytest.approx(0.1 * 199 * dt)

@@ -80,6 +80,20 @@ def test_vehicle_stays_level_and_the_estimate_stays_near_the_truth(pool_box_run)
     assert np.max(np.abs(est - st.truth[:, :2])) < 0.3  # DVL dead reckoning drift over 60 s
 
 
+def test_a_fast_north_run_does_not_pitch_the_vehicle_over():
+    # Munk moment and thrust below the centre pitch a moving Heavy far more than its small
+    # restoring moment holds; the leveller keeps roll and pitch small (paper assumption 4).
+    st = build(None, mission="paper_northbound")
+    st.loop.arm()
+    st.loop.start_mission(st.resolved.mission)
+    truth = []
+    st.loop.run(30.0, on_tick=lambda r: truth.append(st.loop.driver.sim.eta.copy()))
+    eta = np.array(truth)
+    assert np.max(np.abs(np.degrees(eta[:, 3:5]))) < 10.0
+    assert eta[-1, 0] == pytest.approx(5.0, abs=0.4) and eta[-1, 2] == pytest.approx(1.0, abs=0.1)
+    st.close()
+
+
 def test_neutral_unless_armed(tmp_path):
     st = build(None)
     results = []
