@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True, slots=True)
 class LevelGains:
@@ -26,11 +28,14 @@ class LevelGains:
     moment_limit_n_m: float = 15.0
 
 
-def level_moments(
-    gains: LevelGains, roll_rad: float, pitch_rad: float, roll_rate_rad_s: float, pitch_rate_rad_s: float
-) -> tuple[float, float]:
-    """(K, M) in N m that drive roll and pitch to zero, each clipped to the moment limit."""
+def level_moments(gains: LevelGains, roll_rad, pitch_rad, roll_rate_rad_s, pitch_rate_rad_s):  # type: ignore[no-untyped-def]
+    """(K, M) in N m that drive roll and pitch to zero, each clipped to the moment limit.
+
+    Floats in, floats out for the real-time loop; arrays (a batch of vehicles) work too.
+    """
     lim = gains.moment_limit_n_m
     k = -gains.roll_kp * roll_rad - gains.roll_kd * roll_rate_rad_s
     m = -gains.pitch_kp * pitch_rad - gains.pitch_kd * pitch_rate_rad_s
-    return (min(lim, max(-lim, k)), min(lim, max(-lim, m)))
+    if isinstance(k, float) and isinstance(m, float):
+        return (min(lim, max(-lim, k)), min(lim, max(-lim, m)))
+    return (np.clip(k, -lim, lim), np.clip(m, -lim, lim))

@@ -15,3 +15,14 @@ def test_pd_moments_oppose_roll_and_pitch_and_their_rates():
 def test_moments_are_clipped_to_the_limit():
     g = LevelGains(moment_limit_n_m=2.0)
     assert level_moments(g, math.pi, -math.pi, 0.0, 0.0) == (-2.0, 2.0)
+
+
+def test_batch_of_vehicles_gives_the_same_moments():
+    import numpy as np
+
+    g = LevelGains()
+    roll = np.array([0.1, -0.3, 2.0])
+    k, m = level_moments(g, roll, -roll, np.zeros(3), np.ones(3))
+    for i in range(3):
+        ki, mi = level_moments(g, float(roll[i]), float(-roll[i]), 0.0, 1.0)
+        assert k[i] == pytest.approx(ki) and m[i] == pytest.approx(mi)
