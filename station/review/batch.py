@@ -11,8 +11,10 @@ One tick for all N vehicles at once, no processes:
     map       station.thruster_map.ThrusterMap -> normalised commands -> the plant
 
 The estimator is deliberately simple and vectorised here (the station's Estimator steps one
-vehicle in plain floats): every sensor is read at the control rate, the DVL always has bottom
-lock, and no signal goes stale. A row whose control output is not finite latches to neutral
+vehicle in plain floats): each sensor is sampled at its own rate from the vehicle file (depth,
+AHRS heading and yaw rate, DVL velocity) with white noise of its standard deviation and held
+until its next sample; the DVL always has bottom lock, there is no latency, bias or dropout,
+and no signal goes stale. A row whose control output is not finite latches to neutral
 thrust and counts one failsafe event, as the station's supervisor would. Each vehicle's
 noise comes from its own generator, so a vehicle gives the same run alone or in a batch.
 """
@@ -35,7 +37,7 @@ from station.control import AxisOutput, AxisReference, AxisState, make_controlle
 from station.paths import shipped
 from station.reference import ShapingLimits, reference_trajectory
 from station.review.evaluate import RunSignals
-from station.runtime import FOUR_DOF_MASK, PRIORITY
+from station.runtime import ALLOCATED_DOF, PRIORITY
 from station.thruster_map import ThrusterMap
 
 NOISE_BLOCK_TICKS = 256
@@ -170,6 +172,16 @@ class _PerRow:
         return AxisOutput(*(np.concatenate([getattr(o, f) for o in outs]) for f in AxisOutput.__slots__))
 
 
+def sample_ticks(rate_hz: float, control_hz: float, steps: int) -> np.ndarray:
+    """(steps,) True on the ticks where a sensor of ``rate_hz`` delivers a new sample: the
+    first tick at or after each multiple of its period (every tick if it is faster)."""
+    k = np.arange(steps)
+    sample_index = np.floor(k * rate_hz / control_hz + 1e-9)
+    due = np.ones(steps, dtype=bool)
+    due[1:] = sample_index[1:] != sample_index[:-1]
+    return due
+
+
 def _noise_block(gens: list[np.random.Generator], ticks: int) -> np.ndarray:
     """(ticks, N, 6) standard normals, each vehicle's column from its own generator."""
     return np.stack([g.standard_normal((ticks, N_NOISE)) for g in gens], axis=1)
@@ -232,7 +244,7 @@ def run_batch(
     allocator = Allocator(
         nominal.allocation_array(), f_min, f_max,
         weights=settings.allocation_weights,
-        dof_mask=FOUR_DOF_MASK,
+        dof_mask=ALLOCATED_DOF,
         priority=PRIORITY if settings.allocation_priority else None,
     )
     sensors = nominal.sensors
@@ -241,6 +253,13 @@ def run_batch(
         sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s,
     ]) * (1.0 if settings.sensor_noise else 0.0)
     gens = [np.random.default_rng(c.noise_seed) for c in cases]
+    rate = settings.rate_hz
+    due_depth = sample_ticks(sensors.depth.rate_hz, rate, steps)
+    due_ahrs = sample_ticks(sensors.ahrs.rate_hz, rate, steps)
+    due_dvl = sample_ticks(sensors.dvl.rate_hz, rate, steps)
+    depth_m = np.zeros(n)
+    heading = np.zeros(n)
+    velocity = np.zeros((n, 4))  # held DVL u, v, w and AHRS yaw rate r
 
     n_thr = nominal.n_thrusters
     rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
@@ -256,20 +275,24 @@ def run_batch(
                 noise = _noise_block(gens, min(NOISE_BLOCK_TICKS, steps - k)) * noise_sd
             w = noise[k % NOISE_BLOCK_TICKS]
             eta, nu = plant.eta, plant.nu
-            heading = eta[:, 5] + w[:, 1]
-            heading = math.pi - np.mod(math.pi - heading, 2.0 * math.pi)
-            velocity = np.stack((nu[:, 0] + w[:, 3], nu[:, 1] + w[:, 4], nu[:, 2] + w[:, 5], nu[:, 5] + w[:, 2]), axis=-1)
+            if due_depth[k]:
+                depth_m = eta[:, 2] + w[:, 0]
+            if due_ahrs[k]:
+                heading = math.pi - np.mod(math.pi - (eta[:, 5] + w[:, 1]), 2.0 * math.pi)
+                velocity[:, 3] = nu[:, 5] + w[:, 2]
+            if due_dvl[k]:
+                velocity[:, :3] = nu[:, :3] + w[:, 3:]
             if k > 0:  # dead reckoning: DVL body velocity rotated by the measured heading
                 c, s = np.cos(heading), np.sin(heading)
                 north_east[:, 0] += dt * (c * velocity[:, 0] - s * velocity[:, 1])
                 north_east[:, 1] += dt * (s * velocity[:, 0] + c * velocity[:, 1])
-            estimate = np.stack((north_east[:, 0], north_east[:, 1], eta[:, 2] + w[:, 0], heading), axis=-1)
+            estimate = np.stack((north_east[:, 0], north_east[:, 1], depth_m, heading), axis=-1)
             reference = AxisReference(
                 np.broadcast_to(ref.position[k], (n, 4)),
                 np.broadcast_to(ref.velocity[k], (n, 4)),
                 np.broadcast_to(ref.acceleration[k], (n, 4)),
             )
-            out = law.update(AxisState(estimate, velocity), reference, dt)  # type: ignore[attr-defined]
+            out = law.update(AxisState(estimate, velocity.copy()), reference, dt)  # type: ignore[attr-defined]
             force = out.force
             tripped |= ~np.isfinite(force).all(axis=-1)
             force = np.where(tripped[:, None], 0.0, force)

@@ -131,7 +131,7 @@ def high_frequency_share(t_s: np.ndarray, c: np.ndarray, cutoff_hz: float) -> np
     weight = np.where((freq > 0) & ~((n % 2 == 0) & (np.arange(freq.size) == freq.size - 1)), 2.0, 1.0)
     power *= _expand(weight, power)
     total = power[freq > 0].sum(axis=0)
-    high = power[freq > cutoff_hz].sum(axis=0)
+    high = power[freq > cutoff_hz * (1.0 + 1e-9)].sum(axis=0)  # a bin on the cutoff is below it
     share = np.where(total > 0, high / np.where(total > 0, total, 1.0), 0.0)
     return np.asarray(share)
 

@@ -1,0 +1,110 @@
+"""``rov-station report`` and ``rov-station compare``: review a run log, compare controllers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from station.cli.app import app
+from station.cli.common import bad_input, config_error, stderr_is_tty
+from station.config.base import ConfigError
+from station.config.mission import load_mission
+from station.config.vehicle import load_vehicle
+from station.logging.reader import RunLogError
+from station.paths import shipped
+from station.review.batch import BatchSettings
+from station.review.compare import CompareSettings, compare, resolve_controllers, write_compare
+from station.review.report import ReportError, report
+
+PLANTS = ("6dof", "4dof")
+
+
+def parse_window(text: str) -> tuple[float | None, float | None]:
+    """"START:END" in seconds of run time; either side may be empty."""
+    start, sep, end = text.partition(":")
+    if not sep:
+        raise ValueError(f"--window {text!r}: expected START:END in seconds, e.g. 5:60 or 5:")
+    try:
+        values = tuple(float(v) if v.strip() else None for v in (start, end))
+    except ValueError:
+        raise ValueError(f"--window {text!r}: expected numbers of seconds, e.g. 5:60") from None
+    a, b = values
+    if a is not None and b is not None and b <= a:
+        raise ValueError(f"--window {text!r}: expected END > START")
+    return a, b
+
+
+@app.command("report")
+def report_command(
+    log: Annotated[Path, typer.Argument(help="Run log (MCAP) written by rov-station.")],
+    out: Annotated[Optional[Path], typer.Option(help="Output folder (default: <log>-report beside the log).")] = None,
+    window: Annotated[
+        Optional[str], typer.Option(help="START:END in seconds of run time (default: from arming to the end).")
+    ] = None,
+    cutoff: Annotated[float, typer.Option(help="Chattering cutoff frequency, Hz.")] = 2.0,
+) -> None:
+    """Metrics (summary.json, summary.md) and plots of one run log."""
+    target = out if out is not None else log.with_name(f"{log.stem}-report")
+    try:
+        bounds = parse_window(window) if window is not None else (None, None)
+        paths = report(log, target, window=bounds, chatter_cutoff_hz=cutoff)
+    except FileNotFoundError:
+        raise bad_input(f"{log}: no such run log") from None
+    except (RunLogError, ReportError, ValueError) as exc:
+        raise bad_input(str(exc)) from None
+    for path in paths:
+        typer.echo(str(path))
+
+
+@app.command("compare")
+def compare_command(
+    mission: Annotated[str, typer.Option(help="Mission file or shipped name.")],
+    controllers: Annotated[str, typer.Option(help="Comma-separated controller names or files.")] = "fsmc,smc,pid",
+    vehicle: Annotated[str, typer.Option(help="Vehicle file or shipped name.")] = "bluerov2_heavy",
+    runs: Annotated[int, typer.Option(help="1: the nominal vehicle; N > 1: Monte Carlo over N vehicles.")] = 1,
+    perturb: Annotated[float, typer.Option(help="Mass, added mass and damping perturbed uniformly by +-this.")] = 0.3,
+    current: Annotated[float, typer.Option(help="Current, m/s (Monte Carlo: magnitude up to this, random direction).")] = 0.0,
+    seed: Annotated[int, typer.Option(help="Seed of vehicles, currents and sensor noise.")] = 0,
+    out: Annotated[Optional[Path], typer.Option(help="Output folder (default runs/compare-<mission>).")] = None,
+    plant: Annotated[Optional[str], typer.Option(help="6dof | 4dof (default: the station file's).")] = None,
+    station: Annotated[str, typer.Option(help="Station file for rate, limits and allocation.")] = "sim",
+    duration: Annotated[Optional[float], typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """The same scenario for each controller, nominal or as a vectorised Monte Carlo batch."""
+    if plant is not None and plant not in PLANTS:
+        raise bad_input(f"--plant {plant!r}: expected one of {', '.join(PLANTS)}")
+    try:
+        specs = resolve_controllers(controllers)
+        mission_cfg = load_mission(mission)
+        params = load_vehicle(shipped("vehicles", vehicle)).to_params()
+        batch = BatchSettings.from_station(station, plant=plant)
+        settings = CompareSettings(
+            runs=runs, perturb=perturb, current_m_s=current, seed=seed, duration_s=duration, batch=batch,
+        )
+    except ConfigError as exc:
+        raise config_error(exc) from None
+    except ValueError as exc:
+        raise bad_input(str(exc)) from None
+    target = out if out is not None else Path("runs") / f"compare-{mission_cfg.name}"
+    console = Console(stderr=True)
+    with Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+        console=console, disable=not (progress and stderr_is_tty()), transient=False,
+    ) as bar:
+        tasks = {s.label: bar.add_task(f"{s.label} x {runs}", total=None) for s in specs}
+
+        def tick(label: str, done: int, total: int) -> None:
+            if done % 25 == 0 or done == total:
+                bar.update(tasks[label], completed=done, total=total)
+
+        result = compare(specs, mission_cfg, params, settings, progress=tick)
+    for path in write_compare(result, target):
+        typer.echo(str(path))
+    steps = result.vehicle_steps * len(specs)
+    wall = sum(o.wall_s for o in result.outcomes)
+    typer.echo(f"{steps:,} vehicle-steps in {wall:.1f} s ({steps / wall:,.0f} per second)", err=True)

@@ -1,0 +1,103 @@
+"""compare: one row per controller, reproducible with the same seed, clear errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import station.cli.review  # noqa: F401 - registers compare
+from station.cli.app import app
+from station.config.mission import load_mission
+from station.config.vehicle import load_vehicle
+from station.review.batch import BatchSettings
+from station.review.compare import CompareSettings, compare, resolve_controllers, write_compare
+from station.review.evaluate import AXIS_METRICS, RUN_METRICS
+
+BATCH = BatchSettings(plant="4dof", physics_dt_s=0.01)
+RUNNER = CliRunner()
+
+
+def _run(seed: int, out: Path, controllers: str = "fsmc,smc,pid") -> dict:  # type: ignore[type-arg]
+    result = compare(
+        resolve_controllers(controllers),
+        load_mission("paper_northbound"),
+        load_vehicle("bluerov2_heavy").to_params(),
+        CompareSettings(runs=3, perturb=0.3, current_m_s=0.1, seed=seed, duration_s=7.0, batch=BATCH),
+    )
+    paths = write_compare(result, out)
+    assert {p.name for p in paths} == {
+        "compare.json", "compare.md", "envelopes.png", "fig4_north_error.png", "fig5_yaw.png", "gain_k.png"
+    }
+    doc = json.loads((out / "compare.json").read_text())
+    for summary in doc["controllers"].values():
+        summary.pop("wall_s")
+    return doc
+
+
+def test_one_row_per_controller_and_reproducible(tmp_path: Path) -> None:
+    first = _run(7, tmp_path / "a")
+    again = _run(7, tmp_path / "b")
+    other = _run(8, tmp_path / "c")
+    assert list(first["controllers"]) == ["fsmc", "smc", "pid"]
+    assert first == again
+    assert first["controllers"] != other["controllers"]
+    surge = first["controllers"]["fsmc"]["axes"]["surge"]
+    assert set(surge) == set(AXIS_METRICS)
+    assert set(surge["iae"]) == {"mean", "median", "p95"}
+    assert surge["iae"]["mean"] > 0
+    assert set(first["controllers"]["pid"]["run"]) == set(RUN_METRICS)
+    assert first["controllers"]["smc"]["counts"]["runs"] == 3
+    assert 1.0 < first["scenario"]["step_amplitude"]["surge"] < 5.0  # the shaped reference, 2 s into the step
+    md = (tmp_path / "a" / "compare.md").read_text()
+    for table in md.split("\n## ")[1:]:
+        rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| controller")]
+        assert [r.split("|")[1].strip() for r in rows] == ["fsmc", "smc", "pid"], table.splitlines()[0]
+
+
+def test_controllers_see_the_same_vehicles(tmp_path: Path) -> None:
+    doc = _run(3, tmp_path, "fsmc,fsmc")
+    a, b = doc["controllers"].values()
+    assert list(doc["controllers"]) == ["fsmc", "fsmc-2"]
+    assert a["axes"] == b["axes"] and a["run"] == b["run"]
+
+
+def test_nominal_compare_has_no_spread(tmp_path: Path) -> None:
+    result = compare(
+        resolve_controllers(["smc"]), load_mission("paper_yaw"), load_vehicle("bluerov2_heavy").to_params(),
+        CompareSettings(runs=1, duration_s=8.0, batch=BATCH),
+    )
+    write_compare(result, tmp_path)
+    iae = json.loads((tmp_path / "compare.json").read_text())["controllers"]["smc"]["axes"]["yaw"]["iae"]
+    assert iae["mean"] == iae["median"] == iae["p95"] > 0
+
+
+def test_compare_command(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    result = RUNNER.invoke(
+        app,
+        ["compare", "--controllers", "fsmc,pid", "--mission", "depth_step", "--runs", "2", "--duration", "4",
+         "--plant", "4dof", "--seed", "1", "--out", str(out), "--no-progress"],
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "compare.json").read_text())
+    assert list(doc["controllers"]) == ["fsmc", "pid"]
+    assert doc["scenario"]["runs"] == 2 and doc["scenario"]["plant"] == "4dof"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--mission", "no_such_mission"], "no_such_mission"),
+        (["--mission", "paper_yaw", "--controllers", "fsmc,nope"], "nope"),
+        (["--mission", "paper_yaw", "--runs", "0"], "runs = 0"),
+        (["--mission", "paper_yaw", "--perturb", "1.5"], "perturb"),
+        (["--mission", "paper_yaw", "--plant", "3dof"], "--plant"),
+    ],
+)
+def test_compare_bad_input(args: list[str], needle: str) -> None:
+    result = RUNNER.invoke(app, ["compare", *args, "--no-progress"])
+    assert result.exit_code == 2
+    assert needle in result.output
