@@ -8,17 +8,19 @@ with SIGKILL leaves a file whose messages up to the last flush are recoverable w
 :func:`station.logging.reader.recover` (DESIGN section 6: with 1 MiB chunks and no flush, a
 run killed after 2 s at 1 kHz kept nothing).
 
-Backend chosen by measurement (``python -m station.bench.logging``, this 2-core machine,
-two full runs; 13-field 275-byte /vehicle/state dicts with one NaN, zstd, 1 MiB chunks,
-0.5 s flushes; throughput counts from the first log() call to the closed file, encoding
-included):
+Backend chosen by measurement (``python -m station.bench.logging``, this 2-core machine;
+13-field 275-byte /vehicle/state dicts with one NaN, zstd, 1 MiB chunks, 0.5 s flushes;
+throughput counts from the first log() call to the closed file, encoding included).
+First measured with the standard-library JSON encoder, then again after encoding moved
+to orjson (station/logging/encoding.py), which is what ships:
 
-    backend                                   sustained msg/s   paced 50,000 msg/s: drops, log() p50 / p99
-    sdk  (foxglove-sdk 0.30.3 Rust writer)     98,000-107,000    0, 0.13 / 0.8 us
-    mcap (mcap 1.6.0 pure-Python writer)       80,000            0, 0.15 / 1.0-1.3 us
-    ratio sdk / mcap                           1.22-1.34
+    backend                                   sustained msg/s            paced 50,000 msg/s: drops, log() p50 / p99
+                                              json         orjson
+    sdk  (foxglove-sdk 0.30.3 Rust writer)     98,000-107,000  276,000     0, 0.13 / 0.8-1.4 us
+    mcap (mcap 1.6.0 pure-Python writer)       80,000          184,000     0, 0.14 / 1.0 us
+    ratio sdk / mcap                           1.22-1.34       1.50
 
-    encode + write in the caller, no thread:   sdk 7.7 us/msg, mcap 10.8-13.7 us/msg
+    encode + write in the caller, no thread (orjson):   sdk 1.6 us/msg, mcap 4.2 us/msg
 
 so the default is ``backend="sdk"``; ``"mcap"`` stays selectable (same files, same tests).
 

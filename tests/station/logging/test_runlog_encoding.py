@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from station.logging.encoding import encode_json, null_for_non_finite
+from station.logging.encoding import encode_json
 
 
 def _strict_loads(data: bytes) -> Any:
@@ -78,10 +78,10 @@ def test_unencodable_value_names_its_type() -> None:
         encode_json({"bad": {1, 2}})
 
 
-def test_top_level_words() -> None:
-    assert null_for_non_finite("NaN") == "null"
-    assert null_for_non_finite("-Infinity") == "null"
-    assert null_for_non_finite('"NaN"') == '"NaN"'
+def test_top_level_values() -> None:
+    assert encode_json(math.nan) == b"null"
+    assert encode_json(-math.inf) == b"null"
+    assert encode_json("NaN") == b'"NaN"'
 
 
 _leaf = st.one_of(
