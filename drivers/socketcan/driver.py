@@ -11,6 +11,7 @@ faults, so the station fails safe.
 from __future__ import annotations
 
 import atexit
+import logging
 import math
 import socket
 import time
@@ -32,8 +33,24 @@ from drivers.socketcan.settings import SocketCanSettings
 from drivers.socketcan.store import FrameStore
 from sim.params import VehicleParams
 
+SOCKETCAND_LOGGER = "can.interfaces.socketcand.socketcand"
 ARM_RESEND_S = 0.25  # an unanswered arm/disarm request is repeated (same token) this often
 PROBE_TIMEOUT_S = 2.0
+
+
+class _PartialReadFilter(logging.Filter):
+    """python-can's socketcand client logs a warning whenever a TCP read ends mid-frame, which
+    is ordinary on a busy stream; keep its other warnings."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Got incomplete message")
+
+
+def quiet_socketcand_partial_reads() -> None:
+    """Install the filter on python-can's socketcand logger (once)."""
+    logger = logging.getLogger(SOCKETCAND_LOGGER)
+    if not any(isinstance(f, _PartialReadFilter) for f in logger.filters):
+        logger.addFilter(_PartialReadFilter())
 
 
 class SocketCanDriver(DriverBase):
@@ -118,6 +135,7 @@ class SocketCanDriver(DriverBase):
         if s.bitrate is not None:
             kwargs["bitrate"] = s.bitrate
         if s.interface == "socketcand":
+            quiet_socketcand_partial_reads()
             self._probe_socketcand()
             kwargs.update(host=s.host, port=s.port, tcp_tune=True)
         where = f"{s.interface} bus {s.channel!r}" + (f" at {s.host}:{s.port}" if s.interface == "socketcand" else "")
