@@ -6,7 +6,8 @@ One tick for all N vehicles at once, no processes:
     estimate  depth, heading, yaw rate and DVL body velocity as measured; north/east dead
               reckoned from the DVL velocity rotated by the measured heading
     reference the mission's shaped reference (station.reference.reference_trajectory)
-    control   the station's controller (station.control.make_controller) on (N, 4) arrays
+    control   the station's controller (station.control.make_controller) on (N, 4) arrays,
+              plus the station's roll/pitch leveller (station.control.level) when enabled
     allocate  station.allocation.Allocator, wired as station.runtime wires it
     map       station.thruster_map.ThrusterMap -> normalised commands -> the plant
 
@@ -34,6 +35,7 @@ from station.config.controller import ControllerConfig
 from station.config.mission import MissionConfig
 from station.config.station import load_station_config
 from station.control import AxisOutput, AxisReference, AxisState, make_controller, nominal_model
+from station.control.level import LevelGains, level_moments
 from station.paths import shipped
 from station.reference import ShapingLimits, reference_trajectory
 from station.review.evaluate import RunSignals
@@ -41,15 +43,15 @@ from station.runtime import ALLOCATED_DOF, PRIORITY
 from station.thruster_map import ThrusterMap
 
 NOISE_BLOCK_TICKS = 256
-N_NOISE = 6  # depth, heading, yaw rate, dvl u, v, w
+N_NOISE = 10  # depth, heading, yaw rate, dvl u, v, w, roll, pitch, roll rate, pitch rate
 Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True, slots=True)
 class BatchSettings:
     """How the batch is stepped: control rate (Hz), plant model and physics step (s),
-    reference limits (used when the mission has no ``[shaping]``), allocation options, and
-    whether the sensors are noisy."""
+    reference limits (used when the mission has no ``[shaping]``), allocation options, the
+    roll/pitch leveller (None: off), and whether the sensors are noisy."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -57,6 +59,7 @@ class BatchSettings:
     limits: ShapingLimits = ShapingLimits()
     allocation_weights: tuple[float, ...] | None = None
     allocation_priority: bool = True
+    level: LevelGains | None = LevelGains()
     sensor_noise: bool = True
 
     @classmethod
@@ -66,6 +69,11 @@ class BatchSettings:
         cfg = load_station_config(shipped("station", station))
         driver = cfg.driver
         weights = cfg.allocation.weights
+        lv = cfg.level
+        level = None if not lv.enabled else LevelGains(
+            roll_kp=lv.roll_kp, roll_kd=lv.roll_kd, pitch_kp=lv.pitch_kp, pitch_kd=lv.pitch_kd,
+            moment_limit_n_m=lv.moment_limit_n_m,
+        )
         return cls(
             rate_hz=cfg.rate_hz,
             plant=plant or str(driver.get("plant", "6dof")),
@@ -73,6 +81,7 @@ class BatchSettings:
             limits=cfg.reference.limits(),
             allocation_weights=None if weights is None else tuple(weights),
             allocation_priority=cfg.allocation.priority,
+            level=level,
         )
 
     @property
@@ -251,6 +260,8 @@ def run_batch(
     noise_sd = np.array([
         sensors.depth.noise_sd_m, sensors.ahrs.heading_noise_sd_rad, sensors.ahrs.yaw_rate_noise_sd_rad_s,
         sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s,
+        sensors.ahrs.attitude_noise_sd_rad, sensors.ahrs.attitude_noise_sd_rad,
+        sensors.ahrs.yaw_rate_noise_sd_rad_s, sensors.ahrs.yaw_rate_noise_sd_rad_s,
     ]) * (1.0 if settings.sensor_noise else 0.0)
     gens = [np.random.default_rng(c.noise_seed) for c in cases]
     rate = settings.rate_hz
@@ -260,6 +271,7 @@ def run_batch(
     depth_m = np.zeros(n)
     heading = np.zeros(n)
     velocity = np.zeros((n, 4))  # held DVL u, v, w and AHRS yaw rate r
+    attitude = np.zeros((n, 4))  # held AHRS roll, pitch, roll rate, pitch rate
 
     n_thr = nominal.n_thrusters
     rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
@@ -280,8 +292,9 @@ def run_batch(
             if due_ahrs[k]:
                 heading = math.pi - np.mod(math.pi - (eta[:, 5] + w[:, 1]), 2.0 * math.pi)
                 velocity[:, 3] = nu[:, 5] + w[:, 2]
+                attitude[:] = np.stack((eta[:, 3], eta[:, 4], nu[:, 3], nu[:, 4]), axis=-1) + w[:, 6:]
             if due_dvl[k]:
-                velocity[:, :3] = nu[:, :3] + w[:, 3:]
+                velocity[:, :3] = nu[:, :3] + w[:, 3:6]
             if k > 0:  # dead reckoning: DVL body velocity rotated by the measured heading
                 c, s = np.cos(heading), np.sin(heading)
                 north_east[:, 0] += dt * (c * velocity[:, 0] - s * velocity[:, 1])
@@ -297,6 +310,10 @@ def run_batch(
             tripped |= ~np.isfinite(force).all(axis=-1)
             force = np.where(tripped[:, None], 0.0, force)
             tau[:, 0], tau[:, 1], tau[:, 2], tau[:, 5] = force[:, 0], force[:, 1], force[:, 2], force[:, 3]
+            if settings.level is not None:
+                k_level, m_level = level_moments(settings.level, *attitude.T)
+                tau[:, 3] = np.where(tripped, 0.0, k_level)
+                tau[:, 4] = np.where(tripped, 0.0, m_level)
             alloc = allocator.allocate(tau)
             commands = thruster_map.normalised(alloc.thrust_n)
             plant.set_commands(commands)
