@@ -1,0 +1,79 @@
+"""Batch benchmark: vehicle-steps per second of the whole closed loop, vectorised.
+
+One vehicle-step is one 50 Hz control tick of one vehicle: noisy sensors and the estimator,
+the controller (FSMC), the leveller, allocation, the thruster map and the plant
+(``station.review.batch.run_batch``). Measured at 1, 100 and 1,000 vehicles; the baseline
+is the 1-vehicle rate measured in the same run (the ratio is the gain from stepping the
+vehicles as one array), and the plant alone at 1,000 vehicles shows where the time goes.
+Target (DESIGN section 7): >= 1,000,000 vehicle-steps per second at 1,000 vehicles.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from sim.batch import BatchPlant
+from station.bench import BenchRow
+from station.config.controller import load_controller
+from station.config.mission import load_mission
+from station.config.vehicle import load_vehicle
+from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
+
+SECTION = "batch"
+TARGET = 1_000_000.0
+SIZES = (1, 100, 1000)
+
+
+def _closed_loop_rate(n: int, ticks: int, settings: BatchSettings) -> float:
+    vehicle = load_vehicle("bluerov2_heavy").to_params()
+    cases = monte_carlo_cases(vehicle, n, perturb=0.3, current_m_s=0.1, seed=0)
+    mission = load_mission("paper_northbound")
+    config = load_controller("fsmc")
+    start = time.perf_counter()
+    result = run_batch(mission, config, cases, settings, nominal=vehicle, duration_s=ticks * settings.dt_s)
+    elapsed = time.perf_counter() - start
+    return n * result.t_s.size / elapsed
+
+
+def _plant_rate(n: int, ticks: int, settings: BatchSettings) -> float:
+    vehicle = load_vehicle("bluerov2_heavy").to_params()
+    cases = monte_carlo_cases(vehicle, n, perturb=0.3, current_m_s=0.1, seed=0)
+    plant = BatchPlant([c.params for c in cases], physics_dt_s=settings.physics_dt_s, model=settings.plant,  # type: ignore[arg-type]
+                       initial_eta=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    plant.set_commands(np.full((n, vehicle.n_thrusters), 0.1))
+    start = time.perf_counter()
+    for _ in range(ticks):
+        plant.step(settings.dt_s)
+    return n * ticks / (time.perf_counter() - start)
+
+
+def run(quick: bool) -> list[BenchRow]:
+    settings = BatchSettings.from_station()
+    ticks = {1: 250 if quick else 1000, 100: 100 if quick else 500, 1000: 50 if quick else 300}
+    rates = {n: _closed_loop_rate(n, ticks[n], settings) for n in SIZES}
+    base = rates[1]
+    rows = [
+        BenchRow(
+            SECTION, f"closed loop, {n:,} vehicle{'s' if n > 1 else ''} ({settings.plant})", rate, "vehicle-steps/s",
+            ("baseline (1 vehicle)" if n == 1 else f"{rate / base:.0f}x the 1-vehicle rate")
+            + (f"; target >= {TARGET:,.0f}" if n == 1000 else ""),
+        )
+        for n, rate in rates.items()
+    ]
+    plant_rate = _plant_rate(1000, ticks[1000], settings)
+    rows.append(BenchRow(
+        SECTION, f"plant alone, 1,000 vehicles ({settings.plant})", plant_rate, "vehicle-steps/s",
+        f"the plant takes {rates[1000] / plant_rate:.0%} of a closed-loop tick",
+    ))
+    four = dataclasses.replace(settings, plant="4dof")
+    rate4 = _closed_loop_rate(1000, ticks[1000], four)
+    rows.append(BenchRow(SECTION, "closed loop, 1,000 vehicles (4dof)", rate4, "vehicle-steps/s",
+                         f"{rate4 / base:.0f}x the 1-vehicle ({settings.plant}) rate"))
+    rows.append(BenchRow(
+        SECTION, "Monte Carlo 1,000 x 60 s at 50 Hz", 1000 * 3000 / rates[1000], "s",
+        f"projected from the 1,000-vehicle rate ({settings.plant}); issue target: seconds",
+    ))
+    return rows
