@@ -1,0 +1,236 @@
+"""MAVLink driver: a real ArduSub ROV (or the simulated one) behind the station's Driver protocol.
+
+Lifecycle: ``open()`` binds the socket, starts the receive and ground-station threads, waits for
+the vehicle's heartbeat, requests the configured message rates (each COMMAND_ACK checked) and
+sets the configured mode. ``read()`` returns the latest values; ``write()`` is called every tick
+and always sends (neutral unless armed), so ArduSub's RC override timeout and pilot-input
+failsafe never lapse while the station runs. ``arm()``/``disarm()`` wait for the ACK and the
+heartbeat's armed bit. ``close()`` sends neutral, disarms if this driver armed the vehicle,
+and stops the threads.
+
+Thrust is refused (neutral sent) unless the station armed through this driver *and* the
+vehicle's heartbeat says armed: in passthrough the autopilot forwards the RC channels to the
+ESCs even when disarmed, so this gate is the only one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+
+from drivers.base import DriverBase
+from drivers.mavlink.commands import ARM_DISARM, CommandClient
+from drivers.mavlink.health import build_health
+from drivers.mavlink.link import MavlinkLink
+from drivers.mavlink.service import GcsService
+from drivers.mavlink.output import (
+    MANUAL_NEUTRAL,
+    FullScaleWrench,
+    ManualControlScaler,
+    derived_full_scale,
+    neutral_rc_override,
+    rc_override_channels,
+)
+from drivers.mavlink.settings import MavlinkSettings
+from drivers.mavlink.signing import load_signing_key
+from drivers.mavlink.store import VehicleStatus
+from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
+from sim.params import VehicleParams
+
+CLOSE_NEUTRAL_REPEATS = 3
+
+
+class MavlinkDriver(DriverBase):
+    """ArduSub over MAVLink 2 on UDP. See the module docstring and docs/pool-ardusub.md."""
+
+    Settings = MavlinkSettings
+
+    def __init__(
+        self,
+        settings: Mapping[str, object] | MavlinkSettings | None = None,
+        *,
+        vehicle: VehicleParams,
+        now: Callable[[], float],
+    ) -> None:
+        if isinstance(settings, MavlinkSettings):
+            self.settings = settings
+        else:
+            self.settings = MavlinkSettings.model_validate(dict(settings or {}))
+        s = self.settings
+        self.vehicle = vehicle
+        self.n_thrusters = vehicle.n_thrusters
+        self._now = now
+        if s.output == "passthrough":
+            assert s.thruster_channels is not None
+            if len(s.thruster_channels) != self.n_thrusters:
+                raise ValueError(
+                    f"driver.thruster_channels = {list(s.thruster_channels)}: expected {self.n_thrusters} "
+                    f"channels, one per thruster of vehicle {vehicle.name!r}"
+                )
+        derived = derived_full_scale(vehicle, s.pilot_gain)
+        fs = s.full_scale
+        self.full_scale = FullScaleWrench(
+            surge_n=fs.surge_n or derived.surge_n,
+            sway_n=fs.sway_n or derived.sway_n,
+            heave_n=fs.heave_n or derived.heave_n,
+            yaw_n_m=fs.yaw_n_m or derived.yaw_n_m,
+        )
+        self._scaler = ManualControlScaler(
+            self.full_scale, shaping=s.manual_control_shaping, vehicle=vehicle, pilot_gain=s.pilot_gain
+        )
+        key = load_signing_key(s.signing_key_file) if s.signing_key_file else None
+        self.link = MavlinkLink(s, now=now, signing_key=key)
+        self.commands = CommandClient(self.link, link_lost=lambda: self._open and not self._link_alive())
+        self.service = GcsService(self.link, self.commands, now=now)
+        self.armed = False
+        self._open = False
+        self.writes = 0
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def bind(self) -> tuple[str, int]:
+        """Bind the socket without waiting for the vehicle (``open`` does this first); returns
+        the local address, useful with an ephemeral port (``udpin:127.0.0.1:0``)."""
+        return self.link.bind()
+
+    def open(self) -> None:
+        s = self.settings
+        if self._open:
+            return
+        self.link.start()
+        self.service.start()
+        try:
+            if self.link.endpoint.mode == "udpout":
+                self.service.send_heartbeat()  # a listening vehicle learns our address from it
+            if not self.link.store.wait_for(lambda st: not math.isnan(st.heartbeat_time_s), s.connect_timeout_s):
+                raise DriverError(
+                    f"no HEARTBEAT from system {s.target_system} on {s.connection} within "
+                    f"{s.connect_timeout_s:.0f} s: check the tether, the BlueOS endpoint and the address"
+                )
+            for msg_id, rate in s.rate_ids().items():
+                self.commands.set_message_interval(msg_id, rate)
+            self.service.watch_rates()
+            if s.mode is not None:
+                self.commands.set_mode(s.mode)
+        except BaseException:
+            self._shutdown()
+            raise
+        self._open = True
+
+    def close(self) -> None:
+        if self._open:
+            self.armed = False
+            for _ in range(CLOSE_NEUTRAL_REPEATS):
+                self._send_neutral()
+            if self.link.store.status().armed and self._link_alive():
+                try:
+                    self.commands.disarm()
+                except DriverError:
+                    pass  # the vehicle's own failsafes take over once we stop sending
+        self._shutdown()
+
+    def _shutdown(self) -> None:
+        self.service.stop()
+        self.link.close()
+        self._open = False
+
+    # -- the protocol --------------------------------------------------------------------
+    def read(self, now_s: float) -> Measurement:
+        return self.link.store.measurement()
+
+    def write(self, commands: ThrusterCommands) -> None:
+        if len(commands.pwm_us) != self.n_thrusters:
+            raise DriverError(f"{len(commands.pwm_us)} thruster commands for {self.n_thrusters} thrusters")
+        self.writes += 1
+        if not self.thrust_allowed:
+            self._send_neutral()
+            return
+        s = self.settings
+        mav = self.link.codec.mav
+        if s.output == "passthrough":
+            assert s.thruster_channels is not None
+            channels = rc_override_channels(commands.pwm_us, s.thruster_channels)
+            self.link.send(mav.rc_channels_override_encode(s.target_system, s.target_component, *channels))
+        else:
+            x, y, z, r = self._scaler.axes(commands.wrench)
+            self.link.send(mav.manual_control_encode(s.target_system, x, y, z, r, 0))
+
+    @property
+    def thrust_allowed(self) -> bool:
+        """Armed by the station through this driver and armed by the vehicle's own account."""
+        return self.armed and self.link.store.status().armed
+
+    def _send_neutral(self) -> None:
+        s = self.settings
+        mav = self.link.codec.mav
+        if s.output == "passthrough":
+            assert s.thruster_channels is not None
+            channels = neutral_rc_override(s.thruster_channels)
+            self.link.send(mav.rc_channels_override_encode(s.target_system, s.target_component, *channels))
+        else:
+            self.link.send(mav.manual_control_encode(s.target_system, *MANUAL_NEUTRAL, 0))
+
+    def arm(self) -> None:
+        self._require_open("arm")
+        self._send_neutral()
+        self.commands.arm()
+        self.armed = True
+
+    def disarm(self) -> None:
+        self.armed = False
+        self._send_neutral()
+        if not self._open:
+            return
+        if not self._link_alive():
+            self.commands.send_once(ARM_DISARM, 0.0)  # in case it still hears us
+            raise DriverError(
+                f"cannot confirm disarming: nothing from the vehicle for over {self.settings.link_timeout_s:g} s "
+                "(its GCS and pilot-input failsafes disarm it once our heartbeat and commands stop)"
+            )
+        self.commands.disarm()
+
+    def _link_alive(self) -> bool:
+        last = self.link.store.last_rx_s
+        return not math.isnan(last) and self._now() - last <= self.settings.link_timeout_s
+
+    def set_mode(self, name: str) -> None:
+        """Switch the vehicle's flight mode (MANUAL, STABILIZE, ALT_HOLD) and confirm it."""
+        self._require_open("set the mode")
+        self.commands.set_mode(name)
+
+    def health(self, now_s: float) -> Health:
+        s = self.settings
+        status = self.link.store.status()
+        counters = self.link.counter_snapshot()
+        counters["rate_rerequests"] = self.service.rerequests
+        counters["writes"] = self.writes
+        return build_health(
+            settings=s,
+            now_s=now_s,
+            last_rx_s=self.link.store.last_rx_s,
+            status=status,
+            counters=counters,
+            rates_hz=self.link.store.rates_hz(now_s, s.rate_check_period_s),
+            low=list(self.service.low),
+            armed_by_us=self.armed,
+            latency_s=self.link.latency_s(),
+        )
+
+    # -- beyond the protocol -------------------------------------------------------------
+    def drain_events(self) -> list[tuple[float, int, str]]:
+        """STATUSTEXT received since the last call: (station time s, MAV_SEVERITY, text)."""
+        return self.link.store.drain_events()
+
+    def status(self) -> VehicleStatus:
+        """Armed bit, mode, system status, battery and servo outputs as last reported."""
+        return self.link.store.status()
+
+    def message_rates_hz(self, window_s: float = 2.0) -> dict[str, float]:
+        return self.link.store.rates_hz(self._now(), window_s)
+
+    def _require_open(self, what: str) -> None:
+        if not self._open:
+            raise DriverError(f"cannot {what}: the MAVLink driver is not open")
+
+    def __repr__(self) -> str:
+        return f"MavlinkDriver({self.settings.connection!r}, output={self.settings.output!r})"
+

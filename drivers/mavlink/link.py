@@ -1,0 +1,194 @@
+"""The UDP link to the vehicle: socket, receive thread and the receive path.
+
+:meth:`MavlinkLink.receive_datagram` is the whole receive path (decode, filter, count, store,
+answer TIMESYNC); the receive thread calls it for every datagram, and tests call it directly
+with recorded or random bytes. Bytes from the socket are untrusted: anything unusable is
+counted and dropped, never raised.
+
+Address rules: with ``udpin`` the vehicle's address is learned only from a datagram holding a
+valid frame from the vehicle's system id (so a stray datagram cannot redirect the commands);
+with ``udpout`` only datagrams from the configured vehicle address are read at all.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+
+from drivers.mavlink.settings import MavlinkSettings
+from drivers.mavlink.store import TelemetryStore
+from drivers.messages import DriverError
+from sim.ardusub.wire import Message, SequenceTracker, WireCodec, parse_endpoint
+
+RECV_POLL_S = 0.1
+MAX_DATAGRAM = 65535
+TIMESYNC_PENDING = 32
+
+
+class MavlinkLink:
+    """One MAVLink endpoint toward one vehicle system."""
+
+    def __init__(
+        self,
+        settings: MavlinkSettings,
+        *,
+        now: Callable[[], float],
+        signing_key: bytes | None = None,
+    ) -> None:
+        self.settings = settings
+        self.endpoint = parse_endpoint(settings.connection)
+        self._now = now
+        self.codec = WireCodec(
+            settings.system_id, settings.component_id, signing_key=signing_key,
+            accept_unsigned=settings.accept_unsigned,
+        )
+        self.store = TelemetryStore(settings)
+        self.sequence = SequenceTracker()
+        self.counters: Counter[str] = Counter()
+        self._counter_lock = threading.Lock()
+        self._sock: socket.socket | None = None
+        self.peer: tuple[str, int] | None = None
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._timesync_sent: dict[int, None] = {}
+        self._rtt_s: list[float] = []
+        self._rtt_lock = threading.Lock()
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def bind(self) -> tuple[str, int]:
+        """Create and bind the socket (idempotent); returns the local address."""
+        if self._sock is None:
+            ep = self.endpoint
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                if ep.mode == "udpin":
+                    sock.bind((ep.host, ep.port))
+                else:
+                    self.peer = (socket.gethostbyname(ep.host), ep.port)
+                    sock.bind(("127.0.0.1" if self.peer[0].startswith("127.") else "0.0.0.0", 0))
+            except OSError as exc:
+                sock.close()
+                raise DriverError(f"mavlink connection {ep}: cannot bind ({exc.strerror or exc})") from None
+            sock.settimeout(RECV_POLL_S)
+            self._sock = sock
+        host, port = self._sock.getsockname()[:2]
+        return host, port
+
+    def start(self) -> None:
+        """Bind if needed and start the receive thread."""
+        self.bind()
+        if self._thread is None:
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._receive_loop, name="mavlink-rx", daemon=True)
+            self._thread.start()
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+
+    def _receive_loop(self) -> None:
+        sock = self._sock
+        assert sock is not None
+        while not self._stop.is_set():
+            try:
+                data, addr = sock.recvfrom(MAX_DATAGRAM)
+            except TimeoutError:
+                continue
+            except OSError:
+                if self._stop.is_set():
+                    return
+                self._count("rx_socket_errors")
+                continue
+            self.receive_datagram(data, (addr[0], addr[1]), self._now())
+
+    # -- the receive path ----------------------------------------------------------------
+    def receive_datagram(self, data: bytes, addr: tuple[str, int] | None, now_s: float) -> int:
+        """Decode one datagram and take its frames in; returns how many were from the vehicle."""
+        self._count("rx_datagrams")
+        if self.endpoint.mode == "udpout" and addr is not None and addr != self.peer:
+            self._count("rx_foreign_datagrams")
+            return 0
+        result = self.codec.decode(data)
+        for reason, count in result.errors.items():
+            self._count(f"rx_{reason}", count)
+        accepted = 0
+        target = self.settings.target_system
+        for msg in result.messages:
+            if msg.get_srcSystem() != target:
+                self._count("rx_other_system")
+                continue
+            accepted += 1
+            self.sequence.observe(msg)
+            self.store.update(msg, now_s)
+            if msg.get_type() == "TIMESYNC":
+                self._timesync(msg)
+        if accepted:
+            self._count("rx_frames", accepted)
+            if self.endpoint.mode == "udpin" and addr is not None and addr != self.peer:
+                if self.peer is not None:
+                    self._count("vehicle_address_changes")
+                self.peer = addr
+        return accepted
+
+    def _timesync(self, msg: Message) -> None:
+        if msg.tc1 == 0:  # the vehicle asks: answer with our clock (ns), echoing its ts1
+            self.send(self.codec.mav.timesync_encode(time.monotonic_ns(), msg.ts1))
+            return
+        with self._rtt_lock:
+            if msg.ts1 in self._timesync_sent:
+                del self._timesync_sent[msg.ts1]
+                self._rtt_s.append((time.monotonic_ns() - msg.ts1) / 1e9)
+                del self._rtt_s[:-16]
+
+    # -- sending -------------------------------------------------------------------------
+    def send(self, message: Message) -> bool:
+        """Send one message to the vehicle; False (counted) when there is no address yet."""
+        sock, peer = self._sock, self.peer
+        if sock is None or peer is None:
+            self._count("tx_no_peer")
+            return False
+        frame = self.codec.encode(message)
+        try:
+            sock.sendto(frame, peer)
+        except OSError:
+            self._count("tx_socket_errors")
+            return False
+        self._count("tx_frames")
+        return True
+
+    def send_timesync(self) -> None:
+        """Ask the vehicle for a TIMESYNC round trip (answered in the receive path)."""
+        stamp = time.monotonic_ns()
+        with self._rtt_lock:
+            self._timesync_sent[stamp] = None
+            while len(self._timesync_sent) > TIMESYNC_PENDING:
+                del self._timesync_sent[next(iter(self._timesync_sent))]
+        self.send(self.codec.mav.timesync_encode(0, stamp))
+
+    def latency_s(self) -> float:
+        """Median of the recent TIMESYNC round trips (s); NaN before the first."""
+        with self._rtt_lock:
+            if not self._rtt_s:
+                return float("nan")
+            ordered = sorted(self._rtt_s)
+        return ordered[len(ordered) // 2]
+
+    # -- counters ------------------------------------------------------------------------
+    def _count(self, name: str, n: int = 1) -> None:
+        with self._counter_lock:
+            self.counters[name] += n
+
+    def counter_snapshot(self) -> dict[str, int]:
+        with self._counter_lock:
+            out = dict(self.counters)
+        out["rx_dropped"] = self.sequence.dropped
+        out["events_dropped"] = self.store.events_dropped
+        return out

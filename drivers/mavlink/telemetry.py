@@ -1,0 +1,79 @@
+"""Pure conversions from ArduSub telemetry fields to the station's SI signals.
+
+Depth is positive down in metres. ArduSub reports altitude (negative underwater):
+``VFR_HUD.alt`` (m) and ``GLOBAL_POSITION_INT.relative_alt`` (mm); ``SCALED_PRESSURE2`` is the
+Bar30 depth sensor's absolute pressure (hPa), converted hydrostatically with the configured
+fluid density and surface pressure. Headings are NED yaw wrapped to (-pi, pi].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sim.ardusub.wire import mavlink
+
+GRAVITY_M_S2 = 9.80665
+UINT16_UNKNOWN = 65535
+ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+SUB_MODE_NAMES = {0: "STABILIZE", 1: "ACRO", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 7: "CIRCLE",
+                  9: "SURFACE", 16: "POSHOLD", 19: "MANUAL", 20: "MOTOR_DETECT", 21: "SURFTRAK"}
+MODE_NUMBERS = {name: number for number, name in SUB_MODE_NAMES.items()}
+NON_VEHICLE_TYPES = frozenset(
+    {mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB, mavlink.MAV_TYPE_ONBOARD_CONTROLLER}
+)
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """Wrap to (-pi, pi]."""
+    return math.pi - (math.pi - angle_rad) % (2.0 * math.pi)
+
+
+def mode_name(custom_mode: int) -> str:
+    """ArduSub mode name for HEARTBEAT.custom_mode (ArduSub/mode.h), e.g. 19 -> "MANUAL"."""
+    return SUB_MODE_NAMES.get(custom_mode, f"MODE({custom_mode})")
+
+
+def is_autopilot_heartbeat(msg: mavlink.MAVLink_message) -> bool:
+    """A vehicle's own heartbeat, not a GCS's, gimbal's or companion's (as pymavlink decides)."""
+    return msg.type not in NON_VEHICLE_TYPES and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID
+
+
+def depth_from_vfr_hud(alt_m: float) -> float:
+    return -float(alt_m)
+
+
+def depth_from_relative_alt(relative_alt_mm: int) -> float:
+    return -relative_alt_mm / 1000.0
+
+
+def depth_from_pressure(press_abs_hpa: float, surface_pa: float, density_kg_m3: float) -> float:
+    """Hydrostatic depth (m) from an absolute pressure in hPa (ArduSub's Bar30 in SCALED_PRESSURE2)."""
+    return (press_abs_hpa * 100.0 - surface_pa) / (density_kg_m3 * GRAVITY_M_S2)
+
+
+def ned_to_body(velocity_ned: tuple[float, float, float], roll: float, pitch: float, yaw: float) -> tuple[float, float, float]:
+    """Rotate a NED velocity into the FRD body frame: v_body = R(Theta)^T v_ned (Fossen zyx)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    r_nb = np.array(
+        [
+            [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
+            [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+    body = r_nb.T @ np.asarray(velocity_ned, dtype=float)
+    return float(body[0]), float(body[1]), float(body[2])
+
+
+def battery_volts(millivolts: int) -> float:
+    """SYS_STATUS / BATTERY_STATUS millivolts to volts; NaN for "unknown" (UINT16_MAX)."""
+    return math.nan if millivolts in (UINT16_UNKNOWN, -1) else millivolts / 1000.0
+
+
+def servo_outputs(msg: mavlink.MAVLink_message) -> tuple[int, ...]:
+    """SERVO_OUTPUT_RAW pulse widths (us) of servos 1..16 (0 = no output)."""
+    return tuple(int(getattr(msg, f"servo{i}_raw", 0) or 0) for i in range(1, 17))

@@ -1,0 +1,184 @@
+"""The station loop with FSMC against the simulated ArduSub vehicle in its own process, over UDP.
+
+Both ends run SPEED times faster than the wall clock: the vehicle with ``--speed``, the station
+on a real clock scaled by the same factor (``station.runtime.RealClock`` replaced for the
+test), so a 14 s scenario takes under 6 s. Everything else is as in the pool: sockets, threads,
+heartbeats, acknowledgements, the shipped station files.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import station.runtime as runtime
+from drivers.messages import DriverError
+from station.config.station import load_station
+from station.loop import Request
+from station.safety import SafetyState
+
+pytestmark = pytest.mark.integration
+SPEED = 2.5
+DEPTH_M = 1.5
+HEADING_RAD = math.radians(90.0)
+
+
+class ScaledClock:
+    """The monotonic clock running SPEED times faster (the vehicle runs at the same speed)."""
+
+    realtime = True
+
+    def __init__(self) -> None:
+        self._t0 = time.monotonic()
+
+    def now(self) -> float:
+        return (time.monotonic() - self._t0) * SPEED
+
+    def sleep_until(self, t_s: float) -> None:
+        remaining = (t_s - self.now()) / SPEED
+        if remaining > 0.0:
+            time.sleep(remaining)
+
+
+@pytest.fixture
+def scaled_clock(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(runtime, "RealClock", ScaledClock)
+
+
+def build(config: str, port: int):
+    resolved = load_station(config)
+    # heartbeats every 0.3 wall s = 0.75 sim s: the vehicle's 5 s GCS failsafe is in sim time
+    return runtime.build_station(
+        resolved, lockstep=False, driver_overrides={"connection": f"udpout:127.0.0.1:{port}", "heartbeat_period_s": 0.3}
+    )
+
+
+def hold_depth_and_turn(station) -> list:
+    loop = station.loop
+    loop.arm()
+    loop.request(Request("setpoint", targets=(None, None, DEPTH_M, HEADING_RAD)))
+    results: list = []
+    loop.run(duration_s=14.0, on_tick=results.append)
+    return results
+
+
+def check_settled(results: list) -> None:
+    final = results[-1]
+    assert final.safety_state == SafetyState.ARMED
+    tail = results[-100:]  # the last 2 s of loop time
+    assert all(abs(r.state.position[2] - DEPTH_M) < 0.1 for r in tail)
+    assert all(abs(math.remainder(r.state.position[3] - HEADING_RAD, 2 * math.pi)) < math.radians(5) for r in tail)
+    assert max(r.state.position[2] for r in results) < DEPTH_M + 0.25  # no big overshoot
+
+
+@pytest.mark.usefixtures("scaled_clock")
+def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
+    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(SPEED))
+    station = build("mavlink_sim", vp.port)
+    try:
+        results = hold_depth_and_turn(station)
+        check_settled(results)
+        driver = station.loop.driver
+        assert driver.read(station.loop.clock.now()).dvl_valid  # 1.5 m down, 2.5 m above the bottom
+        status = driver.status()
+        assert any(abs(p - 1500) > 20 for p in status.servo_us[4:8])  # verticals on their own channels
+        station.loop.request(Request("disarm"))
+        station.loop.run(duration_s=2.5)
+        assert not driver.read(station.loop.clock.now()).armed
+        texts = [text for _, _, text in driver.drain_events()]
+        assert "Arming motors" in texts and "Disarming motors" in texts
+        health = driver.health(station.loop.clock.now())
+        assert health.ok and health.counters.get("rx_bad_crc", 0) == 0 and health.counters["rx_frames"] > 500
+    finally:
+        station.close()
+    assert "armed=False" in vp.stop()
+
+
+@pytest.mark.usefixtures("scaled_clock")
+def test_fsmc_in_manual_control_then_the_vehicle_dies(vehicle_process) -> None:
+    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--speed", str(SPEED))
+    station = build("mavlink_sim_manual_control", vp.port)
+    loop = station.loop
+    try:
+        results = hold_depth_and_turn(station)
+        check_settled(results)
+        timeout = loop.driver.settings.link_timeout_s
+        vp.kill()
+        killed_at = loop.clock.now()
+        after: list = []
+        lost_at: list[float] = []
+
+        def on_tick(result) -> None:
+            after.append(result)
+            if not lost_at and "link_lost" in loop.driver.health(result.t_s).faults:
+                lost_at.append(result.t_s)
+
+        loop.run(duration_s=timeout + 1.0, on_tick=on_tick)
+        # the driver reports link loss within its timeout (plus the age of the last frame and a tick)
+        assert lost_at and timeout <= lost_at[0] - killed_at + 0.1 <= timeout + 0.25
+        failsafe = next(r for r in after if r.safety_state == SafetyState.FAILSAFE)
+        assert failsafe.t_s <= lost_at[0] + 0.02  # stale sensors may trip it first; link loss at the latest
+        assert all(r.commands.is_neutral for r in after if r.t_s >= failsafe.t_s)  # failsafe_action = neutral
+        health = loop.driver.health(loop.clock.now())
+        assert not health.ok and "link_lost" in health.faults and health.link_age_s > timeout
+        with pytest.raises(DriverError, match="cannot confirm disarming"):
+            loop.driver.disarm()
+    finally:
+        station.close()
+
+
+def test_killed_station_is_disarmed_by_the_vehicles_gcs_failsafe(vehicle_process, tmp_path: Path) -> None:
+    """``rov-station run`` armed in its own process, then SIGKILL: no neutral, no disarm, no goodbye."""
+    from sim.ardusub.wire import WireCodec
+
+    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--fs-gcs-timeout", "2",
+                         "--fs-pilot-input", "0")
+    config = tmp_path / "station.toml"
+    shipped = Path(load_station("mavlink_sim").path)  # type: ignore[arg-type]
+    config.write_text(shipped.read_text().replace("udpout:127.0.0.1:14551", vp.address))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from station.cli.app import main; main()", "run", "--config", str(config), "--arm",
+         "--no-console", "--out", str(tmp_path / "run.mcap")],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )
+    try:
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()  # type: ignore[union-attr]
+            if "-> ARMED" in line or not line:
+                break
+        assert "-> ARMED" in line, line  # printed once the vehicle confirmed it
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+        killed = time.monotonic()
+        observer = WireCodec(255, 190)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.bind(("127.0.0.1", 0))
+            sock.settimeout(5.0)
+            # any valid frame from system 255 but a heartbeat: the vehicle sends here now
+            sock.sendto(observer.encode(observer.mav.timesync_encode(0, 1)), ("127.0.0.1", vp.port))
+            armed_seen = disarmed_at = None
+            texts = []
+            while disarmed_at is None and time.monotonic() - killed < 8.0:
+                for msg in observer.decode(sock.recvfrom(65535)[0]).messages:
+                    if msg.get_type() == "STATUSTEXT":
+                        texts.append(msg.text)
+                    if msg.get_type() == "HEARTBEAT":
+                        if msg.base_mode & 128:
+                            armed_seen = True
+                        elif armed_seen:
+                            disarmed_at = time.monotonic()
+        assert armed_seen, "the vehicle was not armed when the station died"
+        assert disarmed_at is not None and 1.5 < disarmed_at - killed < 4.0
+        assert "MYGCS: heartbeat lost" in texts and "Disarming motors" in texts
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate(timeout=10)

@@ -1,0 +1,116 @@
+"""The driver against the simulated vehicle in another process, across UDP on 127.0.0.1."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+from drivers.mavlink import MavlinkDriver
+from drivers.mavlink.signing import load_signing_key
+from drivers.messages import DriverError, ThrusterCommands
+from sim.ardusub.settings import ArduSubSettings
+
+pytestmark = pytest.mark.integration
+
+
+def clock():
+    t0 = time.monotonic()
+    return lambda: time.monotonic() - t0
+
+
+def settle(driver: MavlinkDriver, seconds: float) -> None:
+    """Keep writing neutral (as the station does every tick) for ``seconds``."""
+    end = time.monotonic() + seconds
+    neutral = ThrusterCommands.neutral(driver.n_thrusters)
+    while time.monotonic() < end:
+        driver.write(neutral)
+        time.sleep(0.02)
+
+
+def test_connect_request_rates_arm_mode_disarm(vehicle_process, heavy) -> None:
+    vp = vehicle_process("--vehicle", "bluerov2_heavy")
+    now = clock()
+    driver = MavlinkDriver({"connection": vp.address}, vehicle=heavy, now=now)
+    with driver:
+        settle(driver, 1.5)
+        rates = driver.message_rates_hz(window_s=1.0)
+        for name, rate in driver.settings.message_rates_hz.items():
+            assert rates[name] == pytest.approx(rate, rel=0.25), name
+        health = driver.health(now())
+        assert health.ok and health.faults == () and health.link_age_s < 0.2
+        assert 0.0 < health.latency_s < 0.05  # TIMESYNC round trip over loopback
+        assert health.counters["rx_frames"] > 40 and health.counters["rx_dropped"] == 0
+        m = driver.read(now())
+        assert m.mode == "MANUAL" and not m.armed
+        assert 0.0 <= m.depth_m < 1.0  # the set B Heavy is 1 N heavy: it sinks slowly from the surface
+        assert now() - m.attitude_time_s < 0.2
+        driver.arm()
+        assert driver.read(now()).armed and driver.thrust_allowed
+        driver.set_mode("ALT_HOLD")
+        assert driver.read(now()).mode == "ALT_HOLD"
+        driver.set_mode("MANUAL")
+        driver.disarm()
+        assert not driver.read(now()).armed and not driver.thrust_allowed
+        texts = [text for _, _, text in driver.drain_events()]
+        assert texts == ["Arming motors", "Disarming motors"]
+    out = vp.stop()
+    assert "armed=False" in out and "rx_control_refused" not in out
+
+
+def test_commands_refused_or_unanswered_are_clear_errors(vehicle_thread, heavy) -> None:
+    now = clock()
+    driver = MavlinkDriver(
+        {"connection": "udpin:127.0.0.1:0", "mode": None, "message_rates_hz": {"ATTITUDE": 20.0}},
+        vehicle=heavy, now=now,
+    )
+    _, port = driver.bind()
+    # the vehicle expects SYSID_MYGCS 254; it sends to us (BlueOS GCS Client Link style) all the same
+    vt = vehicle_thread(ArduSubSettings(gcs_system_id=254), endpoint=f"udpout:127.0.0.1:{port}")
+    with driver:
+        driver.arm()  # COMMAND_LONG is not filtered by sender in ArduSub: it arms ...
+        down = ThrusterCommands((0.0,) * 8, (1500,) * 8, wrench=(0.0, 0.0, 30.0, 0.0, 0.0, 0.0))
+        end = time.monotonic() + 0.6
+        while time.monotonic() < end:
+            driver.write(down)
+            time.sleep(0.02)
+        status = driver.status()
+        assert status.servo_us[4:8] == (1500,) * 4 and status.servo_time_s > now() - 0.3  # ... and the thrusters stay at 1500
+        with pytest.raises(DriverError, match="mode GUIDED refused by the vehicle: COMMAND_ACK MAV_RESULT_FAILED"):
+            driver.commands.set_mode("GUIDED")
+    assert vt.vehicle.counters["rx_control_refused"] > 10
+    silent = MavlinkDriver(
+        {"connection": "udpout:127.0.0.1:9", "connect_timeout_s": 0.3}, vehicle=heavy, now=clock()
+    )
+    with pytest.raises(DriverError, match=r"no HEARTBEAT from system 1 on udpout:127.0.0.1:9 within 0 s"):
+        silent.open()
+    with pytest.raises(DriverError, match="not open"):
+        silent.arm()
+
+
+def test_signing_on_both_ends(vehicle_thread, heavy, tmp_path) -> None:
+    key_file = tmp_path / "rov.key"
+    key_file.write_text("pool day passphrase\n")
+    key = load_signing_key(key_file)
+    vt = vehicle_thread(signing_key=key)
+    now = clock()
+    fast = {"connection": vt.address, "command_timeout_s": 0.3, "command_retries": 1, "connect_timeout_s": 0.6}
+    signed = MavlinkDriver({**fast, "signing_key_file": str(key_file), "connect_timeout_s": 5.0}, vehicle=heavy, now=now)
+    with signed:
+        signed.arm()
+        assert signed.read(now()).armed
+        assert signed.health(now()).counters.get("rx_unsigned", 0) == 0
+        signed.disarm()
+    # without the key its frames are refused, so it cannot even take the telemetry for itself
+    unsigned = MavlinkDriver(fast, vehicle=heavy, now=now)
+    with pytest.raises(DriverError, match="no HEARTBEAT"):
+        unsigned.open()
+    assert vt.vehicle.counters["rx_unsigned"] > 0
+    # a signing driver rejects an unsigned vehicle
+    plain = vehicle_thread()
+    strict = MavlinkDriver({**fast, "connection": plain.address, "signing_key_file": str(key_file)}, vehicle=heavy, now=now)
+    with pytest.raises(DriverError, match="no HEARTBEAT"):
+        strict.open()
+    assert strict.link.counter_snapshot()["rx_unsigned"] > 0
+    assert math.isnan(strict.read(now()).heading_rad)
