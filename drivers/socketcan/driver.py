@@ -125,6 +125,7 @@ class SocketCanDriver(DriverBase):
         self._cached: tuple[int, Measurement] = (-1, Measurement())
         self._atexit: Callable[[], None] | None = None
         self._pending_disarm: tuple[int, int, float, float] | None = None  # token, seq0, sent, last sent
+        self._server_closed = False
 
     # -- lifecycle -----------------------------------------------------------------------
     def open(self) -> None:
@@ -198,11 +199,25 @@ class SocketCanDriver(DriverBase):
         self._follow_disarm()
 
     def arm(self) -> None:
+        """Arm through the request/acknowledgement handshake. Blocks (on the store's condition,
+        at most ``arm_timeout_s`` for each step) until the vehicle is heard, fresh frames and a
+        fresh status, then until it acknowledges; raises DriverError with the reason if not."""
         store = self._require_store()
-        link_age = self._now() - store.last_valid_s
-        if not link_age <= self.settings.link_timeout_s:  # also NaN: never heard
-            raise DriverError("socketcan driver: cannot arm: no valid frame from the vehicle"
-                              + ("" if math.isnan(link_age) else f" for {link_age:.2f} s"))
+        s = self.settings
+
+        def heard(st: FrameStore) -> bool:
+            now = self._now()
+            status = st.latest(s.status.message)
+            return (now - st.last_valid_s <= s.link_timeout_s and status is not None
+                    and now - status.time_s <= s.status_timeout_s)
+
+        if not store.wait_until(heard, s.arm_timeout_s):
+            link_age = self._now() - store.last_valid_s
+            if not link_age <= s.link_timeout_s:  # also NaN: never heard
+                raise DriverError("socketcan driver: cannot arm: no valid frame from the vehicle"
+                                  + ("" if math.isnan(link_age) else f" for {link_age:.2f} s"))
+            raise DriverError(f"socketcan driver: cannot arm: no {s.status.message} from the vehicle "
+                              f"within {s.status_timeout_s:g} s")
         self._send_neutral()
         armed, result = self._request_arm()
         if not armed or result != "ACCEPTED" and result != "0":
@@ -254,6 +269,10 @@ class SocketCanDriver(DriverBase):
             faults.append("tx_failed")
         if now_s - store.last_exception_s <= s.link_timeout_s:  # NaN (never) compares False
             faults.append("rx_failed")
+        if "link_lost" in faults and s.interface == "socketcand" and not self._server_closed:
+            self._server_closed = self._socketcand_closed()
+        if self._server_closed:
+            faults.append("socketcand_closed")
         result = tuple(faults)
         if result != self._last_faults:
             appeared = [f for f in result if f not in self._last_faults]
@@ -305,6 +324,25 @@ class SocketCanDriver(DriverBase):
                 f"socketcan driver: no socketcand server at {s.host}:{s.port} ({exc}); start socketcand "
                 f"on the vehicle's machine or `rov-station sim-vehicle can --serve {s.host}:{s.port}`"
             ) from None
+
+    def _socketcand_closed(self) -> bool:
+        """python-can's socketcand client does not notice that the server closed the
+        connection: its receive returns nothing at once, so its Notifier thread spins. When
+        the link is lost, peek at the client's socket; at end of stream stop the Notifier
+        (the fault stays: a new connection needs a new driver)."""
+        sock = getattr(self._bus, "_SocketCanDaemonBus__socket", None)
+        if not isinstance(sock, socket.socket):
+            return False
+        try:
+            closed = sock.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b""
+        except BlockingIOError:
+            return False  # open, nothing to read: a silent vehicle, not a closed server
+        except OSError:
+            closed = True
+        if closed and self._notifier is not None:
+            self._notifier.stop(timeout=1.0)
+            self._event("error", f"socketcand server {self.settings.host}:{self.settings.port} closed the connection")
+        return closed
 
     def _send(self, frame: can.Message) -> bool:
         if self._bus is None:

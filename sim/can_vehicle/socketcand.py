@@ -118,6 +118,7 @@ class SocketcandServer:
         self.stream_grace_s = stream_grace_s
         self.counts = {"clients": 0, "commands": 0, "bad_commands": 0, "frames_in": 0, "frames_out": 0}
         self._lock = threading.Lock()
+        self._clients: set[socket.socket] = set()
         server = self
 
         class Handler(socketserver.BaseRequestHandler):
@@ -143,8 +144,16 @@ class SocketcandServer:
         return self.address
 
     def stop(self) -> None:
+        """Stop accepting and close every client connection."""
         self._server.shutdown()
         self._server.server_close()
+        with self._lock:
+            clients = list(self._clients)
+        for sock in clients:
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
         if self._thread is not None:
             self._thread.join(timeout=2.0)
 
@@ -156,6 +165,15 @@ class SocketcandServer:
     def _serve_client(self, sock: socket.socket) -> None:
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._count("clients")
+        with self._lock:
+            self._clients.add(sock)
+        try:
+            self._client_session(sock)
+        finally:
+            with self._lock:
+                self._clients.discard(sock)
+
+    def _client_session(self, sock: socket.socket) -> None:
         send_lock = threading.Lock()
 
         def send(text: str) -> bool:

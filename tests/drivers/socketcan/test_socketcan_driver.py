@@ -151,7 +151,25 @@ def test_arm_without_acknowledgement_times_out(make_driver, vehicle, feed):
 
 def test_arm_refused_locally_when_the_vehicle_is_silent(make_driver):
     with pytest.raises(DriverError, match="no valid frame from the vehicle"):
-        make_driver().arm()
+        make_driver(arm_timeout_s=0.2).arm()
+
+
+def test_arm_waits_for_the_vehicle_status_first(make_driver, vehicle, clock):
+    driver = make_driver(arm_timeout_s=0.2)
+    vehicle.send("DEPTH", Depth=1.0)
+    assert driver.store.wait_for_frames(1, 2.0)
+    with pytest.raises(DriverError, match="no VEHICLE_STATUS from the vehicle within 1 s"):
+        driver.arm()
+    stop = threading.Event()
+    answer_arm_requests(vehicle, stop=stop)
+    try:
+        sender = threading.Timer(0.05, lambda: vehicle.send("VEHICLE_STATUS", BatteryVoltage=16.0))
+        sender.start()  # the status arrives while arm() waits for it
+        driver.arm()
+        sender.join()
+    finally:
+        stop.set()
+    assert driver.armed
 
 
 def test_disarm_is_immediate_and_its_ack_is_followed_up(make_driver, vehicle, feed, clock):
@@ -370,3 +388,41 @@ def test_dronecan_profile_sends_raw_command_transfers(make_driver, vehicle, feed
     transfer.from_frames(done)
     cmd = list(transfer.payload.cmd)
     assert cmd == [round(v * 8191) for v in reversed(target)]
+
+
+@pytest.mark.integration
+def test_a_closed_socketcand_server_is_a_fault_and_stops_the_receive_thread(params, channel, clock):
+    from drivers.socketcan import SocketCanDriver
+    from sim.can_vehicle import SocketcandServer
+
+    vehicle_bus = can.Bus(interface="virtual", channel=channel)
+    server = SocketcandServer(lambda: can.Bus(interface="virtual", channel=channel))
+    host, port = server.start()
+    driver = SocketCanDriver({"interface": "socketcand", "channel": "rov0", "host": host, "port": port},
+                             vehicle=params, now=clock)
+    try:
+        driver.open()
+        vehicle_bus.send(can.Message(arbitration_id=0x200, is_extended_id=False, data=bytes(4)))
+        assert driver.store.wait_for_frames(1, 2.0)
+        assert "socketcand_closed" not in driver.health(clock()).faults
+        server.stop()  # closes the connection under the client
+        clock.t += 1.0
+        faults = driver.health(clock()).faults
+        assert "link_lost" in faults and "socketcand_closed" in faults
+        assert not any(t.is_alive() for t in driver._notifier._readers)  # no spinning receive thread
+    finally:
+        driver.close()
+        vehicle_bus.shutdown()
+
+
+def test_no_socketcand_server_fails_at_once_with_what_to_start(params, clock):
+    import socket as socket_mod
+
+    from drivers.socketcan import SocketCanDriver
+
+    with socket_mod.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    driver = SocketCanDriver({"interface": "socketcand", "channel": "rov0", "port": port}, vehicle=params, now=clock)
+    with pytest.raises(DriverError, match=f"no socketcand server at 127.0.0.1:{port}.*sim-vehicle can --serve"):
+        driver.open()
