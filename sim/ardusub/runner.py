@@ -29,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from sim.ardusub.vehicle import ArduSubVehicle
-from sim.ardusub.wire import EndpointSpec, parse_endpoint
+from sim.ardusub.wire import EndpointSpec
 
 MAX_BACKLOG_S = 0.25
 MAX_DATAGRAM = 65535

@@ -25,34 +25,17 @@ from collections.abc import Callable
 import numpy as np
 
 from sim.ardusub import telemetry
+from sim.ardusub.estimate import Estimates
 from sim.ardusub.failsafe import SEVERITY_INFO, Action, Failsafes
-from sim.ardusub.mixer import (
-    PWM_TRIM_US,
-    PilotAxes,
-    factor_table,
-    manual_control_to_rc,
-    mix,
-    motor_directions,
-    output_to_pwm,
-)
+from sim.ardusub.mixer import PWM_TRIM_US, PilotAxes, factor_table, manual_control_to_rc, mix, output_to_pwm
 from sim.ardusub.modes import ALT_HOLD, MANUAL, MODE_NAMES, ModeController, NavState
-from sim.ardusub.settings import (
-    MOTOR_FUNCTION_BASE,
-    N_RC_CHANNELS,
-    N_SERVOS,
-    RCIN_FUNCTION_BASE,
-    ArduSubSettings,
-)
+from sim.ardusub.outputs import ServoOutputs
+from sim.ardusub.rc import RcInputs
+from sim.ardusub.settings import N_RC_CHANNELS, N_SERVOS, ArduSubSettings
 from sim.ardusub.streams import HEARTBEAT_PERIOD_S, StreamScheduler
 from sim.ardusub.wire import WireCodec, mavlink
-from sim.sensors import AttitudeSample, DepthSample, DvlSample
 from sim.vehicle import SimVehicle
 
-VELOCITY_AIDING_TIMEOUT_S = 1.0
-IDLE_CURRENT_A = 0.4
-IGNORE_LOW = 65535  # RC override channels 1-8: "ignore"; 0 = release
-IGNORE_HIGH = (0, 65535)  # channels 9-18: ignore; 65534 = release
-RELEASE_HIGH = 65534
 
 
 class ArduSubVehicle:
@@ -71,11 +54,7 @@ class ArduSubVehicle:
         self.codec = WireCodec(s.system_id, s.component_id, signing_key=signing_key, unix_time=unix_time)
         self.dt_s = 1.0 / s.loop_rate_hz
         self._factors = factor_table(s.frame_config)
-        self._functions = s.resolved_servo_functions()
-        n_thr = plant.n_thrusters
-        self._wiring = s.wiring if s.wiring is not None else tuple(range(min(len(self._functions), n_thr)))
-        self._check_outputs(n_thr)
-        self._directions = self._resolve_directions()
+        self.outputs = ServoOutputs(s, self._factors, plant.params)
         self.streams = StreamScheduler(max_rate_hz=s.loop_rate_hz, start_s=plant.time_s)
         self.failsafes = Failsafes(s.failsafe, boot_time_s=plant.time_s)
         self.modes = ModeController(s.gains)
@@ -83,66 +62,20 @@ class ArduSubVehicle:
         self.mode = MANUAL
         self.counters: Counter[str] = Counter()
         self.statustexts: list[tuple[float, int, str]] = []
-        self._overrides: dict[int, tuple[int, float]] = {}
+        self.rc = RcInputs(s.rc_override_time_s)
         self._outbox: list[bytes] = []
         self._servo_us = (0,) * N_SERVOS
         self._rc_us: tuple[int, ...] = (0,) * N_RC_CHANNELS
         self._throttle = 0.0
-        self._consumed_mah = 0.0
-        self._battery_a = IDLE_CURRENT_A
-        self._depth = DepthSample(plant.time_s, float(plant.eta[2]))
-        eta = plant.eta
-        self._attitude = AttitudeSample(plant.time_s, float(eta[3]), float(eta[4]), float(eta[5]), 0.0)
-        self._dvl: DvlSample | None = None
+        self.estimates = Estimates(plant, full_v=s.battery_full_v, capacity_mah=s.battery_capacity_mah)
         self._next_heartbeat_s = plant.time_s
         self._next_timesync_s = plant.time_s + s.timesync_period_s
         self._sent_dvl_time_s = -math.inf
 
-    # -- wiring --------------------------------------------------------------------------
-    def _check_outputs(self, n_thrusters: int) -> None:
-        n_motors = self.settings.n_motors
-        used_motors = {f - MOTOR_FUNCTION_BASE for f in self._functions if MOTOR_FUNCTION_BASE <= f < 45}
-        if used_motors and n_motors != n_thrusters:
-            raise ValueError(
-                f"FRAME_CONFIG {self.settings.frame_config} has {n_motors} motors but the vehicle has "
-                f"{n_thrusters} thrusters: expected FRAME_CONFIG 1 for 6 thrusters, 2 for 8"
-            )
-        if any(m >= n_motors for m in used_motors):
-            raise ValueError(f"SERVOn_FUNCTION names motor {max(used_motors) + 1}, frame has {n_motors}")
-        if len(self._wiring) > len(self._functions):
-            raise ValueError(f"wiring has {len(self._wiring)} entries for {len(self._functions)} servo outputs")
-        if any(not 0 <= t < n_thrusters for t in self._wiring) or len(set(self._wiring)) != len(self._wiring):
-            raise ValueError(
-                f"wiring = {self._wiring}: expected distinct thruster indices 0..{n_thrusters - 1}"
-            )
-
-    def _resolve_directions(self) -> np.ndarray:
-        if self.settings.motor_directions is not None:
-            directions = np.ones(self.settings.n_motors)
-            given = self.settings.motor_directions
-            directions[: len(given)] = given
-            return directions
-        motor_to_thruster: dict[int, int] = {}
-        for servo, thruster in enumerate(self._wiring):
-            function = self._functions[servo]
-            if MOTOR_FUNCTION_BASE <= function < MOTOR_FUNCTION_BASE + 12:
-                motor_to_thruster[function - MOTOR_FUNCTION_BASE] = thruster
-        if not motor_to_thruster:
-            return np.ones(self.settings.n_motors)
-        params = self.plant.params
-        flags = tuple(t.reversed for t in params.thrusters)
-        motors = sorted(motor_to_thruster)
-        derived = motor_directions(
-            self._factors[motors], params.allocation_array(), flags, tuple(motor_to_thruster[m] for m in motors)
-        )
-        directions = np.ones(self.settings.n_motors)
-        directions[motors] = derived
-        return directions
-
     @property
     def motor_directions(self) -> tuple[int, ...]:
         """MOT_n_DIRECTION in use (given, or derived from the geometry)."""
-        return tuple(int(d) for d in self._directions)
+        return tuple(int(d) for d in self.outputs.directions)
 
     @property
     def time_s(self) -> float:
@@ -186,14 +119,13 @@ class ArduSubVehicle:
                 rc = manual_control_to_rc(
                     msg.x, msg.y, msg.z, msg.r, gain=self.settings.pilot_gain, throttle_gain=self.settings.throttle_gain
                 )
-                for channel, value in rc.items():
-                    self._overrides[channel] = (value, t)
+                self.rc.set_many(rc, t)
                 self.failsafes.pilot_input(t)
             else:
                 self.counters["rx_control_refused"] += 1
         elif mtype == "RC_CHANNELS_OVERRIDE":
             if from_gcs and msg.target_system == own:
-                self._apply_override(msg, t)
+                self.rc.apply_override(tuple(getattr(msg, f"chan{c}_raw") for c in range(1, N_RC_CHANNELS + 1)), t)
                 self.failsafes.pilot_input(t)
             else:
                 self.counters["rx_control_refused"] += 1
@@ -208,23 +140,6 @@ class ArduSubVehicle:
         elif mtype == "TIMESYNC":
             if msg.tc1 == 0:
                 self._send(self.codec.mav.timesync_encode(int(t * 1e9), msg.ts1))
-
-    def _apply_override(self, msg: mavlink.MAVLink_message, t: float) -> None:
-        for channel in range(1, N_RC_CHANNELS + 1):
-            value = getattr(msg, f"chan{channel}_raw")
-            if channel <= 8:
-                if value == IGNORE_LOW:
-                    continue
-                if value == 0:
-                    self._overrides.pop(channel, None)
-                    continue
-            else:
-                if value in IGNORE_HIGH:
-                    continue
-                if value == RELEASE_HIGH:
-                    self._overrides.pop(channel, None)
-                    continue
-            self._overrides[channel] = (int(value), t)
 
     # -- commands ------------------------------------------------------------------------
     def _command(self, msg: mavlink.MAVLink_message) -> None:
@@ -286,99 +201,37 @@ class ArduSubVehicle:
             if event.text:
                 self._text(event.severity, event.text)
             if event.action == Action.NEUTRAL:
-                for channel in range(1, N_RC_CHANNELS + 1):
-                    self._overrides[channel] = (PWM_TRIM_US, t)
+                self.rc.neutral(t)
             elif event.action == Action.DISARM or event.action == Action.SURFACE:
                 self._disarm()  # SURFACE mode is not simulated: ArduSub disarms when it cannot enter it
             elif event.action == Action.DEPTH_HOLD:
                 self._set_mode(ALT_HOLD)
-        rc = self._rc_channels(t)
+        rc = self._rc_us = self.rc.channels(t)
         sticks = {ch: (rc[ch - 1] or PWM_TRIM_US) for ch in range(1, 7)}
         if self.armed:
             axes = self.modes.update(self.mode, sticks, self._nav(), t, self.dt_s)
-            motor_us = output_to_pwm(mix(self._factors, axes, self._directions))
+            motor_us = output_to_pwm(mix(self._factors, axes, self.outputs.directions))
         else:
             axes = PilotAxes()
             motor_us = np.full(len(self._factors), PWM_TRIM_US)
         self._throttle = axes.throttle
-        self._servo_us = self._servo_outputs(motor_us, rc)
-        self.plant.set_commands(self._thruster_commands())
+        self._servo_us = self.outputs.servo_us(motor_us, rc)
+        self.plant.set_commands(self.outputs.thruster_commands(self._servo_us))
         self.plant.step(self.dt_s)
-        self._take_samples()
-        self._battery(self.dt_s)
+        self.estimates.take_samples()
+        self.estimates.battery(self.dt_s)
         self._telemetry()
 
-    def _rc_channels(self, t: float) -> tuple[int, ...]:
-        """RC input per channel now: the override while it is fresh, else 0 (no signal)."""
-        timeout = self.settings.rc_override_time_s
-        rc = []
-        for channel in range(1, N_RC_CHANNELS + 1):
-            entry = self._overrides.get(channel)
-            rc.append(entry[0] if entry is not None and t - entry[1] < timeout else 0)
-        self._rc_us = tuple(rc)
-        return self._rc_us
-
-    def _servo_outputs(self, motor_us: np.ndarray, rc: tuple[int, ...]) -> tuple[int, ...]:
-        out = [0] * N_SERVOS
-        for servo, function in enumerate(self._functions):
-            if MOTOR_FUNCTION_BASE <= function < MOTOR_FUNCTION_BASE + 12:
-                out[servo] = int(motor_us[function - MOTOR_FUNCTION_BASE])
-            elif RCIN_FUNCTION_BASE <= function < RCIN_FUNCTION_BASE + 16:
-                out[servo] = rc[function - RCIN_FUNCTION_BASE]
-        return tuple(out)
-
-    def _thruster_commands(self) -> np.ndarray:
-        commands = np.zeros(self.plant.n_thrusters)
-        for servo, thruster in enumerate(self._wiring):
-            pulse = self._servo_us[servo]
-            commands[thruster] = 0.0 if pulse <= 0 else (pulse - PWM_TRIM_US) / 400.0
-        return commands
-
-    def _take_samples(self) -> None:
-        for sample in self.plant.poll_sensors():
-            if isinstance(sample, DepthSample):
-                self._depth = sample
-            elif isinstance(sample, AttitudeSample):
-                self._attitude = sample
-            elif isinstance(sample, DvlSample) and sample.valid:
-                self._dvl = sample
-
-    def _battery(self, dt_s: float) -> None:
-        thrust_kgf = np.abs(self.plant.thrust_n) / 9.80665
-        # T200 at 16 V draws about 1.9 A * (thrust in kgf)^1.5 (vehicle-data.md section 3 table).
-        self._battery_a = IDLE_CURRENT_A + float(np.sum(1.9 * thrust_kgf**1.5))
-        self._consumed_mah += self._battery_a * dt_s / 3.6
-
     def _nav(self) -> NavState:
-        nu = self.plant.nu
-        att = self._attitude
-        r_nb = _rotation(att.roll_rad, att.pitch_rad, att.heading_rad)
-        climb = -float((r_nb @ nu[0:3])[2])
-        return NavState(
-            depth_m=self._depth.depth_m,
-            climb_m_s=climb,
-            roll_rad=att.roll_rad,
-            pitch_rad=att.pitch_rad,
-            heading_rad=att.heading_rad,
-            roll_rate_rad_s=float(nu[3]),
-            pitch_rate_rad_s=float(nu[4]),
-            yaw_rate_rad_s=att.yaw_rate_rad_s,
-        )
+        return self.estimates.nav()
 
     def _snapshot(self) -> telemetry.Snapshot:
         s = self.settings
-        nav = self._nav()
+        est = self.estimates
+        nav = est.nav()
         t = self.time_s
-        velocity = position = None
-        dvl = self._dvl
-        if dvl is not None and t - dvl.time_s < VELOCITY_AIDING_TIMEOUT_S:
-            att = self._attitude
-            v_ned = _rotation(att.roll_rad, att.pitch_rad, att.heading_rad) @ np.asarray(dvl.velocity_m_s)
-            velocity = (float(v_ned[0]), float(v_ned[1]), float(v_ned[2]))
-            eta = self.plant.eta
-            position = (float(eta[0]), float(eta[1]))
-        remaining = max(0, min(100, int(round(100.0 * (1.0 - self._consumed_mah / s.battery_capacity_mah)))))
-        battery_v = s.battery_full_v - 0.02 * self._battery_a
+        aided = est.aided(t)
+        velocity, position = aided if aided is not None else (None, None)
         return telemetry.Snapshot(
             time_s=t,
             armed=self.armed,
@@ -390,10 +243,10 @@ class ArduSubVehicle:
             servo_us=self._servo_us,
             rc_us=self._rc_us,
             throttle_pct=int(round(50 + 50 * self._throttle)),
-            battery_v=battery_v,
-            battery_a=self._battery_a,
-            battery_remaining_pct=remaining,
-            consumed_mah=self._consumed_mah,
+            battery_v=est.battery_v,
+            battery_a=est.battery_a,
+            battery_remaining_pct=est.battery_remaining_pct,
+            consumed_mah=est.consumed_mah,
             pressure_pa=telemetry.pressure_pa(nav.depth_m, s.surface_pressure_pa, s.fluid_density_kg_m3),
             temperature_c=s.water_temperature_c,
         )
@@ -421,9 +274,10 @@ class ArduSubVehicle:
             self._send(mav.timesync_encode(0, int(t * 1e9)))
         for msg_id in due:
             if msg_id == mavlink.MAVLINK_MSG_ID_VISION_SPEED_ESTIMATE:
-                if self._dvl is None or self._dvl.time_s <= self._sent_dvl_time_s:
+                dvl = self.estimates.dvl
+                if dvl is None or dvl.time_s <= self._sent_dvl_time_s:
                     continue
-                self._sent_dvl_time_s = self._dvl.time_s
+                self._sent_dvl_time_s = dvl.time_s
             msg = telemetry.encode(mav, msg_id, snap)
             if msg is not None:
                 self._send(msg)
@@ -442,16 +296,3 @@ class ArduSubVehicle:
         out, self._outbox = self._outbox, []
         return out
 
-
-def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rotation body FRD -> NED (Fossen's R(Theta), zyx Euler angles)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
-            [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
