@@ -402,8 +402,11 @@ def test_a_closed_socketcand_server_is_a_fault_and_stops_the_receive_thread(para
                              vehicle=params, now=clock)
     try:
         driver.open()
-        vehicle_bus.send(can.Message(arbitration_id=0x200, is_extended_id=False, data=bytes(4)))
-        assert driver.store.wait_for_frames(1, 2.0)
+        for _ in range(40):  # the server streams once it has the client's first command
+            vehicle_bus.send(can.Message(arbitration_id=0x200, is_extended_id=False, data=bytes(4)))
+            if driver.store.wait_for_frames(1, 0.05):
+                break
+        assert driver.store.counters()["rx_total"] >= 1
         assert "socketcand_closed" not in driver.health(clock()).faults
         server.stop()  # closes the connection under the client
         clock.t += 1.0
