@@ -104,22 +104,31 @@ def check_steps(results):
     assert results[-1].commands.is_neutral
 
 
-@pytest.fixture
-def in_process_vehicle(params):
-    channel = virtual_channel("closed-loop")
-    bus = can.Bus(interface="virtual", channel=channel)
+@pytest.fixture(params=["virtual", "vcan0"])
+def in_process_vehicle(request, params):
+    """The simulated CAN vehicle in this process, on python-can's virtual bus, and (where the
+    kernel has it) on vcan0: the same tests over both. Returns (vehicle, driver overrides)."""
+    if request.param == "vcan0":
+        if not HAS_VCAN:
+            pytest.skip(NO_VCAN)
+        bus = can.Bus(interface="socketcan", channel="vcan0")
+        overrides = {"interface": "socketcan", "channel": "vcan0"}
+    else:
+        channel = virtual_channel("closed-loop")
+        bus = can.Bus(interface="virtual", channel=channel)
+        overrides = {"interface": "virtual", "channel": channel}
     vehicle = CanVehicle(SimVehicle(params, seed=5, initial_eta=(0, 0, START_DEPTH_M, 0, 0, 0)), bus)
     runner = RealtimeRunner(vehicle).start()
-    yield vehicle, channel
+    yield vehicle, overrides
     runner.stop()
     bus.shutdown()
 
 
-def test_steps_over_the_virtual_bus(in_process_vehicle, mission, tmp_path):
+def test_steps_over_the_bus(in_process_vehicle, mission, tmp_path):
     from station.logging.reader import read_run
 
-    vehicle, channel = in_process_vehicle
-    station = station_for(mission, tmp_path / "can.mcap", interface="virtual", channel=channel)
+    vehicle, bus = in_process_vehicle
+    station = station_for(mission, tmp_path / "can.mcap", **bus)
     try:
         results = steps_scenario(station)
         assert not vehicle.armed and np.all(vehicle.applied_commands == 0.0)
@@ -133,8 +142,8 @@ def test_steps_over_the_virtual_bus(in_process_vehicle, mission, tmp_path):
 
 
 def test_silent_vehicle_is_a_failsafe_within_the_link_timeout(in_process_vehicle):
-    vehicle, channel = in_process_vehicle
-    station = station_for(None, interface="virtual", channel=channel)
+    vehicle, bus = in_process_vehicle
+    station = station_for(None, **bus)
     muted_at = []
 
     def mute(loop, result):
@@ -152,8 +161,8 @@ def test_silent_vehicle_is_a_failsafe_within_the_link_timeout(in_process_vehicle
 
 
 def test_silent_station_leaves_the_vehicle_neutral(in_process_vehicle):
-    vehicle, channel = in_process_vehicle
-    station = station_for(None, interface="virtual", channel=channel)
+    vehicle, bus = in_process_vehicle
+    station = station_for(None, **bus)
     try:
         script = [(0.4, lambda loop, r: loop.arm()),
                   (0.6, lambda loop, r: loop.request(Request("setpoint", targets=(None, None, 1.2, None))))]
@@ -169,21 +178,6 @@ def test_silent_station_leaves_the_vehicle_neutral(in_process_vehicle):
         assert np.all(vehicle.applied_commands == 0.0)
     finally:
         station.close()
-
-
-@pytest.mark.skipif(not HAS_VCAN, reason=NO_VCAN)
-def test_steps_over_vcan0(params, mission):
-    bus = can.Bus(interface="socketcan", channel="vcan0")
-    vehicle = CanVehicle(SimVehicle(params, seed=5, initial_eta=(0, 0, START_DEPTH_M, 0, 0, 0)), bus)
-    runner = RealtimeRunner(vehicle).start()
-    station = station_for(mission, interface="socketcan", channel="vcan0")
-    try:
-        results = steps_scenario(station)
-    finally:
-        station.close()
-        runner.stop()
-        bus.shutdown()
-    check_steps(results)
 
 
 # -- across a process boundary ------------------------------------------------------------
