@@ -23,8 +23,12 @@ DPI = 110
 
 
 def _figure(rows: int, cols: int = 1, height: float = 2.0) -> tuple[Figure, np.ndarray]:
-    fig = Figure(figsize=(8.0, 0.6 + height * rows), dpi=DPI, layout="constrained")
+    """A figure with a fixed layout (constrained layout triples the drawing time)."""
+    total = 0.6 + height * rows
+    fig = Figure(figsize=(8.0, total), dpi=DPI)
     FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0.11 if cols == 1 else 0.09, right=0.98, bottom=0.45 / total,
+                        top=1.0 - 0.45 / total, hspace=0.12, wspace=0.3)
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
     return fig, axes
 

@@ -1,0 +1,222 @@
+"""``python -m station.review.results``: regenerate docs/results.md, its figures and the
+tuned controller files, from nothing but the shipped configuration.
+
+1. tune FSMC, SMC and PID by the same procedure (:mod:`station.review.tuning`) and write
+   ``configs/controllers/tuned/<kind>.toml``;
+2. fly paper_northbound, paper_yaw and depth_step with the tuned controllers on the nominal
+   vehicle and as a Monte Carlo batch (``rov-station compare``'s code), writing each
+   comparison's compare.json, compare.md and figures under ``docs/figures/<mission>/``;
+3. sgn(s) against the boundary layer (chattering), on the nominal vehicle;
+4. cross-check the batch against the station's own loop (``rov-station sim`` and
+   ``rov-station report`` on paper_yaw);
+5. write ``docs/results.md`` (station.review.results_page).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from station.config.controller import controller_from_data, load_controller
+from station.config.mission import MissionConfig, load_mission
+from station.config.vehicle import load_vehicle
+from station.paths import REPO_ROOT, config_dir, shipped
+from station.review.batch import BatchSettings
+from station.review.compare import CompareResult, CompareSettings, ControllerSpec, compare, write_compare
+from station.review.report import report
+from station.review.tuning import AXIS_MISSIONS, TuningSettings, tune_controller, write_tuned
+
+COMMAND = "python -m station.review.results"
+MISSIONS = ("paper_northbound", "paper_yaw", "depth_step")
+KINDS = ("fsmc", "smc", "pid")
+CROSSCHECK_MISSION = "paper_yaw"
+
+
+@dataclass(frozen=True)
+class ResultsConfig:
+    """What the page is made of. ``duration_s`` truncates every mission (for a quick look;
+    the committed page uses the missions' own durations)."""
+
+    docs: Path = REPO_ROOT / "docs"
+    tuned_dir: Path = field(default_factory=lambda: config_dir() / "controllers" / "tuned")
+    vehicle: str = "bluerov2_heavy"
+    station: str = "sim"
+    runs: int = 1000
+    perturb: float = 0.3
+    current_m_s: float = 0.1
+    seed: int = 1
+    tune: bool = True
+    tuning: TuningSettings = TuningSettings(range_factor=10.0)
+    duration_s: float | None = None
+    crosscheck: bool = True
+
+    @property
+    def figures(self) -> Path:
+        return self.docs / "figures"
+
+
+@dataclass
+class Results:
+    """Everything the page shows."""
+
+    config: ResultsConfig
+    batch: BatchSettings
+    tuning: dict[str, Any]
+    specs: list[ControllerSpec]
+    comparisons: dict[str, dict[str, CompareResult]]
+    chattering: CompareResult | None
+    crosscheck: dict[str, Any] | None
+    wall_s: dict[str, float]
+
+
+def _missions(cfg: ResultsConfig) -> dict[str, MissionConfig]:
+    missions = {name: load_mission(name) for name in MISSIONS}
+    if cfg.duration_s is not None:
+        missions = {k: m.model_copy(update={"duration_s": cfg.duration_s}) for k, m in missions.items()}
+    return missions
+
+
+def tune_all(cfg: ResultsConfig, vehicle: Any, batch: BatchSettings, missions: dict[str, MissionConfig],
+             log: Callable[[str], None]) -> dict[str, Any]:
+    """Tune every controller, write its file and figures/tuning.json; returns that JSON."""
+    by_axis = {axis: missions[name] for axis, name in AXIS_MISSIONS.items()}
+    doc: dict[str, Any] = {"settings": asdict(cfg.tuning), "budget_per_axis": cfg.tuning.budget, "controllers": {}}
+    for kind in KINDS:
+        start = time.perf_counter()
+        result = tune_controller(load_controller(kind), vehicle, batch, cfg.tuning, missions=by_axis, progress=log)
+        path = write_tuned(result, cfg.tuned_dir / f"{kind}.toml", cfg.tuning, COMMAND)
+        doc["controllers"][kind] = {
+            "file": _rel(path),
+            "wall_s": time.perf_counter() - start,
+            "axes": {axis: asdict(t) for axis, t in result.axes.items()},
+        }
+        log(f"tuned {kind} -> {path}")
+    cfg.figures.mkdir(parents=True, exist_ok=True)
+    (cfg.figures / "tuning.json").write_text(json.dumps(doc, indent=2) + "\n")
+    return doc
+
+
+def load_tuning(cfg: ResultsConfig) -> dict[str, Any]:
+    """The record of the last tuning (figures/tuning.json), for --skip-tuning."""
+    path = cfg.figures / "tuning.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no tuning record: run {COMMAND} without --skip-tuning first")
+    record: dict[str, Any] = json.loads(path.read_text())
+    for kind in KINDS:
+        if not (cfg.tuned_dir / f"{kind}.toml").is_file():
+            raise FileNotFoundError(f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run without --skip-tuning")
+    return record
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        return str(path)
+
+
+def chattering_study(specs: list[ControllerSpec], mission: MissionConfig, vehicle: Any, batch: BatchSettings,
+                     seed: int) -> CompareResult:
+    """The tuned FSMC with its boundary layer against the same gains with sgn(s)."""
+    fsmc = next(s for s in specs if s.label == "fsmc")
+    data = fsmc.config.model_dump(mode="json")
+    for axis in ("surge", "sway", "heave", "yaw"):
+        data[axis]["switching"] = "sign"
+    sign = ControllerSpec("fsmc-sgn", controller_from_data(data, "<fsmc with sgn(s)>"), fsmc.source + " (switching = sign)")
+    return compare([fsmc, sign], mission, vehicle, CompareSettings(runs=1, seed=seed, batch=batch))
+
+
+def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -> dict[str, Any]:
+    """Fly the crosscheck mission through the station's own loop (``rov-station sim``) and
+    report it (``rov-station report``), as a user would type them."""
+    out = cfg.figures / "crosscheck"
+    with tempfile.TemporaryDirectory() as tmp:
+        log_path = Path(tmp) / f"{CROSSCHECK_MISSION}.mcap"
+        args = ["sim", "--mission", CROSSCHECK_MISSION, "--controller", fsmc_file, "--seed", str(cfg.seed),
+                "--out", str(log_path), "--no-progress"]
+        if cfg.duration_s is not None:
+            args += ["--duration", str(cfg.duration_s)]
+        cmd = [sys.executable, "-c", "from station.cli.app import main; main()", *args]
+        done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT, check=False)
+        if done.returncode != 0:
+            raise RuntimeError(f"rov-station {' '.join(args)} failed ({done.returncode}): {done.stderr.strip()}")
+        report(log_path, out)
+    log(f"crosscheck -> {out}")
+    doc: dict[str, Any] = json.loads((out / "summary.json").read_text())
+    doc["command"] = "rov-station " + " ".join(a if a != str(log_path) else f"runs/{CROSSCHECK_MISSION}.mcap" for a in args)
+    return doc
+
+
+def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
+    """Every step above; returns what the page needs (the page itself: write_page)."""
+    vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
+    batch = BatchSettings.from_station(cfg.station)
+    missions = _missions(cfg)
+    wall: dict[str, float] = {}
+    start = time.perf_counter()
+    tuning = tune_all(cfg, vehicle, batch, missions, log) if cfg.tune else load_tuning(cfg)
+    wall["tuning"] = time.perf_counter() - start
+    specs = []
+    for kind in KINDS:
+        path = cfg.tuned_dir / f"{kind}.toml"
+        specs.append(ControllerSpec(kind, load_controller(path), _rel(path)))
+    comparisons: dict[str, dict[str, CompareResult]] = {}
+    start = time.perf_counter()
+    for name, mission in missions.items():
+        scenarios = {
+            "nominal": CompareSettings(runs=1, seed=cfg.seed, batch=batch),
+            "monte_carlo": CompareSettings(runs=cfg.runs, perturb=cfg.perturb, current_m_s=cfg.current_m_s,
+                                           seed=cfg.seed, batch=batch),
+        }
+        comparisons[name] = {}
+        for label, settings in scenarios.items():
+            log(f"{name}: {label} ({settings.runs} vehicle{'s' if settings.runs > 1 else ''} x {len(specs)} controllers)")
+            result = compare(specs, mission, vehicle, settings)
+            write_compare(result, cfg.figures / name / label)
+            comparisons[name][label] = result
+    wall["comparisons"] = time.perf_counter() - start
+    chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed)
+    write_compare(chatter, cfg.figures / "chattering")
+    check = crosscheck(cfg, specs[0].source, log) if cfg.crosscheck else None
+    return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
+    parser.add_argument("--docs", type=Path, default=ResultsConfig.docs, help="docs folder to write (default docs/)")
+    parser.add_argument("--tuned-dir", type=Path, default=None, help="where the tuned controller files go")
+    parser.add_argument("--runs", type=int, default=1000, help="Monte Carlo vehicles per controller")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--skip-tuning", action="store_true", help="use the tuned files already written")
+    parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
+    parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
+    parser.add_argument("--quick", action="store_true",
+                        help="a smoke run: 10 vehicles, 7 flights per axis, missions cut to 15 s (not for the page)")
+    args = parser.parse_args(argv)
+    cfg = ResultsConfig(docs=args.docs, runs=args.runs, seed=args.seed, tune=not args.skip_tuning,
+                        duration_s=args.duration, crosscheck=not args.no_crosscheck)
+    if args.quick:
+        cfg = replace(cfg, runs=min(args.runs, 10), duration_s=args.duration or 15.0,
+                      tuning=replace(cfg.tuning, random_candidates=4, refine_candidates=2))
+    if args.tuned_dir is not None:
+        cfg = replace(cfg, tuned_dir=args.tuned_dir)
+    from station.review.results_page import write_page
+
+    start = time.perf_counter()
+    results = run_all(cfg, log=lambda text: print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr))
+    results.wall_s["total"] = time.perf_counter() - start
+    path = write_page(results)
+    print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
