@@ -27,7 +27,7 @@ import numpy as np
 from drivers.messages import ThrusterCommands
 from drivers.socketcan import SocketCanDriver
 from drivers.socketcan import dbc as dbcmod
-from drivers.socketcan.driver import quiet_socketcand_partial_reads
+from drivers.socketcan.socketcand_link import quiet_partial_reads
 from sim.can_vehicle import SocketcandServer, virtual_channel
 from sim.can_vehicle.protocol import SensorFrames
 from sim.sensors import AttitudeSample, DepthSample, DvlSample
@@ -144,7 +144,7 @@ def _end_to_end(params, n: int) -> list[BenchRow]:
     rows.append(BenchRow(SECTION, "virtual bus: driver end to end", fps, "frames/s", f"ratio {fps / base:.2f}x"))
 
     # socketcand over TCP loopback: python-can's client with a no-op listener vs the driver
-    quiet_socketcand_partial_reads()
+    quiet_partial_reads()
     wire = virtual_channel("bench-tcp")
     sender = can.Bus(interface="virtual", channel=wire)
     server = SocketcandServer(lambda: can.Bus(interface="virtual", channel=wire), stream_grace_s=0.0)
