@@ -347,6 +347,7 @@ class SocketCanDriver(DriverBase):
         self._events.append((self._now(), level, text))
 
     def _counters(self) -> dict[str, int]:
+        """Monotonic counts: the store's receive counters and the sends."""
         counts = {} if self._store is None else self._store.counters()
-        counts.update(self._tx)
+        counts.update(tx_frames=self._tx["tx_frames"], tx_errors=self._tx["tx_errors"])
         return counts

@@ -70,6 +70,7 @@ class CanVehicle:
         self._status_period_s = period
         self._next_status_s = 0.0
         self._lock = threading.Lock()
+        self._tx_lock = threading.Lock()
         self._cmd = np.zeros(n)
         self._cmd_time: dict[str, float] = {name: -math.inf for name, _, _ in self._thruster_msgs.values()}
         self._hb_time = -math.inf
@@ -159,9 +160,11 @@ class CanVehicle:
             return
         try:
             self.bus.send(frame, timeout=0.05)
-            self.counts["tx_frames"] += 1
+            key = "tx_frames"
         except (can.CanError, OSError):
-            self.counts["tx_errors"] += 1
+            key = "tx_errors"
+        with self._tx_lock:  # the step thread and the receive thread (acks) both send
+            self.counts[key] += 1
 
     # -- received frames (Notifier thread) ---------------------------------------------------
     def _on_frame(self, msg: can.Message) -> None:
