@@ -20,7 +20,7 @@ from collections.abc import Callable, Mapping
 
 from drivers.base import DriverBase
 from drivers.mavlink.commands import ARM_DISARM, CommandClient
-from drivers.mavlink.health import build_health
+from drivers.mavlink.health import build_health, rates_text
 from drivers.mavlink.link import MavlinkLink
 from drivers.mavlink.service import GcsService
 from drivers.mavlink.output import (
@@ -38,6 +38,7 @@ from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
 from sim.params import VehicleParams
 
 CLOSE_NEUTRAL_REPEATS = 3
+RATES_REFRESH_S = 0.5  # health() recomputes the message rates at most this often
 
 
 class MavlinkDriver(DriverBase):
@@ -85,6 +86,8 @@ class MavlinkDriver(DriverBase):
         self.armed = False
         self._open = False
         self.writes = 0
+        self._rates_seen: dict[str, float] | None = None
+        self._rates_text = ""
 
     # -- lifecycle -----------------------------------------------------------------------
     def bind(self) -> tuple[str, int]:
@@ -203,13 +206,16 @@ class MavlinkDriver(DriverBase):
         counters = self.link.counter_snapshot()
         counters["rate_rerequests"] = self.service.rerequests
         counters["writes"] = self.writes
+        rates = self.link.store.rates_hz(now_s, s.rate_check_period_s, max_age_s=RATES_REFRESH_S)
+        if rates is not self._rates_seen:  # a fresh computation: format it once
+            self._rates_seen, self._rates_text = rates, rates_text(s.message_rates_hz, rates)
         return build_health(
             settings=s,
             now_s=now_s,
             last_rx_s=self.link.store.last_rx_s,
             status=status,
             counters=counters,
-            rates_hz=self.link.store.rates_hz(now_s, s.rate_check_period_s),
+            rates=self._rates_text,
             low=list(self.service.low),
             armed_by_us=self.armed,
             latency_s=self.link.latency_s(),

@@ -34,6 +34,11 @@ def low_rates(requested_hz: Mapping[str, float], measured_hz: Mapping[str, float
     return [name for name, rate in requested_hz.items() if measured_hz.get(name, 0.0) < tolerance * rate]
 
 
+def rates_text(requested_hz: Mapping[str, float], rates_hz: Mapping[str, float]) -> str:
+    """The measured rate of each requested stream, for Health.detail."""
+    return ", ".join(f"{name} {rates_hz.get(name, 0.0):.1f} Hz" for name in requested_hz)
+
+
 def build_health(
     *,
     settings: MavlinkSettings,
@@ -41,12 +46,12 @@ def build_health(
     last_rx_s: float,
     status: VehicleStatus,
     counters: dict[str, int],
-    rates_hz: Mapping[str, float],
+    rates: str,
     low: list[str],
     armed_by_us: bool,
     latency_s: float,
 ) -> Health:
-    """The Health of the link at ``now_s`` (station clock)."""
+    """The Health of the link at ``now_s`` (station clock); ``rates`` is :func:`rates_text`."""
     link_age = math.inf if math.isnan(last_rx_s) else now_s - last_rx_s
     hb_age = math.inf if math.isnan(status.heartbeat_time_s) else now_s - status.heartbeat_time_s
     faults: list[str] = []
@@ -59,8 +64,7 @@ def build_health(
     if status.system_status >= mavlink.MAV_STATE_CRITICAL:
         faults.append("vehicle_critical")
     faults.extend(f"rate_low:{name}" for name in low)
-    shown = ", ".join(f"{name} {rates_hz.get(name, 0.0):.1f} Hz" for name in settings.message_rates_hz)
-    detail = f"{settings.connection} heartbeat {hb_age:.2f} s ago, mode {status.mode or '?'}; {shown}"
+    detail = f"{settings.connection} heartbeat {hb_age:.2f} s ago, mode {status.mode or '?'}; {rates}"
     return Health(
         ok=not any(f in FATAL for f in faults),
         link_age_s=link_age,

@@ -17,6 +17,8 @@ force is proportional to the request for single-axis demands.
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -86,33 +88,52 @@ def derived_full_scale(vehicle: VehicleParams, pilot_gain: float) -> FullScaleWr
 
 
 class ManualControlScaler:
-    """Wrench -> MANUAL_CONTROL (x, y, z, r) with linear or thrust-curve shaping."""
+    """Wrench -> MANUAL_CONTROL (x, y, z, r) with linear or thrust-curve shaping.
+
+    Called every tick, so it works on plain floats (numpy's per-call overhead dominates
+    four-element arrays).
+    """
 
     def __init__(self, full_scale: FullScaleWrench, *, shaping: str, vehicle: VehicleParams, pilot_gain: float) -> None:
         if shaping not in ("linear", "thrust_curve"):
             raise ValueError(f"shaping = {shaping!r}: expected linear or thrust_curve")
         self.full_scale = full_scale
         self.shaping = shaping
-        self._fs = full_scale.as_array()
-        self._c, self._t = _average_curve(vehicle)
+        self._fs = tuple(float(v) for v in full_scale.as_array())
+        c, t = _average_curve(vehicle)
         self._gain = pilot_gain
-        self._t_full = float(np.interp(pilot_gain, self._c, self._t))
+        t_full = float(np.interp(pilot_gain, c, t))
+        # thrust share of full scale -> stick deflection, tabulated once
+        share = np.linspace(0.0, 1.0, 201)
+        stick = np.clip(np.interp(share * t_full, t, c) / pilot_gain, 0.0, 1.0)
+        stick[0] = 0.0
+        self._share = share.tolist()
+        self._stick = stick.tolist()
 
-    def deflection(self, wrench: Sequence[float]) -> np.ndarray:
-        """Stick deflection in [-1, 1] per axis (surge, sway, heave, yaw); heave positive down."""
-        w = np.asarray(wrench, dtype=float)
-        ratio = np.clip(w[list(AXIS_ROWS)] / self._fs, -1.0, 1.0)
-        if self.shaping == "linear":
+    def _shape(self, ratio: float) -> float:
+        if self.shaping == "linear" or ratio == 0.0:
             return ratio
-        thrust = np.abs(ratio) * self._t_full
-        command = np.interp(thrust, self._t, self._c)
-        return np.sign(ratio) * np.clip(command / self._gain, 0.0, 1.0)
+        magnitude = abs(ratio)
+        i = min(bisect.bisect_left(self._share, magnitude), len(self._share) - 1)
+        if i == 0:
+            value = self._stick[0]
+        else:
+            s0, s1 = self._share[i - 1], self._share[i]
+            value = self._stick[i - 1] + (self._stick[i] - self._stick[i - 1]) * (magnitude - s0) / (s1 - s0)
+        return math.copysign(value, ratio)
+
+    def deflection(self, wrench: Sequence[float]) -> tuple[float, float, float, float]:
+        """Stick deflection in [-1, 1] per axis (surge, sway, heave, yaw); heave positive down."""
+        out = []
+        for row, fs in zip(AXIS_ROWS, self._fs):
+            ratio = float(wrench[row]) / fs
+            out.append(self._shape(min(1.0, max(-1.0, ratio))) if math.isfinite(ratio) else math.nan)
+        return out[0], out[1], out[2], out[3]
 
     def axes(self, wrench: Sequence[float]) -> tuple[int, int, int, int]:
         """MANUAL_CONTROL (x, y, z, r): x, y, r in -1000..1000; z in 0..1000, 500 neutral, 0 full down."""
-        d = self.deflection(wrench)
-        if not np.all(np.isfinite(d)):
+        x, y, heave, r = self.deflection(wrench)
+        if not all(math.isfinite(v) for v in (x, y, heave, r)):
             return MANUAL_NEUTRAL
-        x, y, heave, r = (float(v) for v in d)
         z = 500.0 - 500.0 * heave
         return int(round(1000 * x)), int(round(1000 * y)), int(round(min(max(z, 0.0), 1000.0))), int(round(1000 * r))

@@ -61,6 +61,7 @@ class TelemetryStore:
         self._status = VehicleStatus()
         self._ekf_velocity_ok: bool | None = None
         self._rx_times: dict[str, deque[float]] = {}
+        self._rates_cache: dict[float, tuple[float, dict[str, float]]] = {}
         self._events: deque[tuple[float, int, str]] = deque(maxlen=MAX_EVENTS)
         self.events_dropped = 0
         self._acks: list[Ack] = []
@@ -172,13 +173,25 @@ class TelemetryStore:
         with self._cond:
             return self._status
 
-    def rates_hz(self, now_s: float, window_s: float) -> dict[str, float]:
-        """Messages per second of each type received in the last ``window_s``."""
+    def rates_hz(self, now_s: float, window_s: float, max_age_s: float = 0.0) -> dict[str, float]:
+        """Messages per second of each type received in the last ``window_s``. With
+        ``max_age_s`` > 0 a result computed less than that long ago is returned again (the
+        station asks every tick; the figure moves slowly)."""
         with self._cond:
-            return {
-                name: sum(1 for t in times if now_s - t <= window_s) / window_s
-                for name, times in self._rx_times.items()
-            }
+            cached = self._rates_cache.get(window_s)
+            if cached is not None and 0.0 <= now_s - cached[0] < max_age_s:
+                return cached[1]
+            start = now_s - window_s
+            rates = {}
+            for name, times in self._rx_times.items():
+                count = 0
+                for t in reversed(times):  # newest first: stop at the first one outside the window
+                    if t < start:
+                        break
+                    count += 1
+                rates[name] = count / window_s
+            self._rates_cache[window_s] = (now_s, rates)
+            return rates
 
     def drain_events(self) -> list[tuple[float, int, str]]:
         with self._cond:
