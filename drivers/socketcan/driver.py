@@ -244,6 +244,12 @@ class SocketCanDriver(DriverBase):
             detail=store.last_exception,
         )
 
+    def signal_ages_s(self, now_s: float) -> dict[str, float]:
+        """Age (s, station clock) of every DBC signal received so far, by ``MESSAGE.Signal``:
+        also the signals no Measurement field carries (battery current, fault bits, ...)."""
+        return {f"{name}.{signal}": now_s - latest.time_s
+                for name, latest in self._require_store().snapshot().items() for signal in latest.values}
+
     def drain_events(self) -> list[tuple[float, str, str]]:
         """Events since the last call, as (station time, level, text), for the run log."""
         events, self._events = self._events, []

@@ -69,6 +69,10 @@ def test_each_signal_keeps_its_own_arrival_time(make_driver, vehicle, feed, cloc
     m = driver.read(clock())
     assert m.depth_m == pytest.approx(2.0)
     assert m.ages_s(clock()) == pytest.approx((0.0, 0.3, 0.3))
+    ages = driver.signal_ages_s(clock())
+    assert ages["DEPTH.Depth"] == 0.0
+    assert ages["VEHICLE_STATUS.BatteryCurrent"] == pytest.approx(0.3)
+    assert ages["ATTITUDE.YawRate"] == pytest.approx(0.3)
 
 
 def test_dvl_without_bottom_lock_or_with_poor_figure_of_merit_is_invalid(make_driver, vehicle, feed, clock):
