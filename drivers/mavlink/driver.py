@@ -222,8 +222,10 @@ class MavlinkDriver(DriverBase):
         )
 
     # -- beyond the protocol -------------------------------------------------------------
-    def drain_events(self) -> list[tuple[float, int, str]]:
-        """STATUSTEXT received since the last call: (station time s, MAV_SEVERITY, text)."""
+    def drain_events(self) -> list[tuple[float, str, str]]:
+        """STATUSTEXT received since the last call: (station time s, level, text), the level one
+        of fatal, error, warning, info, debug (from MAV_SEVERITY: "Lost manual control" is
+        CRITICAL -> error, "MYGCS: heartbeat lost" WARNING -> warning)."""
         return self.link.store.drain_events()
 
     def status(self) -> VehicleStatus:

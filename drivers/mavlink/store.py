@@ -27,6 +27,14 @@ EKF_VELOCITY_OK = mavlink.EKF_VELOCITY_HORIZ
 ROTATION_PITCH_270 = mavlink.MAV_SENSOR_ROTATION_PITCH_270
 
 
+SEVERITY_LEVELS = ("fatal", "fatal", "error", "error", "warning", "info", "info", "debug")
+
+
+def severity_level(severity: int) -> str:
+    """MAV_SEVERITY (0 EMERGENCY .. 7 DEBUG) as a log level: fatal, error, warning, info, debug."""
+    return SEVERITY_LEVELS[severity] if 0 <= severity < len(SEVERITY_LEVELS) else "info"
+
+
 @dataclass(frozen=True, slots=True)
 class VehicleStatus:
     """Vehicle state beyond the Measurement, as last reported. Times: station clock, NaN = never."""
@@ -62,7 +70,7 @@ class TelemetryStore:
         self._ekf_velocity_ok: bool | None = None
         self._rx_times: dict[str, deque[float]] = {}
         self._rates_cache: dict[float, tuple[float, dict[str, float]]] = {}
-        self._events: deque[tuple[float, int, str]] = deque(maxlen=MAX_EVENTS)
+        self._events: deque[tuple[float, str, str]] = deque(maxlen=MAX_EVENTS)
         self.events_dropped = 0
         self._acks: list[Ack] = []
         self.last_rx_s = NAN
@@ -157,7 +165,7 @@ class TelemetryStore:
         text = msg.text.decode("utf-8", "replace") if isinstance(msg.text, bytes) else str(msg.text)
         if len(self._events) == self._events.maxlen:
             self.events_dropped += 1
-        self._events.append((now_s, int(msg.severity), text.rstrip("\x00")))
+        self._events.append((now_s, severity_level(int(msg.severity)), text.rstrip("\x00")))
 
     def _ack(self, msg: Message, now_s: float) -> None:
         target = getattr(msg, "target_system", 0)
@@ -193,7 +201,7 @@ class TelemetryStore:
             self._rates_cache[window_s] = (now_s, rates)
             return rates
 
-    def drain_events(self) -> list[tuple[float, int, str]]:
+    def drain_events(self) -> list[tuple[float, str, str]]:
         with self._cond:
             out = list(self._events)
             self._events.clear()

@@ -114,6 +114,8 @@ def test_statustext_events_and_battery(dive: Replay) -> None:
     lost = next(t for t, _, text in events if text == "MYGCS: heartbeat lost")
     disarmed = next(t for t, _, text in events if text == "Disarming motors")
     assert 42.0 < lost <= disarmed < 42.5
+    levels = {text: level for _, level, text in events}
+    assert levels["MYGCS: heartbeat lost"] == "warning" and levels["Arming motors"] == "info"
     assert dive.link.store.drain_events() == []  # drained
     status = dive.at[43.0][1]
     assert 11.5 < status.battery_v < 12.7
