@@ -154,7 +154,8 @@ def motor_directions(
     This is what an operator sets in the motor-direction setup of QGC/Cockpit. ``allocation``
     is the vehicle's (6, n_thrusters) matrix, ``reversed_flags`` each thruster's ESC reversal,
     ``wiring[m]`` the vehicle-file thruster index driven by motor m. Raises ValueError when a
-    thruster's force does not line up with its motor's factors at all (wrong wiring).
+    thruster's force does not line up with its motor's factors at all, or when, turned the
+    right way for force, it still rolls, pitches or yaws against them (wrong wiring).
     """
     expected = factor_wrench_signs(factors)
     directions = np.ones(len(factors))
@@ -168,4 +169,14 @@ def motor_directions(
                 f"has no component along the motor's factors {expected[motor, 0:3].tolist()}: check the wiring"
             )
         directions[motor] = 1.0 if dot > 0 else -1.0
+        pushed = column * directions[motor]
+        wrong = [
+            name for name, want, got in zip(("X", "Y", "Z", "K", "M", "N"), expected[motor], pushed, strict=True)
+            if want != 0 and abs(got) > 1e-9 and np.sign(got) != want
+        ]
+        if wrong:
+            raise ValueError(
+                f"motor {motor + 1} drives thruster {thruster + 1}, which pushes {', '.join(wrong)} the other way "
+                "round from the motor's factors: check the wiring"
+            )
     return directions

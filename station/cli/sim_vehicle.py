@@ -58,6 +58,14 @@ def mavlink_vehicle(
     passthrough: Annotated[
         bool, typer.Option("--passthrough", help="SERVOn_FUNCTION = RCINn: thrusters follow RC overrides.")
     ] = False,
+    servo_thrusters: Annotated[
+        Optional[str],
+        typer.Option("--servo-thrusters", help="Wiring: vehicle-file thruster (1-based) on SERVO1, SERVO2, ... e.g. 1,2,3,4,5,6,7,8."),
+    ] = None,
+    mot_directions: Annotated[
+        Optional[str],
+        typer.Option("--mot-directions", help="MOT_1..n_DIRECTION, e.g. -1,-1,-1,-1,-1,1,1,-1 (default: from the geometry)."),
+    ] = None,
     pilot_gain: Annotated[float, typer.Option("--pilot-gain", help="JS_GAIN_DEFAULT.")] = 0.5,
     fs_gcs_enable: Annotated[int, typer.Option("--fs-gcs-enable", help="FS_GCS_ENABLE 0..4.")] = 2,
     fs_gcs_timeout: Annotated[float, typer.Option("--fs-gcs-timeout", help="FS_GCS_TIMEOUT (s).")] = 5.0,
@@ -102,6 +110,8 @@ def mavlink_vehicle(
         raise config_error(exc) from None
     n = params.n_thrusters
     frame = frame_config if frame_config is not None else (2 if n == 8 else 1)
+    wiring = _int_list("--servo-thrusters", servo_thrusters)
+    directions = _int_list("--mot-directions", mot_directions)
     try:
         key = load_signing_key(signing_key) if signing_key else None
         settings = ArduSubSettings(
@@ -113,6 +123,8 @@ def mavlink_vehicle(
                 pilot_input=fs_pilot_input, pilot_timeout_s=fs_pilot_timeout,
             ),
             servo_functions=passthrough_functions(n) if passthrough else None,
+            wiring=None if wiring is None else tuple(t - 1 for t in wiring),
+            motor_directions=None if directions is None else tuple(directions),
         )
         sim = SimVehicle(
             params, seed=seed, model=plant,  # type: ignore[arg-type]
@@ -146,6 +158,15 @@ def mavlink_vehicle(
         f"{stats.loops} loops, {stats.slips} slips; armed={autopilot.armed} mode={autopilot.mode_name}; "
         + ", ".join(f"{k} {v}" for k, v in sorted(stats.counters.items()))
     )
+
+
+def _int_list(option: str, text: str | None) -> list[int] | None:
+    if text is None:
+        return None
+    try:
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        raise bad_input(f"{option} {text}: expected comma-separated integers") from None
 
 
 app.add_typer(sim_vehicle_app, name="sim-vehicle")

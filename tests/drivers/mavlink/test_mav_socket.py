@@ -114,3 +114,33 @@ def test_signing_on_both_ends(vehicle_thread, heavy, tmp_path) -> None:
         strict.open()
     assert strict.link.counter_snapshot()["rx_unsigned"] > 0
     assert math.isnan(strict.read(now()).heading_rad)
+
+
+def test_junk_on_the_socket_is_counted_and_ignored(vehicle_thread, heavy) -> None:
+    import socket
+
+    from sim.ardusub.wire import WireCodec
+
+    now = clock()
+    driver = MavlinkDriver({"connection": "udpin:127.0.0.1:0"}, vehicle=heavy, now=now)
+    _, port = driver.bind()
+    vehicle_thread(endpoint=f"udpout:127.0.0.1:{port}")
+    stranger = WireCodec(1, 1)  # claims the vehicle's id but corrupts its frames
+    other = WireCodec(42, 1)
+    with driver, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as stray:
+        peer = driver.link.peer
+        good = stranger.encode(stranger.mav.attitude_encode(0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0))
+        bad_crc = bytearray(good)
+        bad_crc[-2] ^= 0xFF
+        junk = [b"", b"\x00" * 300, bytes(range(256)), good[:-4], bytes(bad_crc),
+                other.encode(other.mav.heartbeat_encode(12, 3, 209, 19, 4, 3))]
+        for data in junk * 5:
+            stray.sendto(data, ("127.0.0.1", port))
+        settle(driver, 0.5)
+        c = driver.health(now()).counters
+        assert c["rx_bad_prefix"] >= 10 and c["rx_truncated"] >= 5 and c["rx_bad_crc"] >= 5
+        assert c["rx_other_system"] >= 5
+        assert driver.link.peer == peer  # the vehicle's address, not the stray's
+        health = driver.health(now())
+        assert health.ok and not driver.read(now()).armed
+        assert abs(driver.read(now()).heading_rad - 3.0) > 0.5  # the corrupt frame was not taken in

@@ -99,3 +99,6 @@ def test_a_vertical_wired_to_a_horizontal_motor_is_refused() -> None:
     flags = tuple(t.reversed for t in params.thrusters)
     with pytest.raises(ValueError, match="motor 1 drives thruster 5"):
         motor_directions(factor_table(2), params.allocation_array(), flags, (4, 1, 2, 3, 0, 5, 6, 7))
+    # FR and RL horizontals swapped: the force can be turned right, the yaw then is wrong
+    with pytest.raises(ValueError, match="motor 1 drives thruster 4, which pushes N the other way"):
+        motor_directions(factor_table(2), params.allocation_array(), flags, (3, 1, 2, 0, 4, 5, 6, 7))

@@ -225,3 +225,21 @@ def test_random_datagrams_never_crash_the_vehicle(make_gcs, heavy, datagrams: li
         gcs.vehicle.receive(data)
     gcs.vehicle.step()
     assert not gcs.vehicle.armed
+
+
+def test_explicit_wiring_and_motor_directions_are_used(make_gcs, heavy) -> None:
+    # MOT_n_DIRECTION all 1 (the firmware default, as in SITL): the verticals all show 1620 for z=200
+    s = ArduSubSettings(failsafe=NO_PILOT_FS, motor_directions=(1,) * 8)
+    gcs = make_gcs(heavy, s)
+    assert gcs.vehicle.motor_directions == (1,) * 8
+    gcs.command(ARM, 1)
+    gcs.run(0.5, lambda: gcs.send(gcs.mav.manual_control_encode(1, 0, 0, 200, 0, 0)))
+    assert gcs.vehicle.servo_us[4:8] == (1620,) * 4
+    # servo 1 wired to thruster T2 and servo 2 to T1 (directions given: the geometry check would refuse it)
+    swapped = ArduSubSettings(failsafe=NO_PILOT_FS, wiring=(1, 0, 2, 3, 4, 5, 6, 7), motor_directions=(1,) * 8)
+    gcs = make_gcs(heavy, swapped)
+    gcs.command(ARM, 1)
+    gcs.run(0.2, lambda: gcs.send(gcs.mav.manual_control_encode(1, 600, 0, 500, 0, 0)))
+    servo = gcs.vehicle.servo_us
+    commands = gcs.vehicle.plant.commands
+    assert commands[1] == pytest.approx((servo[0] - 1500) / 400) and commands[0] == pytest.approx((servo[1] - 1500) / 400)
