@@ -22,7 +22,6 @@ from drivers.base import DriverBase
 from drivers.mavlink.commands import ARM_DISARM, CommandClient
 from drivers.mavlink.health import build_health, rates_text
 from drivers.mavlink.link import MavlinkLink
-from drivers.mavlink.service import GcsService
 from drivers.mavlink.output import (
     MANUAL_NEUTRAL,
     FullScaleWrench,
@@ -31,6 +30,7 @@ from drivers.mavlink.output import (
     neutral_rc_override,
     rc_override_channels,
 )
+from drivers.mavlink.service import GcsService
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.signing import load_signing_key
 from drivers.mavlink.store import VehicleStatus
@@ -107,7 +107,8 @@ class MavlinkDriver(DriverBase):
             if not self.link.store.wait_for(lambda st: not math.isnan(st.heartbeat_time_s), s.connect_timeout_s):
                 raise DriverError(
                     f"no HEARTBEAT from system {s.target_system} on {s.connection} within "
-                    f"{s.connect_timeout_s:.0f} s: check the tether, the BlueOS endpoint and the address"
+                    f"{s.connect_timeout_s:g} s: check the tether, the BlueOS endpoint, the address and "
+                    f"(for a listening vehicle) that its SYSID_MYGCS is {s.system_id}"
                 )
             for msg_id, rate in s.rate_ids().items():
                 self.commands.set_message_interval(msg_id, rate)
@@ -121,10 +122,10 @@ class MavlinkDriver(DriverBase):
 
     def close(self) -> None:
         if self._open:
-            self.armed = False
+            armed_by_us, self.armed = self.armed, False
             for _ in range(CLOSE_NEUTRAL_REPEATS):
                 self._send_neutral()
-            if self.link.store.status().armed and self._link_alive():
+            if armed_by_us and self.link.store.status().armed and self._link_alive():
                 try:
                     self.commands.disarm()
                 except DriverError:

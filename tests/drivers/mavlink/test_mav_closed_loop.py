@@ -176,7 +176,8 @@ def test_killed_station_is_disarmed_by_the_vehicles_gcs_failsafe(vehicle_process
                         elif armed_seen:
                             disarmed_at = time.monotonic()
         assert armed_seen, "the vehicle was not armed when the station died"
-        assert disarmed_at is not None and 1.5 < disarmed_at - killed < 4.0
+        # FS_GCS_TIMEOUT 2 s after the last heartbeat, which left up to 1 s before the kill
+        assert disarmed_at is not None and 0.9 < disarmed_at - killed < 4.0
         assert "MYGCS: heartbeat lost" in texts and "Disarming motors" in texts
     finally:
         if proc.poll() is None:

@@ -34,8 +34,8 @@ def test_connect_request_rates_arm_mode_disarm(vehicle_process, heavy) -> None:
     now = clock()
     driver = MavlinkDriver({"connection": vp.address}, vehicle=heavy, now=now)
     with driver:
-        settle(driver, 1.5)
-        rates = driver.message_rates_hz(window_s=1.0)
+        settle(driver, 2.0)
+        rates = driver.message_rates_hz(window_s=1.5)
         for name, rate in driver.settings.message_rates_hz.items():
             assert rates[name] == pytest.approx(rate, rel=0.25), name
         health = driver.health(now())
@@ -83,7 +83,7 @@ def test_commands_refused_or_unanswered_are_clear_errors(vehicle_thread, heavy) 
     silent = MavlinkDriver(
         {"connection": "udpout:127.0.0.1:9", "connect_timeout_s": 0.3}, vehicle=heavy, now=clock()
     )
-    with pytest.raises(DriverError, match=r"no HEARTBEAT from system 1 on udpout:127.0.0.1:9 within 0 s"):
+    with pytest.raises(DriverError, match=r"no HEARTBEAT from system 1 on udpout:127.0.0.1:9 within 0.3 s: .*SYSID_MYGCS is 255"):
         silent.open()
     with pytest.raises(DriverError, match="not open"):
         silent.arm()
