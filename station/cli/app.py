@@ -24,6 +24,9 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.run",
     "station.cli.bench",
     "station.cli.recover",
+    "station.cli.sim_vehicle",
+    "station.cli.sim_vehicle_can",
+    "station.cli.review",
 )
 
 

@@ -12,7 +12,7 @@ from pydantic import Field, ValidationError
 
 from station.config.base import ConfigError, ConfigModel, errors_from_validation, read_toml, validate_data
 from station.config.shaping import ShapingSection
-from station.paths import shipped
+from station.paths import config_dir, shipped
 
 HERE_KEYS = ("vehicle", "controller", "mission")
 
@@ -89,6 +89,13 @@ class ResolvedStation:
         return [p for p in files if p is not None]
 
 
+DRIVER_FILE_KEYS = ("dbc", "signing_key_file")
+
+
+def _looks_like_path(value: str) -> bool:
+    return bool(Path(value).suffix) or "/" in value
+
+
 def _relative_to(base: Path | None, kind: str, value: str) -> Path:
     """Resolve a name (shipped config) or a path relative to the station file."""
     candidate = Path(value)
@@ -105,15 +112,28 @@ def resolve_station(config: StationConfig, path: Path | None = None) -> Resolved
     from station.config.vehicle import load_vehicle
 
     where = path if path is not None else Path("<station>")
-    vehicle_path = _relative_to(path, "vehicles", config.vehicle)
+
+    def named(key: str, kind: str, value: str) -> Path:
+        target = _relative_to(path, kind, value)
+        if not target.is_file():
+            shipped_names = sorted(p.stem for p in (config_dir() / kind).glob("*.toml"))
+            raise ConfigError(where, [(key, value, f"{target} does not exist; expected a file or one "
+                                                   f"of the shipped names: {', '.join(shipped_names)}")])
+        return target
+
+    vehicle_path = named("vehicle", "vehicles", config.vehicle)
     vehicle = load_vehicle(vehicle_path)
-    controller_path = _relative_to(path, "controllers", config.controller)
+    controller_path = named("controller", "controllers", config.controller)
     controller = load_controller(controller_path)
-    mission_path = None if config.mission is None else _relative_to(path, "missions", config.mission)
+    mission_path = None if config.mission is None else named("mission", "missions", config.mission)
     mission = None if mission_path is None else load_mission(mission_path)
 
     settings = dict(config.driver)
     name = settings.pop("name", None)
+    for key in DRIVER_FILE_KEYS:  # files a driver reads, relative to the station file like the rest
+        value = settings.get(key)
+        if isinstance(value, str) and path is not None and _looks_like_path(value):
+            settings[key] = str((path.parent / value) if not Path(value).is_absolute() else Path(value))
     if not isinstance(name, str):
         raise ConfigError(where, [("driver.name", name, "expected a driver name: sim, mavlink or socketcan")])
     try:

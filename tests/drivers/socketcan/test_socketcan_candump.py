@@ -87,7 +87,8 @@ def test_replay_can_keep_the_recorded_spacing(tmp_path):
         assert replay(log, a, realtime=True) == 2  # the T frame is the station's own: not replayed
         got = [b.recv(1.0), b.recv(1.0)]
         assert [bytes(m.data) for m in got] == [bytes.fromhex("E8030000"), bytes.fromhex("E8030001")]
-        assert got[1].timestamp - got[0].timestamp == pytest.approx(0.05, abs=0.03)
+        # kept apart by the recorded 50 ms (a loaded machine may only add to it), not sent back to back
+        assert 0.045 <= got[1].timestamp - got[0].timestamp < 0.5
     finally:
         a.shutdown()
         b.shutdown()

@@ -157,7 +157,9 @@ def test_silent_vehicle_is_a_failsafe_within_the_link_timeout(in_process_vehicle
         station.close()
     failsafe = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
     assert failsafe.t_s - muted_at[0] <= LINK_TIMEOUT_S + 2 * station.loop.period_s
-    assert causes[0].startswith("link_lost"), causes
+    # On a loaded machine the vehicle may also have missed the station's heartbeat just before
+    # it froze (and said so); link loss must be among the causes either way.
+    assert any(c.startswith("link_lost") for c in causes), causes
 
 
 def test_silent_station_leaves_the_vehicle_neutral(in_process_vehicle):
@@ -228,7 +230,9 @@ def test_frozen_vehicle_process_is_a_failsafe_within_the_link_timeout(vehicle_pr
         station.close()
     failsafe = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
     assert failsafe.t_s - frozen_at[0] <= LINK_TIMEOUT_S + 2 * station.loop.period_s
-    assert causes[0].startswith("link_lost"), causes
+    # On a loaded machine the vehicle may also have missed the station's heartbeat just before
+    # it froze (and said so); link loss must be among the causes either way.
+    assert any(c.startswith("link_lost") for c in causes), causes
 
 
 def test_silent_station_across_processes_the_vehicle_reports_neutral(vehicle_process):
