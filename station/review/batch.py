@@ -2,21 +2,17 @@
 
 One tick for all N vehicles at once, no processes:
 
-    measure   true state of sim.batch.BatchPlant + white sensor noise (per-vehicle streams)
-    estimate  depth, heading, yaw rate and DVL body velocity as measured; north/east dead
-              reckoned from the DVL velocity rotated by the measured heading
+    sense     sensors and the station estimator's rules, vectorised (station.review.sensing):
+              rates, latency, bias, noise and dropouts of the vehicle file's sensors, DVL
+              dead reckoning, depth-derivative heave fallback
     reference the mission's shaped reference (station.reference.reference_trajectory)
     control   the station's controller (station.control.make_controller) on (N, 4) arrays,
               plus the station's roll/pitch leveller (station.control.level) when enabled
     allocate  station.allocation.Allocator, wired as station.runtime wires it
-    map       station.thruster_map.ThrusterMap -> normalised commands -> the plant
+    map       station.thruster_map.ThrusterMap -> normalised commands -> sim.batch.BatchPlant
 
-The estimator is deliberately simple and vectorised here (the station's Estimator steps one
-vehicle in plain floats): each sensor is sampled at its own rate from the vehicle file (depth,
-AHRS heading and yaw rate, DVL velocity) with white noise of its standard deviation and held
-until its next sample; the DVL always has bottom lock, there is no latency, bias or dropout,
-and no signal goes stale. A row whose control output is not finite latches to neutral
-thrust and counts one failsafe event, as the station's supervisor would. Each vehicle's
+There is no safety supervisor: a row whose control output is not finite latches to neutral
+thrust and counts one failsafe event, as the station's supervisor would trip. Each vehicle's
 noise comes from its own generator, so a vehicle gives the same run alone or in a batch.
 """
 
@@ -36,14 +32,14 @@ from station.config.mission import MissionConfig
 from station.config.station import load_station_config
 from station.control import AxisOutput, AxisReference, AxisState, make_controller, nominal_model
 from station.control.level import LevelGains, level_moments
+from station.estimator import EstimatorSettings
 from station.paths import shipped
 from station.reference import ShapingLimits, reference_trajectory
 from station.review.evaluate import RunSignals
+from station.review.sensing import BatchSensing
 from station.runtime import ALLOCATED_DOF, PRIORITY
 from station.thruster_map import ThrusterMap
 
-NOISE_BLOCK_TICKS = 256
-N_NOISE = 10  # depth, heading, yaw rate, dvl u, v, w, roll, pitch, roll rate, pitch rate
 Progress = Callable[[int, int], None]
 
 
@@ -51,7 +47,8 @@ Progress = Callable[[int, int], None]
 class BatchSettings:
     """How the batch is stepped: control rate (Hz), plant model and physics step (s),
     reference limits (used when the mission has no ``[shaping]``), allocation options, the
-    roll/pitch leveller (None: off), and whether the sensors are noisy."""
+    roll/pitch leveller (None: off), the estimator's settings, and whether the sensors are
+    noisy (False: true values at each sensor's rate and latency, no dropouts)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -60,6 +57,7 @@ class BatchSettings:
     allocation_weights: tuple[float, ...] | None = None
     allocation_priority: bool = True
     level: LevelGains | None = LevelGains()
+    estimator: EstimatorSettings = EstimatorSettings()
     sensor_noise: bool = True
 
     @classmethod
@@ -82,6 +80,13 @@ class BatchSettings:
             allocation_weights=None if weights is None else tuple(weights),
             allocation_priority=cfg.allocation.priority,
             level=level,
+            estimator=EstimatorSettings(
+                depth_stale_s=cfg.safety.depth_stale_s,
+                attitude_stale_s=cfg.safety.attitude_stale_s,
+                dvl_stale_s=cfg.safety.dvl_stale_s,
+                depth_rate_cutoff_hz=cfg.estimator.depth_rate_cutoff_hz,
+                velocity_decay_s=cfg.estimator.velocity_decay_s,
+            ),
         )
 
     @property
@@ -181,21 +186,6 @@ class _PerRow:
         return AxisOutput(*(np.concatenate([getattr(o, f) for o in outs]) for f in AxisOutput.__slots__))
 
 
-def sample_ticks(rate_hz: float, control_hz: float, steps: int) -> np.ndarray:
-    """(steps,) True on the ticks where a sensor of ``rate_hz`` delivers a new sample: the
-    first tick at or after each multiple of its period (every tick if it is faster)."""
-    k = np.arange(steps)
-    sample_index = np.floor(k * rate_hz / control_hz + 1e-9)
-    due = np.ones(steps, dtype=bool)
-    due[1:] = sample_index[1:] != sample_index[:-1]
-    return due
-
-
-def _noise_block(gens: list[np.random.Generator], ticks: int) -> np.ndarray:
-    """(ticks, N, 6) standard normals, each vehicle's column from its own generator."""
-    return np.stack([g.standard_normal((ticks, N_NOISE)) for g in gens], axis=1)
-
-
 def mission_reference(
     mission: MissionConfig, settings: BatchSettings, duration_s: float | None = None
 ) -> tuple[np.ndarray, AxisReference]:
@@ -241,12 +231,13 @@ def run_batch(
     t_s, ref = mission_reference(mission, settings, duration_s)
     steps = t_s.shape[0]
     start = np.asarray(mission.start.as_array(), dtype=float)
+    start_eta = np.array([start[0], start[1], start[2], 0.0, 0.0, start[3]])
     plant = BatchPlant(
         [c.params for c in cases],
         currents_ned_m_s=np.array([c.current_ned_m_s for c in cases]),
         physics_dt_s=settings.physics_dt_s,
         model=settings.plant,  # type: ignore[arg-type]
-        initial_eta=np.array([start[0], start[1], start[2], 0.0, 0.0, start[3]]),
+        initial_eta=start_eta,
     )
     thruster_map = ThrusterMap(nominal.thrust_curve, [t.reversed for t in nominal.thrusters])
     f_min, f_max = thruster_map.thrust_limits()
@@ -256,56 +247,27 @@ def run_batch(
         dof_mask=ALLOCATED_DOF,
         priority=PRIORITY if settings.allocation_priority else None,
     )
-    sensors = nominal.sensors
-    noise_sd = np.array([
-        sensors.depth.noise_sd_m, sensors.ahrs.heading_noise_sd_rad, sensors.ahrs.yaw_rate_noise_sd_rad_s,
-        sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s, sensors.dvl.noise_sd_m_s,
-        sensors.ahrs.attitude_noise_sd_rad, sensors.ahrs.attitude_noise_sd_rad,
-        sensors.ahrs.yaw_rate_noise_sd_rad_s, sensors.ahrs.yaw_rate_noise_sd_rad_s,
-    ]) * (1.0 if settings.sensor_noise else 0.0)
-    gens = [np.random.default_rng(c.noise_seed) for c in cases]
-    rate = settings.rate_hz
-    due_depth = sample_ticks(sensors.depth.rate_hz, rate, steps)
-    due_ahrs = sample_ticks(sensors.ahrs.rate_hz, rate, steps)
-    due_dvl = sample_ticks(sensors.dvl.rate_hz, rate, steps)
-    depth_m = np.zeros(n)
-    heading = np.zeros(n)
-    velocity = np.zeros((n, 4))  # held DVL u, v, w and AHRS yaw rate r
-    attitude = np.zeros((n, 4))  # held AHRS roll, pitch, roll rate, pitch rate
+    sensing = BatchSensing(
+        nominal.sensors, settings.estimator, [c.noise_seed for c in cases],
+        rate_hz=settings.rate_hz, steps=steps, start_eta=start_eta, noise=settings.sensor_noise,
+    )
 
     n_thr = nominal.n_thrusters
     rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
     commands_rec = np.empty((steps, n, n_thr), np.float32)
     saturated_rec = np.empty((steps, n, n_thr), dtype=bool)
     tripped = np.zeros(n, dtype=bool)
-    north_east = np.broadcast_to(start[:2], (n, 2)).copy()
     tau = np.zeros((n, 6))
-    noise = np.empty((0, n, N_NOISE))
     with np.errstate(all="ignore"):
         for k in range(steps):
-            if k % NOISE_BLOCK_TICKS == 0:
-                noise = _noise_block(gens, min(NOISE_BLOCK_TICKS, steps - k)) * noise_sd
-            w = noise[k % NOISE_BLOCK_TICKS]
             eta, nu = plant.eta, plant.nu
-            if due_depth[k]:
-                depth_m = eta[:, 2] + w[:, 0]
-            if due_ahrs[k]:
-                heading = math.pi - np.mod(math.pi - (eta[:, 5] + w[:, 1]), 2.0 * math.pi)
-                velocity[:, 3] = nu[:, 5] + w[:, 2]
-                attitude[:] = np.stack((eta[:, 3], eta[:, 4], nu[:, 3], nu[:, 4]), axis=-1) + w[:, 6:]
-            if due_dvl[k]:
-                velocity[:, :3] = nu[:, :3] + w[:, 3:6]
-            if k > 0:  # dead reckoning: DVL body velocity rotated by the measured heading
-                c, s = np.cos(heading), np.sin(heading)
-                north_east[:, 0] += dt * (c * velocity[:, 0] - s * velocity[:, 1])
-                north_east[:, 1] += dt * (s * velocity[:, 0] + c * velocity[:, 1])
-            estimate = np.stack((north_east[:, 0], north_east[:, 1], depth_m, heading), axis=-1)
+            estimate, velocity, attitude = sensing.update(k, eta, nu)
             reference = AxisReference(
                 np.broadcast_to(ref.position[k], (n, 4)),
                 np.broadcast_to(ref.velocity[k], (n, 4)),
                 np.broadcast_to(ref.acceleration[k], (n, 4)),
             )
-            out = law.update(AxisState(estimate, velocity.copy()), reference, dt)  # type: ignore[attr-defined]
+            out = law.update(AxisState(estimate, velocity), reference, dt)  # type: ignore[attr-defined]
             force = out.force
             tripped |= ~np.isfinite(force).all(axis=-1)
             force = np.where(tripped[:, None], 0.0, force)

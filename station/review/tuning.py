@@ -2,7 +2,8 @@
 
 Per controller and per tuned axis, on the nominal vehicle with sensor noise on and no
 current, over the mission that exercises the axis (surge: paper_northbound, heave:
-depth_step, yaw: paper_yaw; sway has no mission of its own and takes surge's factors):
+depth_step, yaw: paper_yaw; sway has no mission of its own: it flies surge's candidate
+factors in the surge search, holding its position while surge moves, and keeps them):
 
 1. candidates are the shipped gains times a factor per gain, log-uniform in
    [1/range_factor, range_factor]; candidate 0 is the shipped gains themselves;
@@ -152,7 +153,7 @@ def tune_controller(
         index = AXIS_INDEX[axis]
 
         def fly(factor_sets: list[dict[str, float]]) -> np.ndarray:
-            configs = [controller_from_data(_apply(data, (axis,), f), "<tuning>") for f in factor_sets]
+            configs = [controller_from_data(_apply(data, (axis, *followers), f), "<tuning>") for f in factor_sets]
             result = run_batch(mission, configs, [case] * len(configs), batch)
             return run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2)
 
