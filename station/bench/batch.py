@@ -41,8 +41,12 @@ def _closed_loop_rate(n: int, ticks: int, settings: BatchSettings) -> float:
 def _plant_rate(n: int, ticks: int, settings: BatchSettings) -> float:
     vehicle = load_vehicle("bluerov2_heavy").to_params()
     cases = monte_carlo_cases(vehicle, n, perturb=0.3, current_m_s=0.1, seed=0)
-    plant = BatchPlant([c.params for c in cases], physics_dt_s=settings.physics_dt_s, model=settings.plant,  # type: ignore[arg-type]
-                       initial_eta=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    plant = BatchPlant(
+        [c.params for c in cases],
+        physics_dt_s=settings.physics_dt_s,
+        model=settings.plant,  # type: ignore[arg-type]
+        initial_eta=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+    )
     plant.set_commands(np.full((n, vehicle.n_thrusters), 0.1))
     start = time.perf_counter()
     for _ in range(ticks):
@@ -57,23 +61,43 @@ def run(quick: bool) -> list[BenchRow]:
     base = rates[1]
     rows = [
         BenchRow(
-            SECTION, f"closed loop, {n:,} vehicle{'s' if n > 1 else ''} ({settings.plant})", rate, "vehicle-steps/s",
+            SECTION,
+            f"closed loop, {n:,} vehicle{'s' if n > 1 else ''} ({settings.plant})",
+            rate,
+            "vehicle-steps/s",
             ("baseline (1 vehicle)" if n == 1 else f"{rate / base:.0f}x the 1-vehicle rate")
             + (f"; target >= {TARGET:,.0f}" if n == 1000 else ""),
         )
         for n, rate in rates.items()
     ]
     plant_rate = _plant_rate(1000, ticks[1000], settings)
-    rows.append(BenchRow(
-        SECTION, f"plant alone, 1,000 vehicles ({settings.plant})", plant_rate, "vehicle-steps/s",
-        f"the plant takes {rates[1000] / plant_rate:.0%} of a closed-loop tick",
-    ))
+    rows.append(
+        BenchRow(
+            SECTION,
+            f"plant alone, 1,000 vehicles ({settings.plant})",
+            plant_rate,
+            "vehicle-steps/s",
+            f"the plant takes {rates[1000] / plant_rate:.0%} of a closed-loop tick",
+        )
+    )
     four = dataclasses.replace(settings, plant="4dof")
     rate4 = _closed_loop_rate(1000, ticks[1000], four)
-    rows.append(BenchRow(SECTION, "closed loop, 1,000 vehicles (4dof)", rate4, "vehicle-steps/s",
-                         f"{rate4 / base:.0f}x the 1-vehicle ({settings.plant}) rate"))
-    rows.append(BenchRow(
-        SECTION, "Monte Carlo 1,000 x 60 s at 50 Hz", 1000 * 3000 / rates[1000], "s",
-        f"projected from the 1,000-vehicle rate ({settings.plant}); issue target: seconds",
-    ))
+    rows.append(
+        BenchRow(
+            SECTION,
+            "closed loop, 1,000 vehicles (4dof)",
+            rate4,
+            "vehicle-steps/s",
+            f"{rate4 / base:.0f}x the 1-vehicle ({settings.plant}) rate",
+        )
+    )
+    rows.append(
+        BenchRow(
+            SECTION,
+            "Monte Carlo 1,000 x 60 s at 50 Hz",
+            1000 * 3000 / rates[1000],
+            "s",
+            f"projected from the 1,000-vehicle rate ({settings.plant}); issue target: seconds",
+        )
+    )
     return rows

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -24,7 +24,7 @@ PLANTS = ("6dof", "4dof")
 
 
 def parse_window(text: str) -> tuple[float | None, float | None]:
-    """"START:END" in seconds of run time; either side may be empty."""
+    """ "START:END" in seconds of run time; either side may be empty."""
     start, sep, end = text.partition(":")
     if not sep:
         raise ValueError(f"--window {text!r}: expected START:END in seconds, e.g. 5:60 or 5:")
@@ -41,9 +41,9 @@ def parse_window(text: str) -> tuple[float | None, float | None]:
 @app.command("report")
 def report_command(
     log: Annotated[Path, typer.Argument(help="Run log (MCAP) written by rov-station.")],
-    out: Annotated[Optional[Path], typer.Option(help="Output folder (default: <log>-report beside the log).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: <log>-report beside the log).")] = None,
     window: Annotated[
-        Optional[str], typer.Option(help="START:END in seconds of run time (default: from arming to the end).")
+        str | None, typer.Option(help="START:END in seconds of run time (default: from arming to the end).")
     ] = None,
     cutoff: Annotated[float, typer.Option(help="Chattering cutoff frequency, Hz.")] = 2.0,
 ) -> None:
@@ -67,12 +67,14 @@ def compare_command(
     vehicle: Annotated[str, typer.Option(help="Vehicle file or shipped name.")] = "bluerov2_heavy",
     runs: Annotated[int, typer.Option(help="1: the nominal vehicle; N > 1: Monte Carlo over N vehicles.")] = 1,
     perturb: Annotated[float, typer.Option(help="Mass, added mass and damping perturbed uniformly by +-this.")] = 0.3,
-    current: Annotated[float, typer.Option(help="Current, m/s (Monte Carlo: magnitude up to this, random direction).")] = 0.0,
+    current: Annotated[
+        float, typer.Option(help="Current, m/s (Monte Carlo: magnitude up to this, random direction).")
+    ] = 0.0,
     seed: Annotated[int, typer.Option(help="Seed of vehicles, currents and sensor noise.")] = 0,
-    out: Annotated[Optional[Path], typer.Option(help="Output folder (default runs/compare-<mission>).")] = None,
-    plant: Annotated[Optional[str], typer.Option(help="6dof | 4dof (default: the station file's).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default runs/compare-<mission>).")] = None,
+    plant: Annotated[str | None, typer.Option(help="6dof | 4dof (default: the station file's).")] = None,
     station: Annotated[str, typer.Option(help="Station file for rate, limits and allocation.")] = "sim",
-    duration: Annotated[Optional[float], typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
+    duration: Annotated[float | None, typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """The same scenario for each controller, nominal or as a vectorised Monte Carlo batch."""
@@ -84,7 +86,12 @@ def compare_command(
         params = load_vehicle(shipped("vehicles", vehicle)).to_params()
         batch = BatchSettings.from_station(station, plant=plant)
         settings = CompareSettings(
-            runs=runs, perturb=perturb, current_m_s=current, seed=seed, duration_s=duration, batch=batch,
+            runs=runs,
+            perturb=perturb,
+            current_m_s=current,
+            seed=seed,
+            duration_s=duration,
+            batch=batch,
         )
     except ConfigError as exc:
         raise config_error(exc) from None
@@ -93,8 +100,13 @@ def compare_command(
     target = out if out is not None else Path("runs") / f"compare-{mission_cfg.name}"
     console = Console(stderr=True)
     with Progress(
-        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-        console=console, disable=not (progress and stderr_is_tty()), transient=False,
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not (progress and stderr_is_tty()),
+        transient=False,
     ) as bar:
         tasks = {s.label: bar.add_task(f"{s.label} x {runs}", total=None) for s in specs}
 

@@ -68,9 +68,16 @@ class BatchSettings:
         driver = cfg.driver
         weights = cfg.allocation.weights
         lv = cfg.level
-        level = None if not lv.enabled else LevelGains(
-            roll_kp=lv.roll_kp, roll_kd=lv.roll_kd, pitch_kp=lv.pitch_kp, pitch_kd=lv.pitch_kd,
-            moment_limit_n_m=lv.moment_limit_n_m,
+        level = (
+            None
+            if not lv.enabled
+            else LevelGains(
+                roll_kp=lv.roll_kp,
+                roll_kd=lv.roll_kd,
+                pitch_kp=lv.pitch_kp,
+                pitch_kd=lv.pitch_kd,
+                moment_limit_n_m=lv.moment_limit_n_m,
+            )
         )
         return cls(
             rate_hz=cfg.rate_hz,
@@ -163,8 +170,13 @@ class BatchResult:
     def signals(self) -> RunSignals:
         """What the metrics judge: the true position against the reference."""
         return RunSignals(
-            self.t_s, self.reference.position, self.position, self.force, self.commands,
-            self.saturated, self.failsafe_events,
+            self.t_s,
+            self.reference.position,
+            self.position,
+            self.force,
+            self.commands,
+            self.saturated,
+            self.failsafe_events,
         )
 
 
@@ -242,14 +254,21 @@ def run_batch(
     thruster_map = ThrusterMap(nominal.thrust_curve, [t.reversed for t in nominal.thrusters])
     f_min, f_max = thruster_map.thrust_limits()
     allocator = Allocator(
-        nominal.allocation_array(), f_min, f_max,
+        nominal.allocation_array(),
+        f_min,
+        f_max,
         weights=settings.allocation_weights,
         dof_mask=ALLOCATED_DOF,
         priority=PRIORITY if settings.allocation_priority else None,
     )
     sensing = BatchSensing(
-        nominal.sensors, settings.estimator, [c.noise_seed for c in cases],
-        rate_hz=settings.rate_hz, steps=steps, start_eta=start_eta, noise=settings.sensor_noise,
+        nominal.sensors,
+        settings.estimator,
+        [c.noise_seed for c in cases],
+        rate_hz=settings.rate_hz,
+        steps=steps,
+        start_eta=start_eta,
+        noise=settings.sensor_noise,
     )
 
     n_thr = nominal.n_thrusters
@@ -291,7 +310,11 @@ def run_batch(
             if progress is not None:
                 progress(k + 1, steps)
     return BatchResult(
-        t_s=t_s, reference=ref, commands=commands_rec, saturated=saturated_rec,
-        failsafe_events=tripped.astype(float), thruster_names=tuple(t.name for t in nominal.thrusters),
+        t_s=t_s,
+        reference=ref,
+        commands=commands_rec,
+        saturated=saturated_rec,
+        failsafe_events=tripped.astype(float),
+        thruster_names=tuple(t.name for t in nominal.thrusters),
         **rec,
     )

@@ -145,9 +145,7 @@ def compare(
         error = tracking_error(reference, result.position.astype(float))
         band = np.percentile(error, QUANTILES, axis=1)
         outcomes.append(
-            ControllerOutcome(
-                spec, ev, band, np.median(result.position, axis=1), np.median(result.k, axis=1), wall
-            )
+            ControllerOutcome(spec, ev, band, np.median(result.position, axis=1), np.median(result.k, axis=1), wall)
         )
     assert t_s is not None and reference is not None
     return CompareResult(mission, vehicle.name, settings, t_s, reference, tuple(outcomes))
@@ -207,9 +205,9 @@ def scenario(result: CompareResult) -> dict[str, Any]:
         "physics_dt_s": s.batch.physics_dt_s,
         "duration_s": float(result.t_s[-1] + (result.t_s[1] - result.t_s[0])),
         "window_s": list(ev.window),
-        "step_amplitude": dict(zip(AXES, ev.step_amplitude.tolist())),
-        "step_time_s": {a: (None if math.isnan(v) else v) for a, v in zip(AXES, ev.step_time_s.tolist())},
-        "estimator": "noisy depth/heading/yaw rate/DVL at the control rate, north/east dead reckoned",
+        "step_amplitude": dict(zip(AXES, ev.step_amplitude.tolist(), strict=True)),
+        "step_time_s": {a: (None if math.isnan(v) else v) for a, v in zip(AXES, ev.step_time_s.tolist(), strict=True)},
+        "estimator": "vehicle-file sensors and the station estimator rules, vectorised (station/review/sensing.py)",
         "judged_on": "true simulated position",
         "metrics": s.metrics.as_dict(),
     }
@@ -236,12 +234,15 @@ def markdown(result: CompareResult, summaries: dict[str, dict[str, Any]]) -> str
     lines = [
         f"# {sc['mission']} on {sc['vehicle']}: {', '.join(summaries)}",
         "",
-        (f"{runs} vehicles, mass/added mass/damping +-{sc['perturb'] * 100:g} %, current 0..{sc['current_m_s']:g} m/s"
-         f" in a random direction" if runs > 1 else
-         f"nominal vehicle, current {sc['current_m_s']:g} m/s flowing east")
+        (
+            f"{runs} vehicles, mass/added mass/damping +-{sc['perturb'] * 100:g} %,"
+            f" current 0..{sc['current_m_s']:g} m/s in a random direction"
+            if runs > 1
+            else f"nominal vehicle, current {sc['current_m_s']:g} m/s flowing east"
+        )
         + f", seed {sc['seed']}, {sc['plant']} plant, {sc['rate_hz']:g} Hz, window "
         f"{sc['window_s'][0]:g}..{sc['window_s'][1]:g} s. Judged on the true position; the controllers"
-        " see noisy sensors and dead-reckoned north/east.",
+        " see the vehicle file's sensors through the station estimator's rules.",
         "",
     ]
     if runs > 1:
@@ -285,13 +286,28 @@ def figures(result: CompareResult, out: Path) -> list[Path]:
     what = f"{runs} perturbed vehicles" if runs > 1 else "nominal vehicle"
     by = {o.spec.label: o for o in result.outcomes}
     paths = [
-        plots.envelopes(out / "envelopes.png", t, {k: o.band for k, o in by.items()},
-                        f"{name}: tracking error, median and 5-95 % band ({what})"),
-        plots.axis_comparison(out / "fig4_north_error.png", t, {k: o.band[1, :, 0] for k, o in by.items()}, 0,
-                              f"{name}: northbound error (paper Fig. 4 analogue, {'median of ' if runs > 1 else ''}{what})"),
-        plots.axis_comparison(out / "fig5_yaw.png", t, {k: o.median_position[:, 3] for k, o in by.items()}, 3,
-                              f"{name}: heading (paper Fig. 5 analogue, {'median of ' if runs > 1 else ''}{what})",
-                              reference=result.reference[:, 3], error=False),
+        plots.envelopes(
+            out / "envelopes.png",
+            t,
+            {k: o.band for k, o in by.items()},
+            f"{name}: tracking error, median and 5-95 % band ({what})",
+        ),
+        plots.axis_comparison(
+            out / "fig4_north_error.png",
+            t,
+            {k: o.band[1, :, 0] for k, o in by.items()},
+            0,
+            f"{name}: northbound error (paper Fig. 4 analogue, {'median of ' if runs > 1 else ''}{what})",
+        ),
+        plots.axis_comparison(
+            out / "fig5_yaw.png",
+            t,
+            {k: o.median_position[:, 3] for k, o in by.items()},
+            3,
+            f"{name}: heading (paper Fig. 5 analogue, {'median of ' if runs > 1 else ''}{what})",
+            reference=result.reference[:, 3],
+            error=False,
+        ),
     ]
     with_k = {k: o.median_k for k, o in by.items() if o.spec.config.kind in ("fsmc", "smc")}
     if with_k:

@@ -185,9 +185,13 @@ def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -
     parts = [
         _evaluate(
             RunSignals(
-                signals.t_s, signals.reference, position[:, a : a + CHUNK_RUNS],
-                np.asarray(signals.force)[:, a : a + CHUNK_RUNS], np.asarray(signals.commands)[:, a : a + CHUNK_RUNS],
-                np.asarray(signals.saturated)[:, a : a + CHUNK_RUNS], failsafe[a : a + CHUNK_RUNS],
+                signals.t_s,
+                signals.reference,
+                position[:, a : a + CHUNK_RUNS],
+                np.asarray(signals.force)[:, a : a + CHUNK_RUNS],
+                np.asarray(signals.commands)[:, a : a + CHUNK_RUNS],
+                np.asarray(signals.saturated)[:, a : a + CHUNK_RUNS],
+                failsafe[a : a + CHUNK_RUNS],
             ),
             settings,
         )
@@ -198,7 +202,9 @@ def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -
     def join(name: str) -> dict[str, np.ndarray]:
         return {k: np.concatenate([getattr(p, name)[k] for p in parts]) for k in getattr(first, name)}
 
-    return Evaluation(join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window)
+    return Evaluation(
+        join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window
+    )
 
 
 def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:

@@ -146,7 +146,7 @@ def time_true(t_s: np.ndarray, flag: np.ndarray) -> np.ndarray:
 
 def _first_index(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Index of the first True along axis 0 and whether there is one."""
-    return np.argmax(mask, axis=0), mask.any(axis=0)
+    return np.asarray(np.argmax(mask, axis=0)), np.asarray(mask.any(axis=0))
 
 
 def step_info(

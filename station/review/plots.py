@@ -27,8 +27,14 @@ def _figure(rows: int, cols: int = 1, height: float = 2.0) -> tuple[Figure, np.n
     total = 0.6 + height * rows
     fig = Figure(figsize=(8.0, total), dpi=DPI)
     FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.11 if cols == 1 else 0.09, right=0.98, bottom=0.45 / total,
-                        top=1.0 - 0.45 / total, hspace=0.12, wspace=0.3)
+    fig.subplots_adjust(
+        left=0.11 if cols == 1 else 0.09,
+        right=0.98,
+        bottom=0.45 / total,
+        top=1.0 - 0.45 / total,
+        hspace=0.12,
+        wspace=0.3,
+    )
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
     return fig, axes
 
@@ -49,8 +55,7 @@ def _colour(name: str, index: int) -> str:
     return COLOURS.get(name, f"C{index}")
 
 
-def tracking(path: Path | str, t_s: np.ndarray, reference: np.ndarray, position: np.ndarray,
-             title: str = "") -> Path:
+def tracking(path: Path | str, t_s: np.ndarray, reference: np.ndarray, position: np.ndarray, title: str = "") -> Path:
     """Setpoint vs actual per axis. reference, position: (T, 4) earth frame."""
     fig, axes = _figure(4)
     for i in range(4):
@@ -97,8 +102,7 @@ def sliding(path: Path | str, t_s: np.ndarray, s: np.ndarray, k: np.ndarray, tit
     return _save(fig, path)
 
 
-def thrusters(path: Path | str, t_s: np.ndarray, commands: np.ndarray, names: Sequence[str],
-              title: str = "") -> Path:
+def thrusters(path: Path | str, t_s: np.ndarray, commands: np.ndarray, names: Sequence[str], title: str = "") -> Path:
     """Normalised thruster commands (T, n) in [-1, 1]."""
     fig, axes = _figure(2, height=2.6)
     n = commands.shape[1]
@@ -115,8 +119,9 @@ def thrusters(path: Path | str, t_s: np.ndarray, commands: np.ndarray, names: Se
     return _save(fig, path)
 
 
-def loop_timing(path: Path | str, t_s: np.ndarray, compute_s: np.ndarray, lateness_s: np.ndarray,
-                title: str = "") -> Path:
+def loop_timing(
+    path: Path | str, t_s: np.ndarray, compute_s: np.ndarray, lateness_s: np.ndarray, title: str = ""
+) -> Path:
     """Tick compute time and lateness, shown in microseconds."""
     fig, axes = _figure(2)
     axes[0, 0].plot(t_s, compute_s * 1e6, lw=0.6)
@@ -130,8 +135,13 @@ def loop_timing(path: Path | str, t_s: np.ndarray, compute_s: np.ndarray, latene
     return _save(fig, path)
 
 
-def envelopes(path: Path | str, t_s: np.ndarray, bands: Mapping[str, np.ndarray], title: str = "",
-              axes_shown: Sequence[int] = (0, 1, 2, 3)) -> Path:
+def envelopes(
+    path: Path | str,
+    t_s: np.ndarray,
+    bands: Mapping[str, np.ndarray],
+    title: str = "",
+    axes_shown: Sequence[int] = (0, 1, 2, 3),
+) -> Path:
     """Error envelopes per controller: bands[name] is (3, T, 4) = (p5, median, p95)."""
     fig, axes = _figure(len(axes_shown))
     for row, i in enumerate(axes_shown):
@@ -149,8 +159,15 @@ def envelopes(path: Path | str, t_s: np.ndarray, bands: Mapping[str, np.ndarray]
     return _save(fig, path)
 
 
-def axis_comparison(path: Path | str, t_s: np.ndarray, series: Mapping[str, np.ndarray], axis: int,
-                    title: str, reference: np.ndarray | None = None, error: bool = True) -> Path:
+def axis_comparison(
+    path: Path | str,
+    t_s: np.ndarray,
+    series: Mapping[str, np.ndarray],
+    axis: int,
+    title: str,
+    reference: np.ndarray | None = None,
+    error: bool = True,
+) -> Path:
     """One axis for several controllers: series[name] is (T,) error (or position)."""
     fig, axes = _figure(1, height=3.4)
     ax = axes[0, 0]

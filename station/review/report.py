@@ -124,10 +124,21 @@ def log_signals(run: RunData) -> LogSignals:
     causes = tuple(str(_get(r, "cause") or "") for r in safety_rows)
     controller = str(_get(axes_rows[0], "controller") or run.metadata.get("run", {}).get("controller", ""))
     return LogSignals(
-        t_s=t_s, reference=reference, position=position, e1=per_axis["e1"], s=per_axis["s"],
-        k=per_axis["k"], force=per_axis["F"], commands=commands, saturated=saturated,
-        compute_s=loop[:, 0], lateness_s=loop[:, 1], safety=safety, causes=causes,
-        thruster_names=names, controller=controller,
+        t_s=t_s,
+        reference=reference,
+        position=position,
+        e1=per_axis["e1"],
+        s=per_axis["s"],
+        k=per_axis["k"],
+        force=per_axis["F"],
+        commands=commands,
+        saturated=saturated,
+        compute_s=loop[:, 0],
+        lateness_s=loop[:, 1],
+        safety=safety,
+        causes=causes,
+        thruster_names=names,
+        controller=controller,
     )
 
 
@@ -142,7 +153,7 @@ def safety_events(sig: LogSignals) -> list[dict[str, Any]]:
     """Every change of safety state: time, state entered, cause."""
     events = []
     previous = None
-    for t, state, cause in zip(sig.t_s, sig.safety, sig.causes):
+    for t, state, cause in zip(sig.t_s, sig.safety, sig.causes, strict=True):
         if state != previous:
             events.append({"t_s": float(t), "state": state, "cause": cause})
             previous = state
@@ -151,9 +162,7 @@ def safety_events(sig: LogSignals) -> list[dict[str, Any]]:
 
 def failsafe_count(sig: LogSignals, window: tuple[float, float]) -> int:
     """Entries into FAILSAFE or ESTOP inside the window."""
-    return sum(
-        1 for e in safety_events(sig)[1:] if e["state"] in TRIPS and window[0] <= e["t_s"] <= window[1]
-    )
+    return sum(1 for e in safety_events(sig)[1:] if e["state"] in TRIPS and window[0] <= e["t_s"] <= window[1])
 
 
 def _clean(value: float) -> float | None:
@@ -209,7 +218,8 @@ def markdown(doc: dict[str, Any]) -> str:
         f"# Run report: {Path(doc['log']).name}",
         "",
         f"controller {doc['controller'] or '-'}, vehicle {run.get('vehicle', '-')}, mission {run.get('mission', '-')},"
-        f" {doc['ticks']} ticks at {run.get('rate_hz', '-')} Hz. Window {doc['window_s'][0]:.3f}..{doc['window_s'][1]:.3f} s;"
+        f" {doc['ticks']} ticks at {run.get('rate_hz', '-')} Hz."
+        f" Window {doc['window_s'][0]:.3f}..{doc['window_s'][1]:.3f} s;"
         " actual = the station's estimate. Definitions: docs/metrics.md.",
         "",
         "## Axes",
@@ -219,18 +229,33 @@ def markdown(doc: dict[str, Any]) -> str:
     ]
     for axis, values in doc["axes"].items():
         amp = doc["steps"][axis]["amplitude"]
-        lines.append(f"| {axis} | {_fmt(amp) if amp else 'hold'} | " + " | ".join(_fmt(values[k]) for k in AXIS_METRICS) + " |")
-    lines += ["", "## Thrusters", "", "| thruster | " + " | ".join(THRUSTER_METRICS) + " |",
-              "|---|" + "---|" * len(THRUSTER_METRICS)]
+        lines.append(
+            f"| {axis} | {_fmt(amp) if amp else 'hold'} | " + " | ".join(_fmt(values[k]) for k in AXIS_METRICS) + " |"
+        )
+    lines += [
+        "",
+        "## Thrusters",
+        "",
+        "| thruster | " + " | ".join(THRUSTER_METRICS) + " |",
+        "|---|" + "---|" * len(THRUSTER_METRICS),
+    ]
     for name, values in doc["thrusters"].items():
         lines.append(f"| {name} | " + " | ".join(_fmt(values[k]) for k in THRUSTER_METRICS) + " |")
     lines += ["", "## Run", "", "| " + " | ".join(RUN_METRICS) + " |", "|" + "---|" * len(RUN_METRICS)]
     lines.append("| " + " | ".join(_fmt(doc["run_metrics"][k]) for k in RUN_METRICS) + " |")
     loop = doc["loop"]
-    lines += ["", "## Loop", "",
-              f"compute p50 {_fmt(loop['compute_p50_us'])} us, p99 {_fmt(loop['compute_p99_us'])} us;"
-              f" lateness p99 {_fmt(loop['lateness_p99_us'])} us; overruns {loop['overruns']}.",
-              "", "## Safety events", "", "| t (s) | state | cause |", "|---|---|---|"]
+    lines += [
+        "",
+        "## Loop",
+        "",
+        f"compute p50 {_fmt(loop['compute_p50_us'])} us, p99 {_fmt(loop['compute_p99_us'])} us;"
+        f" lateness p99 {_fmt(loop['lateness_p99_us'])} us; overruns {loop['overruns']}.",
+        "",
+        "## Safety events",
+        "",
+        "| t (s) | state | cause |",
+        "|---|---|---|",
+    ]
     for e in doc["safety_events"]:
         lines.append(f"| {e['t_s']:.3f} | {e['state']} | {e['cause']} |")
     lines.append("")
@@ -255,8 +280,15 @@ def report(
     start = default[0] if window[0] is None else window[0]
     end = default[1] if window[1] is None else window[1]
     settings = MetricSettings(start_s=start, end_s=end, chatter_cutoff_hz=chatter_cutoff_hz)
-    signals = RunSignals(sig.t_s, sig.reference, sig.position, sig.force, sig.commands, sig.saturated,
-                         np.asarray(failsafe_count(sig, (start, end))))
+    signals = RunSignals(
+        sig.t_s,
+        sig.reference,
+        sig.position,
+        sig.force,
+        sig.commands,
+        sig.saturated,
+        np.asarray(failsafe_count(sig, (start, end))),
+    )
     ev = evaluate(signals, settings)
     doc = summary(run, sig, ev, settings)
     out = Path(out)

@@ -84,8 +84,13 @@ def _missions(cfg: ResultsConfig) -> dict[str, MissionConfig]:
     return missions
 
 
-def tune_all(cfg: ResultsConfig, vehicle: Any, batch: BatchSettings, missions: dict[str, MissionConfig],
-             log: Callable[[str], None]) -> dict[str, Any]:
+def tune_all(
+    cfg: ResultsConfig,
+    vehicle: Any,
+    batch: BatchSettings,
+    missions: dict[str, MissionConfig],
+    log: Callable[[str], None],
+) -> dict[str, Any]:
     """Tune every controller, write its file and figures/tuning.json; returns that JSON."""
     by_axis = {axis: missions[name] for axis, name in AXIS_MISSIONS.items()}
     doc: dict[str, Any] = {"settings": asdict(cfg.tuning), "budget_per_axis": cfg.tuning.budget, "controllers": {}}
@@ -112,7 +117,9 @@ def load_tuning(cfg: ResultsConfig) -> dict[str, Any]:
     record: dict[str, Any] = json.loads(path.read_text())
     for kind in KINDS:
         if not (cfg.tuned_dir / f"{kind}.toml").is_file():
-            raise FileNotFoundError(f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run without --skip-tuning")
+            raise FileNotFoundError(
+                f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run without --skip-tuning"
+            )
     return record
 
 
@@ -123,14 +130,17 @@ def _rel(path: Path) -> str:
         return str(path)
 
 
-def chattering_study(specs: list[ControllerSpec], mission: MissionConfig, vehicle: Any, batch: BatchSettings,
-                     seed: int) -> CompareResult:
+def chattering_study(
+    specs: list[ControllerSpec], mission: MissionConfig, vehicle: Any, batch: BatchSettings, seed: int
+) -> CompareResult:
     """The tuned FSMC with its boundary layer against the same gains with sgn(s)."""
     fsmc = next(s for s in specs if s.label == "fsmc")
     data = fsmc.config.model_dump(mode="json")
     for axis in ("surge", "sway", "heave", "yaw"):
         data[axis]["switching"] = "sign"
-    sign = ControllerSpec("fsmc-sgn", controller_from_data(data, "<fsmc with sgn(s)>"), fsmc.source + " (switching = sign)")
+    sign = ControllerSpec(
+        "fsmc-sgn", controller_from_data(data, "<fsmc with sgn(s)>"), fsmc.source + " (switching = sign)"
+    )
     return compare([fsmc, sign], mission, vehicle, CompareSettings(runs=1, seed=seed, batch=batch))
 
 
@@ -140,8 +150,18 @@ def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -
     out = cfg.figures / "crosscheck"
     with tempfile.TemporaryDirectory() as tmp:
         log_path = Path(tmp) / f"{CROSSCHECK_MISSION}.mcap"
-        args = ["sim", "--mission", CROSSCHECK_MISSION, "--controller", fsmc_file, "--seed", str(cfg.seed),
-                "--out", str(log_path), "--no-progress"]
+        args = [
+            "sim",
+            "--mission",
+            CROSSCHECK_MISSION,
+            "--controller",
+            fsmc_file,
+            "--seed",
+            str(cfg.seed),
+            "--out",
+            str(log_path),
+            "--no-progress",
+        ]
         if cfg.duration_s is not None:
             args += ["--duration", str(cfg.duration_s)]
         cmd = [sys.executable, "-c", "from station.cli.app import main; main()", *args]
@@ -151,7 +171,9 @@ def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -
         report(log_path, out)
     log(f"crosscheck -> {out}")
     doc: dict[str, Any] = json.loads((out / "summary.json").read_text())
-    doc["command"] = "rov-station " + " ".join(a if a != str(log_path) else f"runs/{CROSSCHECK_MISSION}.mcap" for a in args)
+    doc["command"] = "rov-station " + " ".join(
+        a if a != str(log_path) else f"runs/{CROSSCHECK_MISSION}.mcap" for a in args
+    )
     return doc
 
 
@@ -173,12 +195,14 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
     for name, mission in missions.items():
         scenarios = {
             "nominal": CompareSettings(runs=1, seed=cfg.seed, batch=batch),
-            "monte_carlo": CompareSettings(runs=cfg.runs, perturb=cfg.perturb, current_m_s=cfg.current_m_s,
-                                           seed=cfg.seed, batch=batch),
+            "monte_carlo": CompareSettings(
+                runs=cfg.runs, perturb=cfg.perturb, current_m_s=cfg.current_m_s, seed=cfg.seed, batch=batch
+            ),
         }
         comparisons[name] = {}
         for label, settings in scenarios.items():
-            log(f"{name}: {label} ({settings.runs} vehicle{'s' if settings.runs > 1 else ''} x {len(specs)} controllers)")
+            plural = "s" if settings.runs > 1 else ""
+            log(f"{name}: {label} ({settings.runs} vehicle{plural} x {len(specs)} controllers)")
             result = compare(specs, mission, vehicle, settings)
             write_compare(result, cfg.figures / name / label)
             comparisons[name][label] = result
@@ -198,14 +222,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--skip-tuning", action="store_true", help="use the tuned files already written")
     parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
     parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
-    parser.add_argument("--quick", action="store_true",
-                        help="a smoke run: 10 vehicles, 7 flights per axis, missions cut to 15 s (not for the page)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a smoke run: 10 vehicles, 7 flights per axis, missions cut to 15 s (not for the page)",
+    )
     args = parser.parse_args(argv)
-    cfg = ResultsConfig(docs=args.docs, runs=args.runs, seed=args.seed, tune=not args.skip_tuning,
-                        duration_s=args.duration, crosscheck=not args.no_crosscheck)
+    cfg = ResultsConfig(
+        docs=args.docs,
+        runs=args.runs,
+        seed=args.seed,
+        tune=not args.skip_tuning,
+        duration_s=args.duration,
+        crosscheck=not args.no_crosscheck,
+    )
     if args.quick:
-        cfg = replace(cfg, runs=min(args.runs, 10), duration_s=args.duration or 15.0,
-                      tuning=replace(cfg.tuning, random_candidates=4, refine_candidates=2))
+        cfg = replace(
+            cfg,
+            runs=min(args.runs, 10),
+            duration_s=args.duration or 15.0,
+            tuning=replace(cfg.tuning, random_candidates=4, refine_candidates=2),
+        )
     if args.tuned_dir is not None:
         cfg = replace(cfg, tuned_dir=args.tuned_dir)
     from station.review.results_page import write_page

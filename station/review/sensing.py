@@ -70,7 +70,8 @@ class BatchSensing:
         self._block = np.empty((0,))
         s = sensors
         self._due = {
-            name: due_ticks(p.rate_hz, rate_hz, steps) for name, p in (("depth", s.depth), ("ahrs", s.ahrs), ("dvl", s.dvl))
+            name: due_ticks(p.rate_hz, rate_hz, steps)
+            for name, p in (("depth", s.depth), ("ahrs", s.ahrs), ("dvl", s.dvl))
         }
         # a sample arrives latency_s after its instant: the first tick at or after that
         self._lag = {
@@ -101,8 +102,10 @@ class BatchSensing:
         if i == 0:
             ticks = min(BLOCK_TICKS, self.steps - k)
             self._block = np.stack(
-                [np.concatenate((g.standard_normal((ticks, NORMALS)), g.random((ticks, UNIFORMS))), axis=1)
-                 for g in self._gens],
+                [
+                    np.concatenate((g.standard_normal((ticks, NORMALS)), g.random((ticks, UNIFORMS))), axis=1)
+                    for g in self._gens
+                ],
                 axis=1,
             )
         return self._block[i]
@@ -155,9 +158,17 @@ class BatchSensing:
             fresh = got & (span > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 alpha = 1.0 - np.exp(-2.0 * math.pi * est.attitude_rate_cutoff_hz * span)
-                self.roll_rate = np.where(fresh, self.roll_rate + alpha * ((roll - roll_prev) / span - self.roll_rate), self.roll_rate)
-                self.pitch_rate = np.where(fresh, self.pitch_rate + alpha * ((pitch - pitch_prev) / span - self.pitch_rate), self.pitch_rate)
-            self._att_prev = (np.where(fresh, roll, roll_prev), np.where(fresh, pitch, pitch_prev), np.where(fresh, t_s, prev_time))
+                self.roll_rate = np.where(
+                    fresh, self.roll_rate + alpha * ((roll - roll_prev) / span - self.roll_rate), self.roll_rate
+                )
+                self.pitch_rate = np.where(
+                    fresh, self.pitch_rate + alpha * ((pitch - pitch_prev) / span - self.pitch_rate), self.pitch_rate
+                )
+            self._att_prev = (
+                np.where(fresh, roll, roll_prev),
+                np.where(fresh, pitch, pitch_prev),
+                np.where(fresh, t_s, prev_time),
+            )
             heading = _wrap(e[:, 5] + on * (a.heading_bias_rad + a.heading_noise_sd_rad * r[:, 3]))
             rate = v[:, 5] + on * (a.yaw_rate_bias_rad_s + a.yaw_rate_noise_sd_rad_s * r[:, 4])
             self.roll, self.pitch = np.where(got, roll, self.roll), np.where(got, pitch, self.pitch)
@@ -174,7 +185,10 @@ class BatchSensing:
             valid = (e[:, 2] >= d.min_depth_m) & (altitude >= d.min_altitude_m) & (altitude <= d.max_altitude_m)
             if self.noise:
                 valid &= r[:, NORMALS + 2] >= d.dropout_probability
-                if d.burst_length_s > 0.0 and math.fmod(t_s + 1e-9, d.burst_period_s) >= d.burst_period_s - d.burst_length_s:
+                if (
+                    d.burst_length_s > 0.0
+                    and math.fmod(t_s + 1e-9, d.burst_period_s) >= d.burst_period_s - d.burst_length_s
+                ):
                     valid[:] = False
             self.dvl_uvw = v[:, :3] + on * (d.bias_m_s + d.noise_sd_m_s * r[:, 5:8])
             self.dvl_valid = valid

@@ -37,7 +37,7 @@ import numpy as np
 from sim.params import VehicleParams
 from station.config.controller import ControllerConfig, controller_from_data
 from station.config.mission import MissionConfig, load_mission
-from station.review.batch import BatchSettings, nominal_case, run_batch
+from station.review.batch import BatchSettings, VehicleCase, nominal_case, run_batch
 from station.review.evaluate import Evaluation, evaluate
 
 TUNED_GAINS: dict[str, tuple[str, ...]] = {
@@ -99,7 +99,10 @@ def run_cost(ev: Evaluation, axis: int, chatter_weight_s2: float) -> np.ndarray:
 
 
 def _sample(
-    keys: tuple[str, ...], rng: np.random.Generator, n: int, settings: TuningSettings,
+    keys: tuple[str, ...],
+    rng: np.random.Generator,
+    n: int,
+    settings: TuningSettings,
     centre: Mapping[str, float] | None = None,
 ) -> list[dict[str, float]]:
     """``n`` factor sets: log-uniform in the box, or log-normal around ``centre`` (clipped)."""
@@ -111,9 +114,10 @@ def _sample(
         else:
             logs = np.clip(
                 np.log([centre[k] for k in keys]) + settings.refine_spread * rng.standard_normal(len(keys)),
-                -lim, lim,
+                -lim,
+                lim,
             )
-        out.append({k: float(math.exp(v)) for k, v in zip(keys, logs)})
+        out.append({k: float(math.exp(v)) for k, v in zip(keys, logs, strict=True)})
     return out
 
 
@@ -125,10 +129,26 @@ def _apply(data: dict[str, Any], axes: tuple[str, ...], factors: Mapping[str, fl
         table = new[axis]
         for key, factor in factors.items():
             if table.get(key) is not None:
-                table[key] = float(table[key]) * factor
+                table[key] = float(f"{float(table[key]) * factor:.4g}")  # 4 significant digits, as written
         if "k_min" in table and table["k_min"] > table["k_max"]:
             table["k_min"], table["k_max"] = table["k_max"], table["k_min"]
     return new
+
+
+def _fly(
+    data: dict[str, Any],
+    axes: tuple[str, ...],
+    factor_sets: list[dict[str, float]],
+    mission: MissionConfig,
+    case: VehicleCase,
+    batch: BatchSettings,
+    index: int,
+    settings: TuningSettings,
+) -> np.ndarray:
+    """The cost of each factor set (applied to ``axes``), all flown as one batch."""
+    configs = [controller_from_data(_apply(data, axes, f), "<tuning>") for f in factor_sets]
+    result = run_batch(mission, configs, [case] * len(configs), batch)
+    return run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2)
 
 
 def tune_controller(
@@ -152,28 +172,27 @@ def tune_controller(
         followers = tuple(a for a, lead in FOLLOWS.items() if lead == axis)
         index = AXIS_INDEX[axis]
 
-        def fly(factor_sets: list[dict[str, float]]) -> np.ndarray:
-            configs = [controller_from_data(_apply(data, (axis, *followers), f), "<tuning>") for f in factor_sets]
-            result = run_batch(mission, configs, [case] * len(configs), batch)
-            return run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2)
-
         if progress is not None:
             progress(f"{config.kind} {axis}: round 1 ({1 + settings.random_candidates} flights)")
         first = [dict.fromkeys(keys, 1.0)] + _sample(keys, rng, settings.random_candidates, settings)
-        costs = list(fly(first))
+        costs = list(_fly(data, (axis, *followers), first, mission, case, batch, index, settings))
         best = int(np.argmin(costs))
         if progress is not None:
             progress(f"{config.kind} {axis}: round 2 ({settings.refine_candidates} flights)")
         second = _sample(keys, rng, settings.refine_candidates, settings, centre=first[best])
-        costs += list(fly(second))
+        costs += list(_fly(data, (axis, *followers), second, mission, case, batch, index, settings))
         candidates = first + second
         best = int(np.argmin(costs))
         factors = candidates[best]
         tuned = _apply(tuned, (axis, *followers), factors)
         results[axis] = AxisTuning(
-            axis=axis, mission=mission.name, factors=factors,
+            axis=axis,
+            mission=mission.name,
+            factors=factors,
             gains={k: tuned[axis][k] for k in keys if tuned[axis].get(k) is not None},
-            shipped_cost=float(costs[0]), tuned_cost=float(costs[best]), evaluations=len(candidates),
+            shipped_cost=float(costs[0]),
+            tuned_cost=float(costs[best]),
+            evaluations=len(candidates),
         )
     return TuningResult(config.kind, controller_from_data(tuned, "<tuned>"), results)
 

@@ -14,7 +14,11 @@ def test_batch_bench_rows(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.setattr(bench, "_plant_rate", lambda n, ticks, settings: plant(20, 5, settings))
     rows = bench.run(quick=True)
     names = [r.name for r in rows]
-    assert names[:3] == ["closed loop, 1 vehicle (6dof)", "closed loop, 100 vehicles (6dof)", "closed loop, 1,000 vehicles (6dof)"]
+    assert names[:3] == [
+        "closed loop, 1 vehicle (6dof)",
+        "closed loop, 100 vehicles (6dof)",
+        "closed loop, 1,000 vehicles (6dof)",
+    ]
     assert any(n.startswith("plant alone") for n in names)
     assert names[-1].startswith("Monte Carlo 1,000 x 60 s")
     assert all(r.section == "batch" and math.isfinite(r.value) and r.value > 0 for r in rows)

@@ -29,7 +29,12 @@ def _run(seed: int, out: Path, controllers: str = "fsmc,smc,pid") -> dict:  # ty
     )
     paths = write_compare(result, out)
     assert {p.name for p in paths} == {
-        "compare.json", "compare.md", "envelopes.png", "fig4_north_error.png", "fig5_yaw.png", "gain_k.png"
+        "compare.json",
+        "compare.md",
+        "envelopes.png",
+        "fig4_north_error.png",
+        "fig5_yaw.png",
+        "gain_k.png",
     }
     doc = json.loads((out / "compare.json").read_text())
     for summary in doc["controllers"].values():
@@ -66,7 +71,9 @@ def test_controllers_see_the_same_vehicles(tmp_path: Path) -> None:
 
 def test_nominal_compare_has_no_spread(tmp_path: Path) -> None:
     result = compare(
-        resolve_controllers(["smc"]), load_mission("paper_yaw"), load_vehicle("bluerov2_heavy").to_params(),
+        resolve_controllers(["smc"]),
+        load_mission("paper_yaw"),
+        load_vehicle("bluerov2_heavy").to_params(),
         CompareSettings(runs=1, duration_s=8.0, batch=BATCH),
     )
     write_compare(result, tmp_path)
@@ -78,8 +85,24 @@ def test_compare_command(tmp_path: Path) -> None:
     out = tmp_path / "cmp"
     result = RUNNER.invoke(
         app,
-        ["compare", "--controllers", "fsmc,pid", "--mission", "depth_step", "--runs", "2", "--duration", "4",
-         "--plant", "4dof", "--seed", "1", "--out", str(out), "--no-progress"],
+        [
+            "compare",
+            "--controllers",
+            "fsmc,pid",
+            "--mission",
+            "depth_step",
+            "--runs",
+            "2",
+            "--duration",
+            "4",
+            "--plant",
+            "4dof",
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
     )
     assert result.exit_code == 0, result.output
     doc = json.loads((out / "compare.json").read_text())

@@ -139,9 +139,7 @@ def test_bad_time_base_is_named() -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    st.floats(0.05, 5.0), st.floats(-10.0, 10.0).filter(lambda a: abs(a) > 1e-3), st.floats(0.1, 2.0)
-)
+@given(st.floats(0.05, 5.0), st.floats(-10.0, 10.0).filter(lambda a: abs(a) > 1e-3), st.floats(0.1, 2.0))
 def test_first_order_rise_time_scales_with_tau_not_amplitude(tau: float, amp: float, speed: float) -> None:
     t = np.linspace(0.0, 12 * tau, 4001)
     y = amp * (1 - np.exp(-t / tau))

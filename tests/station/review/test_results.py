@@ -16,14 +16,27 @@ from station.review.tuning import TuningSettings
 
 def test_results_page_end_to_end(tmp_path: Path) -> None:
     cfg = ResultsConfig(
-        docs=tmp_path / "docs", tuned_dir=tmp_path / "tuned", runs=3, duration_s=7.0, crosscheck=True,
+        docs=tmp_path / "docs",
+        tuned_dir=tmp_path / "tuned",
+        runs=3,
+        duration_s=7.0,
+        crosscheck=True,
         tuning=TuningSettings(random_candidates=1, refine_candidates=1, range_factor=10.0),
     )
     lines: list[str] = []
     results = run_all(cfg, log=lines.append)
     page = write_page(results).read_text()
-    for heading in ("## In short", "## The paper's claims", "## Setup", "## Tuning", "## Verdicts", "## Per mission",
-                    "## Chattering", "## Batch against the station loop", "## Limitations"):
+    for heading in (
+        "## In short",
+        "## The paper's claims",
+        "## Setup",
+        "## Tuning",
+        "## Verdicts",
+        "## Per mission",
+        "## Chattering",
+        "## Batch against the station loop",
+        "## Limitations",
+    ):
         assert heading in page, heading
     assert "python -m station.review.results" in page.splitlines()[2]
     words = describe(results)

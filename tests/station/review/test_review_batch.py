@@ -63,9 +63,17 @@ def test_monte_carlo_cases_are_reproducible_and_bounded(vehicle) -> None:  # typ
     assert a != c
     ratio = np.array([case.params.mass_kg / vehicle.mass_kg for case in a])
     assert ratio.min() >= 0.7 and ratio.max() <= 1.3 and ratio.std() > 0.05
-    damping = np.array([np.divide(case.params.quadratic_damping, vehicle.quadratic_damping,
-                                  out=np.ones(6), where=np.asarray(vehicle.quadratic_damping) != 0)
-                        for case in a])
+    damping = np.array(
+        [
+            np.divide(
+                case.params.quadratic_damping,
+                vehicle.quadratic_damping,
+                out=np.ones(6),
+                where=np.asarray(vehicle.quadratic_damping) != 0,
+            )
+            for case in a
+        ]
+    )
     assert damping.min() >= 0.7 - 1e-12 and damping.max() <= 1.3 + 1e-12
     speeds = np.array([math.hypot(*case.current_ned_m_s[:2]) for case in a])
     assert speeds.max() <= 0.2 and speeds.max() > 0.1

@@ -72,10 +72,15 @@ def test_estimator_rules_match_the_station_estimator() -> None:
         now = k * DT
         for i in range(n):
             m = Measurement(
-                depth_m=float(sense.depth[i]), depth_time_s=float(sense.depth_time[i]),
-                heading_rad=float(sense.heading[i]), roll_rad=float(sense.roll[i]), pitch_rad=float(sense.pitch[i]),
-                yaw_rate_rad_s=float(sense.yaw_rate[i]), attitude_time_s=float(sense.ahrs_time[i]),
-                dvl_velocity_m_s=tuple(float(x) for x in sense.dvl_uvw[i]), dvl_valid=bool(sense.dvl_valid[i]),
+                depth_m=float(sense.depth[i]),
+                depth_time_s=float(sense.depth_time[i]),
+                heading_rad=float(sense.heading[i]),
+                roll_rad=float(sense.roll[i]),
+                pitch_rad=float(sense.pitch[i]),
+                yaw_rate_rad_s=float(sense.yaw_rate[i]),
+                attitude_time_s=float(sense.ahrs_time[i]),
+                dvl_velocity_m_s=tuple(float(x) for x in sense.dvl_uvw[i]),
+                dvl_valid=bool(sense.dvl_valid[i]),
                 dvl_time_s=float(sense.dvl_time[i]),
             )
             state = scalar[i].update(m, now)
@@ -108,5 +113,6 @@ def test_dvl_loss_near_the_surface_and_in_the_burst_gap() -> None:
 
 def test_bad_batch_shape_of_seeds_and_state() -> None:
     with pytest.raises(ValueError):
-        BatchSensing(SensorSuiteParams(), EstimatorSettings(), [1, 2], rate_hz=RATE, steps=5,
-                     start_eta=np.zeros((3, 6)))
+        BatchSensing(
+            SensorSuiteParams(), EstimatorSettings(), [1, 2], rate_hz=RATE, steps=5, start_eta=np.zeros((3, 6))
+        )
