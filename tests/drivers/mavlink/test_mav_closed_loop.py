@@ -8,6 +8,7 @@ heartbeats, acknowledgements, the shipped station files.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import signal
 import socket
@@ -54,10 +55,21 @@ def scaled_clock(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def build(config: str, port: int):
     resolved = load_station(config)
+    # The same wall-clock tolerance of scheduling jitter as in the pool: limits in sim seconds
+    # grow with SPEED (a 0.5 s stale limit at speed 2.5 would be 0.2 s of wall time on a shared
+    # two-core machine).
+    safety = resolved.config.safety
+    slack = {
+        "depth_stale_s": safety.depth_stale_s * SPEED,
+        "attitude_stale_s": safety.attitude_stale_s * SPEED,
+        "max_consecutive_overruns": int(safety.max_consecutive_overruns * SPEED),
+    }
+    config = resolved.config.model_copy(update={"safety": safety.model_copy(update=slack)})
+    resolved = dataclasses.replace(resolved, config=config)
+    link_timeout_s = resolved.driver_settings.get("link_timeout_s", 1.0) * SPEED
     # heartbeats every 0.3 wall s = 0.75 sim s: the vehicle's 5 s GCS failsafe is in sim time
-    return runtime.build_station(
-        resolved, lockstep=False, driver_overrides={"connection": f"udpout:127.0.0.1:{port}", "heartbeat_period_s": 0.3}
-    )
+    overrides = {"connection": f"udpout:127.0.0.1:{port}", "heartbeat_period_s": 0.3, "link_timeout_s": link_timeout_s}
+    return runtime.build_station(resolved, lockstep=False, driver_overrides=overrides)
 
 
 def hold_depth_and_turn(station) -> list:
@@ -69,9 +81,9 @@ def hold_depth_and_turn(station) -> list:
     return results
 
 
-def check_settled(results: list) -> None:
+def check_settled(station, results: list) -> None:
     final = results[-1]
-    assert final.safety_state == SafetyState.ARMED
+    assert final.safety_state == SafetyState.ARMED, station.loop.supervisor.cause
     tail = results[-100:]  # the last 2 s of loop time
     assert all(abs(r.state.position[2] - DEPTH_M) < 0.1 for r in tail)
     assert all(abs(math.remainder(r.state.position[3] - HEADING_RAD, 2 * math.pi)) < math.radians(5) for r in tail)
@@ -84,7 +96,7 @@ def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
     station = build("mavlink_sim", vp.port)
     try:
         results = hold_depth_and_turn(station)
-        check_settled(results)
+        check_settled(station, results)
         driver = station.loop.driver
         assert driver.read(station.loop.clock.now()).dvl_valid  # 1.5 m down, 2.5 m above the bottom
         status = driver.status()
@@ -108,7 +120,7 @@ def test_fsmc_in_manual_control_then_the_vehicle_dies(vehicle_process) -> None:
     loop = station.loop
     try:
         results = hold_depth_and_turn(station)
-        check_settled(results)
+        check_settled(station, results)
         timeout = loop.driver.settings.link_timeout_s
         vp.kill()
         killed_at = loop.clock.now()
@@ -121,8 +133,9 @@ def test_fsmc_in_manual_control_then_the_vehicle_dies(vehicle_process) -> None:
                 lost_at.append(result.t_s)
 
         loop.run(duration_s=timeout + 1.0, on_tick=on_tick)
-        # the driver reports link loss within its timeout (plus the age of the last frame and a tick)
-        assert lost_at and timeout <= lost_at[0] - killed_at + 0.1 <= timeout + 0.25
+        # the driver reports link loss once its timeout has passed, and the loop sees it at the next
+        # tick (allowing for the age of the last frame, a tick, and a blocked disarm's wait slice)
+        assert lost_at and timeout <= lost_at[0] - killed_at + 0.1 <= timeout + 0.5
         failsafe = next(r for r in after if r.safety_state == SafetyState.FAILSAFE)
         assert failsafe.t_s <= lost_at[0] + 0.02  # stale sensors may trip it first; link loss at the latest
         assert all(r.commands.is_neutral for r in after if r.t_s >= failsafe.t_s)  # failsafe_action = neutral
