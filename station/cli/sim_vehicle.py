@@ -171,5 +171,5 @@ def _int_list(option: str, text: str | None) -> list[int] | None:
 
 app.add_typer(sim_vehicle_app, name="sim-vehicle")
 
-if __name__ == "__main__":  # python -m station.cli.sim_vehicle mavlink ... (before the lead registers it)
+if __name__ == "__main__":  # python -m station.cli.sim_vehicle mavlink ... also works
     sim_vehicle_app()

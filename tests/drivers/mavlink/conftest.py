@@ -34,8 +34,9 @@ def dive_tlog() -> Path:
 
 
 class VehicleProcess:
-    """The simulated ArduSub vehicle in its own process, started through ``python -m`` (the
-    sim-vehicle command group is not registered on the main app yet)."""
+    """The simulated ArduSub vehicle in its own process: ``python -m station.cli.sim_vehicle
+    mavlink ...`` (the same command as ``rov-station sim-vehicle mavlink``, half a second faster
+    to start without the other command modules; tests/sim/ardusub goes through the entry point)."""
 
     def __init__(self, *args: str) -> None:
         self.proc = subprocess.Popen(

@@ -106,8 +106,7 @@ def make_gcs() -> Callable[..., ScriptedGcs]:
 
 
 class VehicleProcess:
-    """``rov-station sim-vehicle mavlink`` in its own process (through ``python -m``: the
-    command module is not registered on the main app yet)."""
+    """``rov-station sim-vehicle mavlink ...`` in its own process, through the main entry point."""
 
     def __init__(self, *args: str) -> None:
         import re
@@ -116,7 +115,7 @@ class VehicleProcess:
         import sys
 
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "station.cli.sim_vehicle", "mavlink", *args],
+            [sys.executable, "-c", "from station.cli.app import main; main()", "sim-vehicle", "mavlink", *args],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )
         ready, _, _ = select.select([self.proc.stdout], [], [], 30.0)
