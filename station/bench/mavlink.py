@@ -8,6 +8,8 @@
 - TIMESYNC round trip as the driver itself measures it (Health.latency_s).
 - The driver's share of a tick: read() + health() + write() with telemetry flowing, in us, for
   both outputs (MANUAL_CONTROL and RC override passthrough), against the 20 ms of a 50 Hz tick.
+  Each sample follows a 20 ms sleep, as in the station loop, so it includes the cost of a cold
+  cache and of sharing the interpreter with the driver's receive thread.
 
 Both the echo and the vehicle run in their own processes, as in the pool. Runnable as
 ``python -m station.bench.mavlink``.
@@ -22,8 +24,8 @@ import socket
 import subprocess
 import sys
 import time
-from contextlib import contextmanager
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 
