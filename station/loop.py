@@ -194,13 +194,17 @@ class ControlLoop:
             thrust = np.zeros(self.n_thrusters)
             saturated = np.zeros(self.n_thrusters, dtype=bool)
             tau = achieved = np.zeros(6)
-        self._sync_driver_arming(start)
-        # write
+        # write: arming happens before the first thrust is sent, disarming after the neutral
+        # command has gone out (a real vehicle may take a while to acknowledge either)
+        if sup.armed:
+            self._sync_driver_arming(start)
         try:
             self.driver.write(commands)
         except Exception as exc:
             self._fault(start, f"driver_error: write: {exc}")
             commands = ThrusterCommands.neutral(self.n_thrusters, start)
+        if not sup.armed:
+            self._sync_driver_arming(start)
         self._last_command = commands
         compute = time.perf_counter() - wall0
         overrun = compute > self.period_s or lateness > self.period_s
