@@ -180,21 +180,24 @@ class BatchResult:
         )
 
 
-class _PerRow:
-    """One controller per row (each its own gains), stepped row by row and stacked."""
+class _Blocks:
+    """One controller per block of consecutive rows (each its own gains), stacked."""
 
-    def __init__(self, controllers: Sequence[object]) -> None:
+    def __init__(self, controllers: Sequence[object], rows: int) -> None:
         self.controllers = list(controllers)
+        self.rows = rows
 
     def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
-        outs = [
-            c.update(  # type: ignore[attr-defined]
-                AxisState(state.position[i : i + 1], state.velocity[i : i + 1]),
-                AxisReference(ref.position[i : i + 1], ref.velocity[i : i + 1], ref.acceleration[i : i + 1]),
-                dt_s,
+        outs = []
+        for i, c in enumerate(self.controllers):
+            block = slice(i * self.rows, (i + 1) * self.rows)
+            outs.append(
+                c.update(  # type: ignore[attr-defined]
+                    AxisState(state.position[block], state.velocity[block]),
+                    AxisReference(ref.position[block], ref.velocity[block], ref.acceleration[block]),
+                    dt_s,
+                )
             )
-            for i, c in enumerate(self.controllers)
-        ]
         return AxisOutput(*(np.concatenate([getattr(o, f) for o in outs]) for f in AxisOutput.__slots__))
 
 
@@ -220,9 +223,10 @@ def run_batch(
 ) -> BatchResult:
     """Fly ``mission`` with every vehicle of ``cases`` as one batch.
 
-    ``controller`` is one configuration for every vehicle, or one per vehicle (the tuning
-    search). Every controller is built on the nominal model of ``nominal`` (default: the
-    first case's parameters): the Monte Carlo perturbs the plant, never the controller's
+    ``controller`` is one configuration for every vehicle, or a sequence of M configurations
+    for M equal blocks of consecutive vehicles (the tuning search: one block per candidate).
+    Every controller is built on the nominal model of ``nominal`` (default: the first case's
+    parameters): the Monte Carlo perturbs the plant, never the controller's
     knowledge of it. Recorded arrays are float32 (1,000 vehicles x 3,000 ticks fit in
     memory); the computation is float64.
     """
@@ -233,9 +237,12 @@ def run_batch(
     nominal = cases[0].params if nominal is None else nominal
     model = nominal_model(nominal)
     if isinstance(controller, Sequence):
-        if len(controller) != n:
-            raise ValueError(f"{len(controller)} controller configurations for {n} vehicles: expected one each")
-        law: object = _PerRow([make_controller(c, model) for c in controller])
+        if not controller or n % len(controller):
+            raise ValueError(
+                f"{len(controller)} controller configurations for {n} vehicles: expected one per vehicle or one "
+                "per equal block of consecutive vehicles"
+            )
+        law: object = _Blocks([make_controller(c, model) for c in controller], n // len(controller))
     else:
         law = make_controller(controller, model)
 

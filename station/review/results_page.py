@@ -146,13 +146,15 @@ def _tuning(results: Results) -> list[str]:
     s = t["settings"]
     box = f"[1/{s['range_factor']:g}, {s['range_factor']:g}]"
     lines = [
-        f"Seeded search (seed {s['seed']}), the same for every controller: per axis {t['budget_per_axis']} flights "
-        f"(the shipped gains, {s['random_candidates']} candidates log-uniform in {box} times each shipped gain, then "
-        f"{s['refine_candidates']} log-normal around the best, spread {s['refine_spread']:g}); cost J = IAE / |step| + "
-        f"{s['chatter_weight_s2']:g} s^2 x mean thruster command TV per second (inf if diverged), on the nominal "
-        "vehicle with sensor noise and no current, each axis on its own mission (surge: paper_northbound, heave: "
-        "depth_step, yaw: paper_yaw; sway flies surge's candidates, holding station, during the surge search). "
-        "Procedure: `station/review/tuning.py`; record: [figures/tuning.json](figures/tuning.json).",
+        f"Seeded search (seed {s['seed']}), the same for every controller: per axis {t['budget_per_axis']} candidates "
+        f"(the shipped gains, {s['random_candidates']} log-uniform in {box} times each shipped gain, then "
+        f"{s['refine_candidates']} log-normal around the best, spread {s['refine_spread']:g}), each flown on the "
+        f"nominal vehicle in the same {s['vehicles']} realisations of sensor noise and a current of "
+        f"0..{s['current_m_s']:g} m/s; cost J = mean over them of IAE / |step| + {s['chatter_weight_s2']:g} s^2 x "
+        "mean thruster command TV per second (inf if any diverged); each axis on its own mission (surge: "
+        "paper_northbound, heave: depth_step, yaw: paper_yaw; sway flies surge's candidates, holding station, "
+        "during the surge search). Procedure: `station/review/tuning.py`; record: "
+        "[figures/tuning.json](figures/tuning.json).",
         "",
         "| controller | axis | mission | J shipped | J tuned | tuned gains | file |",
         "|---|---|---|---|---|---|---|",

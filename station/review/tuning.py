@@ -1,7 +1,9 @@
 """The gain-tuning procedure: the same seeded search, budget and cost for every controller.
 
-Per controller and per tuned axis, on the nominal vehicle with sensor noise on and no
-current, over the mission that exercises the axis (surge: paper_northbound, heave:
+Per controller and per tuned axis, on the nominal vehicle in ``vehicles`` realisations of
+sensor noise and of a current up to ``current_m_s`` (random direction; the same
+realisations for every candidate and controller, and other seeds than the comparison's),
+over the mission that exercises the axis (surge: paper_northbound, heave:
 depth_step, yaw: paper_yaw; sway has no mission of its own: it flies surge's candidate
 factors in the surge search, holding its position while surge moves, and keeps them):
 
@@ -12,15 +14,18 @@ factors in the surge search, holding its position while surge moves, and keeps t
    ``refine_spread``, kept inside the same box), as one batch;
 4. the lowest cost wins.
 
-Cost of a run on axis i (one number, lower is better):
+Cost of a candidate on axis i (one number, lower is better): the mean over the realisations of
 
     J = IAE_i / |step_i| + chatter_weight_s2 * mean thruster command total variation per s
 
 (seconds of full-step error, plus seconds squared times reversals per second); J = inf for a
-run that diverged or tripped a failsafe. Tuned gains: SMC and FSMC share c, eps, phi; SMC adds
-k; FSMC adds k_min, k_max, slope_e, slope_de; PID tunes kp, ki, kd. Limits (force_limit,
-output_limit, integral_limit) and the switching function are structure, not gains, and are
-kept. Every controller gets the same budget of 1 + random + refine flights per axis.
+run that diverged or tripped a failsafe, so one such run rules the candidate out.
+
+Tuned gains: SMC and FSMC share c, eps, phi; SMC adds k; FSMC adds k_min, k_max, slope_e,
+slope_de; PID tunes kp, ki, kd. Limits (force_limit, output_limit, integral_limit) and the
+switching function are structure, not gains, and are kept. Every controller gets the same
+budget: 1 + random + refine candidates per axis, each flown on the same ``vehicles``
+realisations.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ import numpy as np
 from sim.params import VehicleParams
 from station.config.controller import ControllerConfig, controller_from_data
 from station.config.mission import MissionConfig, load_mission
-from station.review.batch import BatchSettings, VehicleCase, nominal_case, run_batch
+from station.review.batch import BatchSettings, VehicleCase, monte_carlo_cases, run_batch
 from station.review.evaluate import Evaluation, evaluate
 
 TUNED_GAINS: dict[str, tuple[str, ...]] = {
@@ -53,13 +58,16 @@ FOLLOWS = {"sway": "surge"}  # axes without their own mission take another axis'
 @dataclass(frozen=True, slots=True)
 class TuningSettings:
     """The search: sizes of the two rounds, the factor box, the round-2 spread (natural log
-    of the factor's standard deviation), the cost's chattering weight (s^2), the seed."""
+    of the factor's standard deviation), the cost's chattering weight (s^2), the number of
+    noise/current realisations each candidate flies and their current (m/s), the seed."""
 
     random_candidates: int = 24
     refine_candidates: int = 24
     range_factor: float = 4.0
     refine_spread: float = 0.35
     chatter_weight_s2: float = 0.5
+    vehicles: int = 8
+    current_m_s: float = 0.1
     seed: int = 0
 
     @property
@@ -140,15 +148,18 @@ def _fly(
     axes: tuple[str, ...],
     factor_sets: list[dict[str, float]],
     mission: MissionConfig,
-    case: VehicleCase,
+    cases: list[VehicleCase],
     batch: BatchSettings,
     index: int,
     settings: TuningSettings,
+    nominal: VehicleParams,
 ) -> np.ndarray:
-    """The cost of each factor set (applied to ``axes``), all flown as one batch."""
+    """The cost of each factor set (applied to ``axes``): every candidate flies every case,
+    all as one batch (one block of rows per candidate); mean over the cases."""
     configs = [controller_from_data(_apply(data, axes, f), "<tuning>") for f in factor_sets]
-    result = run_batch(mission, configs, [case] * len(configs), batch)
-    return run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2)
+    result = run_batch(mission, configs, cases * len(configs), batch, nominal=nominal)
+    cost = run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2)
+    return cost.reshape(len(configs), len(cases)).mean(axis=1)
 
 
 def tune_controller(
@@ -165,7 +176,9 @@ def tune_controller(
     data = config.model_dump(mode="json")
     missions = missions or {axis: load_mission(name) for axis, name in AXIS_MISSIONS.items()}
     rng = np.random.default_rng([settings.seed, list(TUNED_GAINS).index(config.kind)])
-    case = nominal_case(vehicle, seed=settings.seed)
+    cases = monte_carlo_cases(
+        vehicle, settings.vehicles, perturb=0.0, current_m_s=settings.current_m_s, seed=settings.seed
+    )
     results: dict[str, AxisTuning] = {}
     tuned = data
     for axis, mission in missions.items():
@@ -173,14 +186,16 @@ def tune_controller(
         index = AXIS_INDEX[axis]
 
         if progress is not None:
-            progress(f"{config.kind} {axis}: round 1 ({1 + settings.random_candidates} flights)")
+            n_first = 1 + settings.random_candidates
+            progress(f"{config.kind} {axis}: round 1 ({n_first} candidates x {settings.vehicles})")
         first = [dict.fromkeys(keys, 1.0)] + _sample(keys, rng, settings.random_candidates, settings)
-        costs = list(_fly(data, (axis, *followers), first, mission, case, batch, index, settings))
+        costs = list(_fly(data, (axis, *followers), first, mission, cases, batch, index, settings, vehicle))
         best = int(np.argmin(costs))
-        if progress is not None:
-            progress(f"{config.kind} {axis}: round 2 ({settings.refine_candidates} flights)")
         second = _sample(keys, rng, settings.refine_candidates, settings, centre=first[best])
-        costs += list(_fly(data, (axis, *followers), second, mission, case, batch, index, settings))
+        if second:
+            if progress is not None:
+                progress(f"{config.kind} {axis}: round 2 ({len(second)} candidates x {settings.vehicles})")
+            costs += list(_fly(data, (axis, *followers), second, mission, cases, batch, index, settings, vehicle))
         candidates = first + second
         best = int(np.argmin(costs))
         factors = candidates[best]
@@ -228,7 +243,8 @@ def write_tuned(result: TuningResult, path: Path, settings: TuningSettings, comm
     """Write the tuned controller file with a header saying how it was made."""
     header = [
         f"Tuned {result.kind} gains: written by `{command}`; do not edit by hand.",
-        f"Procedure: station/review/tuning.py (seed {settings.seed}, {settings.budget} flights per axis,",
+        f"Procedure: station/review/tuning.py (seed {settings.seed}, {settings.budget} candidates per axis"
+        f" x {settings.vehicles} noise/current realisations,",
         f"factors in [1/{settings.range_factor:g}, {settings.range_factor:g}] of the shipped gains,"
         f" cost IAE/|step| + {settings.chatter_weight_s2:g} s^2 x command TV/s).",
     ]

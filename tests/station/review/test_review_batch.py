@@ -90,8 +90,11 @@ def test_per_row_controllers_equal_separate_batches(vehicle, mission) -> None:  
         single = run_batch(mission, config, [case], SETTINGS, duration_s=DURATION_S)
         np.testing.assert_allclose(mixed.force[:, row], single.force[:, 0], rtol=1e-5, atol=1e-6)
     assert not np.allclose(mixed.k[:, 0], mixed.k[:, 1])
-    with pytest.raises(ValueError, match="one each"):
-        run_batch(mission, [fsmc], [case, case], SETTINGS, duration_s=1.0)
+    with pytest.raises(ValueError, match="one per vehicle"):
+        run_batch(mission, [fsmc, smc], [case, case, case], SETTINGS, duration_s=1.0)
+    blocks = run_batch(mission, [fsmc, smc], [case, case, case, case], SETTINGS, duration_s=DURATION_S)
+    np.testing.assert_allclose(blocks.force[:, 1], mixed.force[:, 0], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(blocks.force[:, 2], mixed.force[:, 1], rtol=1e-5, atol=1e-6)
 
 
 def test_non_finite_output_latches_neutral_and_counts_a_failsafe(vehicle, mission, monkeypatch) -> None:  # type: ignore[no-untyped-def]

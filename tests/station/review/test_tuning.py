@@ -12,7 +12,7 @@ import pytest
 from station.config.controller import load_controller
 from station.config.mission import load_mission
 from station.config.vehicle import load_vehicle
-from station.review.batch import BatchSettings, nominal_case, run_batch
+from station.review.batch import BatchSettings, monte_carlo_cases, nominal_case, run_batch
 from station.review.evaluate import evaluate
 from station.review.tuning import (
     TUNED_GAINS,
@@ -25,7 +25,7 @@ from station.review.tuning import (
 )
 
 BATCH = BatchSettings(plant="4dof", physics_dt_s=0.01)
-SMALL = TuningSettings(random_candidates=2, refine_candidates=1, seed=3)
+SMALL = TuningSettings(random_candidates=2, refine_candidates=1, vehicles=2, seed=3)
 
 
 @pytest.fixture(scope="module")
@@ -90,9 +90,11 @@ def test_tuning_never_worse_than_shipped_and_repeatable(vehicle, short_missions)
         ratio_sway = getattr(first.config.sway, key) / getattr(shipped.sway, key)
         assert ratio_sway == pytest.approx(ratio_surge)
     assert first.config.heave == shipped.heave
-    # the shipped cost is the cost of flying the shipped gains
-    direct = run_batch(short_missions["yaw"], shipped, [nominal_case(vehicle, seed=SMALL.seed)], BATCH)
-    cost = run_cost(evaluate(direct.signals()), 3, SMALL.chatter_weight_s2)[0]
+    # the shipped cost is the mean cost of flying the shipped gains on the tuning realisations
+    cases = monte_carlo_cases(vehicle, 2, perturb=0.0, current_m_s=SMALL.current_m_s, seed=SMALL.seed)
+    assert all(c.params == vehicle for c in cases) and cases[0].noise_seed != cases[1].noise_seed
+    direct = run_batch(short_missions["yaw"], shipped, cases, BATCH)
+    cost = run_cost(evaluate(direct.signals()), 3, SMALL.chatter_weight_s2).mean()
     assert first.axes["yaw"].shipped_cost == pytest.approx(cost, rel=1e-9)
 
 
