@@ -198,6 +198,8 @@ class ControlLoop:
         # command has gone out (a real vehicle may take a while to acknowledge either)
         if sup.armed:
             self._sync_driver_arming(start)
+            if not sup.armed:  # the driver refused to arm
+                commands = ThrusterCommands.neutral(self.n_thrusters, start)
         try:
             self.driver.write(commands)
         except Exception as exc:

@@ -186,3 +186,21 @@ def test_estop_latches_and_stays_neutral():
     assert all(r.safety_state == SafetyState.ESTOP for r in results)
     assert all(r.commands.is_neutral for r in results)
     st.close()
+
+
+def test_a_driver_that_refuses_to_arm_leaves_the_station_disarmed_and_neutral():
+    st = build(None)
+    inner = st.loop.driver
+
+    def refuse():
+        raise DriverError("vehicle says no: leak")
+
+    inner.arm = refuse
+    st.loop.arm()
+    results = []
+    st.loop.run(2.0, on_tick=results.append)
+    assert results[-1].safety_state == SafetyState.DISARMED
+    assert "arm failed: vehicle says no" in st.loop.supervisor.cause
+    assert all(r.commands.is_neutral for r in results)
+    assert max(abs(c) for c in inner.sim.commands) == 0.0
+    st.close()
