@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drivers.base import Driver
-from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
+from drivers.messages import Health, Measurement, ThrusterCommands
 from station.clock import Clock
 from station.config.mission import MissionConfig
 from station.control.level import LevelGains, level_moments

@@ -11,8 +11,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from sim.ardusub.wire import parse_endpoint
-from sim.ardusub.wire import mavlink
+from sim.ardusub.wire import mavlink, parse_endpoint
 
 DEFAULT_RATES_HZ = {
     "ATTITUDE": 20.0,

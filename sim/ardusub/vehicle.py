@@ -37,7 +37,6 @@ from sim.ardusub.wire import WireCodec, mavlink
 from sim.vehicle import SimVehicle
 
 
-
 class ArduSubVehicle:
     """ArduSub-like autopilot around one :class:`sim.vehicle.SimVehicle`."""
 

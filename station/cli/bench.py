@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 import sys
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -18,7 +18,7 @@ SECTIONS = ("control", "loop", "sim", "batch", "logging", "mavlink", "can")
 @app.command("bench")
 def bench_command(
     quick: Annotated[bool, typer.Option("--quick", help="Shorter runs (noisier figures).")] = False,
-    only: Annotated[Optional[list[str]], typer.Option(help=f"Sections to run: {', '.join(SECTIONS)}.")] = None,
+    only: Annotated[list[str] | None, typer.Option(help=f"Sections to run: {', '.join(SECTIONS)}.")] = None,
 ) -> None:
     """Measure the station: tick cost, loop lateness, sim speed, batch, logger, links."""
     console = Console(width=None if sys.stdout.isatty() else 150)  # pipes get whole rows

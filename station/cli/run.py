@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -21,17 +21,18 @@ from station.cli.common import EXIT_FAILURE, bad_input, config_error, stop_on_si
 from station.config.base import ConfigError
 from station.config.station import load_station
 from station.loop import TickResult
-from station.operator import HELP, console as operator_console
+from station.operator import HELP
+from station.operator import console as operator_console
 from station.runtime import build_station
 
 
 @app.command("run")
 def run_command(
     config: Annotated[str, typer.Option("--config", help="Station file (configs/station/*.toml).")],
-    mission: Annotated[Optional[str], typer.Option(help="Start this mission once armed.")] = None,
+    mission: Annotated[str | None, typer.Option(help="Start this mission once armed.")] = None,
     arm: Annotated[bool, typer.Option("--arm", help="Arm at start (otherwise type 'arm').")] = False,
-    duration: Annotated[Optional[float], typer.Option(help="Stop after this many seconds.")] = None,
-    out: Annotated[Optional[Path], typer.Option(help="MCAP log (default runs/run-<time>.mcap).")] = None,
+    duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
+    out: Annotated[Path | None, typer.Option(help="MCAP log (default runs/run-<time>.mcap).")] = None,
     console_input: Annotated[bool, typer.Option("--console/--no-console", help="Read operator commands from stdin.")] = True,
 ) -> None:
     """Run the station in real time against the vehicle its config names."""

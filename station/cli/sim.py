@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -100,16 +100,16 @@ def print_summary(console: Console, station: Station, summary: RunSummary, wall_
 
 @app.command("sim")
 def sim_command(
-    vehicle: Annotated[Optional[str], typer.Option(help="Vehicle file or shipped name.")] = None,
-    controller: Annotated[Optional[str], typer.Option(help="fsmc | smc | pid | a controller file.")] = None,
+    vehicle: Annotated[str | None, typer.Option(help="Vehicle file or shipped name.")] = None,
+    controller: Annotated[str | None, typer.Option(help="fsmc | smc | pid | a controller file.")] = None,
     mission: Annotated[str, typer.Option(help="Mission file or shipped name.")] = "depth_step",
-    duration: Annotated[Optional[float], typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
-    rate: Annotated[Optional[float], typer.Option(help="Loop rate, Hz (1..1000).")] = None,
+    duration: Annotated[float | None, typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
+    rate: Annotated[float | None, typer.Option(help="Loop rate, Hz (1..1000).")] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Run on the wall clock instead of lockstep.")] = False,
     seed: Annotated[int, typer.Option(help="Seed of the simulated sensors and current.")] = 0,
-    out: Annotated[Optional[Path], typer.Option(help="MCAP log to write (default runs/<mission>-<time>.mcap).")] = None,
+    out: Annotated[Path | None, typer.Option(help="MCAP log to write (default runs/<mission>-<time>.mcap).")] = None,
     config: Annotated[str, typer.Option(help="Station file (driver must be sim).")] = "sim",
-    plant: Annotated[Optional[str], typer.Option(help="6dof | 4dof (the paper's decoupled model).")] = None,
+    plant: Annotated[str | None, typer.Option(help="6dof | 4dof (the paper's decoupled model).")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Run a mission against the simulated vehicle and write its MCAP log."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import threading
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -43,27 +43,27 @@ def _group() -> None:
 def mavlink_vehicle(
     vehicle: Annotated[str, typer.Option("--vehicle", help="Vehicle file or shipped name.")],
     connect: Annotated[
-        Optional[str], typer.Option("--connect", help="Send to the station: udpout:HOST:PORT (BlueOS GCS Client Link).")
+        str | None, typer.Option("--connect", help="Send to the station: udpout:HOST:PORT (BlueOS GCS Client Link).")
     ] = None,
     listen: Annotated[
-        Optional[str], typer.Option("--listen", help="Listen for the station: udpin:HOST:PORT (port 0: ephemeral).")
+        str | None, typer.Option("--listen", help="Listen for the station: udpin:HOST:PORT (port 0: ephemeral).")
     ] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Lock sim time to the wall clock (catch up when late).")] = False,
     speed: Annotated[float, typer.Option("--speed", help="Sim seconds per wall second.")] = 1.0,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the simulator's random streams.")] = 0,
     frame_config: Annotated[
-        Optional[int], typer.Option("--frame-config", help="FRAME_CONFIG: 1 VECTORED (6), 2 VECTORED_6DOF (8).")
+        int | None, typer.Option("--frame-config", help="FRAME_CONFIG: 1 VECTORED (6), 2 VECTORED_6DOF (8).")
     ] = None,
     gcs_sysid: Annotated[int, typer.Option("--gcs-sysid", help="SYSID_MYGCS.")] = 255,
     passthrough: Annotated[
         bool, typer.Option("--passthrough", help="SERVOn_FUNCTION = RCINn: thrusters follow RC overrides.")
     ] = False,
     servo_thrusters: Annotated[
-        Optional[str],
+        str | None,
         typer.Option("--servo-thrusters", help="Wiring: vehicle-file thruster (1-based) on SERVO1, SERVO2, ... e.g. 1,2,3,4,5,6,7,8."),
     ] = None,
     mot_directions: Annotated[
-        Optional[str],
+        str | None,
         typer.Option("--mot-directions", help="MOT_1..n_DIRECTION, e.g. -1,-1,-1,-1,-1,1,1,-1 (default: from the geometry)."),
     ] = None,
     pilot_gain: Annotated[float, typer.Option("--pilot-gain", help="JS_GAIN_DEFAULT.")] = 0.5,
@@ -72,12 +72,12 @@ def mavlink_vehicle(
     fs_pilot_input: Annotated[int, typer.Option("--fs-pilot-input", help="FS_PILOT_INPUT 0..2.")] = 2,
     fs_pilot_timeout: Annotated[float, typer.Option("--fs-pilot-timeout", help="FS_PILOT_TIMEOUT (s).")] = 3.0,
     signing_key: Annotated[
-        Optional[str], typer.Option("--signing-key", help="MAVLink 2 signing key file (raw, hex or passphrase).")
+        str | None, typer.Option("--signing-key", help="MAVLink 2 signing key file (raw, hex or passphrase).")
     ] = None,
     start_depth: Annotated[float, typer.Option("--start-depth", help="Initial depth (m).")] = 0.0,
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
     plant: Annotated[str, typer.Option("--plant", help="6dof or 4dof.")] = "6dof",
-    duration: Annotated[Optional[float], typer.Option("--duration", help="Stop after this many sim seconds.")] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many sim seconds.")] = None,
 ) -> None:
     """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP."""
     from drivers.mavlink.signing import load_signing_key

@@ -18,7 +18,7 @@ import signal
 import threading
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -57,7 +57,7 @@ def can_vehicle(
     ] = "127.0.0.1:29536",
     channel: Annotated[str, typer.Option("--channel", help="Bus name the socketcand server offers.")] = "rov0",
     bus: Annotated[str, typer.Option("--bus", help="virtual, or INTERFACE:CHANNEL such as socketcan:vcan0.")] = "virtual",
-    dbc: Annotated[Optional[Path], typer.Option("--dbc", help="DBC file (default configs/can/rov.dbc).")] = None,
+    dbc: Annotated[Path | None, typer.Option("--dbc", help="DBC file (default configs/can/rov.dbc).")] = None,
     esc: Annotated[str, typer.Option("--esc", help="Thruster input: dbc setpoint frames or dronecan RawCommand.")] = "dbc",
     command_timeout: Annotated[float, typer.Option("--command-timeout", help="No setpoints this long: neutral (s).")] = 0.5,
     heartbeat_timeout: Annotated[
@@ -66,7 +66,7 @@ def can_vehicle(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the simulator's random streams.")] = 0,
     start_depth: Annotated[float, typer.Option("--start-depth", help="Initial depth (m).")] = 0.0,
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
-    duration: Annotated[Optional[float], typer.Option("--duration", help="Stop after this many seconds.")] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
 ) -> None:
     """A CAN-bus ROV behind rov.dbc, served over socketcand (TCP)."""
     import can
