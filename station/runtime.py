@@ -89,8 +89,8 @@ def build_station(
 
     clock = LockstepClock() if lockstep else RealClock()
     driver = create_driver(resolved.driver_name, settings, vehicle=params, now=clock.now)
-    if lockstep:
-        clock.bind(driver.advance_to)  # type: ignore[attr-defined]
+    if isinstance(clock, LockstepClock):
+        clock.bind(driver.advance_to)  # type: ignore[attr-defined]  # lockstep is refused above for all but the sim driver
 
     thruster_map = ThrusterMap(params.thrust_curve, [t.reversed for t in params.thrusters])
     f_min, f_max = thruster_map.thrust_limits()

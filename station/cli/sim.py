@@ -24,7 +24,7 @@ from station.runtime import Station, build_station
 AXIS_UNITS = ("m", "m", "m", "deg")
 
 
-def default_log_path(mission: str) -> Path:
+def default_log_path(mission: str | Path) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     return Path("runs") / f"{Path(mission).stem}-{stamp}.mcap"
 
@@ -122,6 +122,7 @@ def sim_command(
         raise bad_input(f"{config}: driver = {resolved.driver_name!r}: `sim` needs a station file with the sim driver")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise bad_input(f"--duration {duration}: expected a positive number of seconds")
+    assert resolved.mission is not None  # --mission always names one, and load_station resolved it
     duration_s = duration if duration is not None else resolved.mission.duration_s
     start = resolved.mission.start
     overrides = {

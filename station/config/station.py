@@ -19,16 +19,16 @@ HERE_KEYS = ("vehicle", "controller", "mission")
 
 class SafetySection(ConfigModel):
     failsafe_action: Literal["neutral", "hold_depth", "surface"] = "hold_depth"
-    depth_stale_s: float = Field(0.5, gt=0.0, le=60.0)
-    attitude_stale_s: float = Field(0.5, gt=0.0, le=60.0)
-    dvl_stale_s: float = Field(1.0, gt=0.0, le=600.0)
+    depth_stale_s: float = Field(default=0.5, gt=0.0, le=60.0)
+    attitude_stale_s: float = Field(default=0.5, gt=0.0, le=60.0)
+    dvl_stale_s: float = Field(default=1.0, gt=0.0, le=600.0)
     require_dvl: bool = False
-    max_consecutive_overruns: int = Field(25, ge=1)
+    max_consecutive_overruns: int = Field(default=25, ge=1)
 
 
 class EstimatorSection(ConfigModel):
-    depth_rate_cutoff_hz: float = Field(2.0, gt=0.0, le=100.0)
-    velocity_decay_s: float = Field(1.0, gt=0.0)
+    depth_rate_cutoff_hz: float = Field(default=2.0, gt=0.0, le=100.0)
+    velocity_decay_s: float = Field(default=1.0, gt=0.0)
 
 
 class AllocationSection(ConfigModel):
@@ -40,17 +40,17 @@ class LevelSection(ConfigModel):
     """Roll/pitch levelling (station/control/level.py); off leaves them to the hull."""
 
     enabled: bool = True
-    roll_kp: float = Field(6.0, ge=0.0)
-    roll_kd: float = Field(2.0, ge=0.0)
-    pitch_kp: float = Field(6.0, ge=0.0)
-    pitch_kd: float = Field(2.0, ge=0.0)
-    moment_limit_n_m: float = Field(15.0, gt=0.0)
+    roll_kp: float = Field(default=6.0, ge=0.0)
+    roll_kd: float = Field(default=2.0, ge=0.0)
+    pitch_kp: float = Field(default=6.0, ge=0.0)
+    pitch_kd: float = Field(default=2.0, ge=0.0)
+    moment_limit_n_m: float = Field(default=15.0, gt=0.0)
 
 
 class LogSection(ConfigModel):
     dir: str = "runs"
-    queue_size: int = Field(16384, ge=64)
-    flush_interval_s: float = Field(0.5, gt=0.0, le=1.0)
+    queue_size: int = Field(default=16384, ge=64)
+    flush_interval_s: float = Field(default=0.5, gt=0.0, le=1.0)
     enabled: bool = True
 
 
