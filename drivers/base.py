@@ -8,7 +8,7 @@ sees only :class:`Driver`. Lifecycle, after ros2_control: constructed (configure
 from __future__ import annotations
 
 from types import TracebackType
-from typing import Protocol, runtime_checkable
+from typing import Protocol, Self, runtime_checkable
 
 from drivers.messages import Health, Measurement, ThrusterCommands
 
@@ -54,7 +54,7 @@ class DriverBase:
     n_thrusters: int
     armed: bool = False
 
-    def __enter__(self) -> DriverBase:
+    def __enter__(self) -> Self:
         self.open()  # type: ignore[attr-defined]
         return self
 

@@ -40,10 +40,10 @@ class FullScale(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    surge_n: float | None = Field(None, gt=0.0)
-    sway_n: float | None = Field(None, gt=0.0)
-    heave_n: float | None = Field(None, gt=0.0)
-    yaw_n_m: float | None = Field(None, gt=0.0)
+    surge_n: float | None = Field(default=None, gt=0.0)
+    sway_n: float | None = Field(default=None, gt=0.0)
+    heave_n: float | None = Field(default=None, gt=0.0)
+    yaw_n_m: float | None = Field(default=None, gt=0.0)
 
 
 class MavlinkSettings(BaseModel):

@@ -116,8 +116,8 @@ class DroneCanOutput(_Frozen):
     """DroneCAN ESC RawCommand profile (``output = "dronecan"``): thrusters are driven by
     ``uavcan.equipment.esc.RawCommand`` broadcasts instead of the DBC setpoint frames."""
 
-    node_id: int = Field(100, ge=1, le=127)
-    priority: int = Field(16, ge=0, le=31)
+    node_id: int = Field(default=100, ge=1, le=127)
+    priority: int = Field(default=16, ge=0, le=31)
     esc_index: tuple[int, ...] | None = None  # per thruster; default 0, 1, ..., n-1
 
     @field_validator("esc_index")

@@ -25,6 +25,7 @@ SECTION = "loop"
 
 def _station(tmp: Path, *, lockstep: bool, rate_hz: float, log: bool, mission: str = "paper_yaw"):
     resolved = load_station("sim", rate_hz=rate_hz, mission=mission, vehicle="bluerov2_heavy", controller="fsmc")
+    assert resolved.mission is not None  # a mission was named, and load_station resolved it
     start = resolved.mission.start
     overrides = {"start_depth_m": start.depth_m, "start_heading_deg": start.heading_deg}
     log_path = tmp / f"bench-{rate_hz:g}-{lockstep}.mcap" if log else None

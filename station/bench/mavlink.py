@@ -49,8 +49,10 @@ def _process(args: list[str], pattern: str) -> Iterator[int]:
     """Start a helper process and yield the port it prints (first match of ``pattern``)."""
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        ready, _, _ = select.select([proc.stdout], [], [], 30.0)
-        line = proc.stdout.readline() if ready else ""  # type: ignore[union-attr]
+        stdout = proc.stdout
+        assert stdout is not None  # stdout=PIPE
+        ready, _, _ = select.select([stdout], [], [], 30.0)
+        line = stdout.readline() if ready else ""
         found = re.search(pattern, line)
         if found is None:
             raise RuntimeError(f"helper process did not start: {args[:4]} printed {line!r}")

@@ -23,8 +23,8 @@ class Pose(ConfigModel):
 
     north_m: float = 0.0
     east_m: float = 0.0
-    depth_m: float = Field(0.0, ge=0.0, le=300.0)
-    heading_deg: float = Field(0.0, ge=-360.0, le=360.0)
+    depth_m: float = Field(default=0.0, ge=0.0, le=300.0)
+    heading_deg: float = Field(default=0.0, ge=-360.0, le=360.0)
 
     def as_array(self) -> tuple[float, float, float, float]:
         """[north_m, east_m, depth_m, heading_rad]."""
