@@ -26,6 +26,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeAlias
 
 # MAVLink 2 everywhere: pymavlink.mavutil reads this when it is first imported.
 os.environ["MAVLINK20"] = "1"
@@ -51,7 +52,7 @@ ERROR_REASONS = (
     "unsigned",
 )
 
-Message = mavlink.MAVLink_message
+Message: TypeAlias = mavlink.MAVLink_message  # Any to mypy: pymavlink ships no type information
 
 
 def signing_timestamp(unix_time_s: float) -> int:
