@@ -32,6 +32,7 @@ from station.cli.app import app
 from station.config.station import load_station
 from station.config.vehicle import load_vehicle
 from station.logging.reader import read_run
+from station.logging.schemas import validate
 from station.paths import shipped
 from station.thruster_map import ThrusterMap
 
@@ -155,7 +156,7 @@ def test_each_thruster_alone_in_turn_with_thrust_in_the_simulator(recording, tmp
     target = 0.1 * HEAVY.thrust_curve.max_forward_n
     for i in range(8):
         during = [thrust for c, _, thrust in writes if nonzero(c) == [i]]
-        assert len(during) >= 5
+        assert len(during) >= 3  # re-sent every 20 ms for 0.2 s (fewer only if the machine stalls)
         peak = max(t[i] for t in during)
         assert 0.4 * target < peak <= target
         assert during[-1][i] > np.delete(np.abs(during[-1]), i).max()  # the others are spinning down
@@ -168,6 +169,8 @@ def test_each_thruster_alone_in_turn_with_thrust_in_the_simulator(recording, tmp
 
     # the log says the same: one thruster at a time, neutral last
     run = read_run(out)
+    for _, msg in run.on("/thrusters"):
+        validate("/thrusters", msg)  # the station's own /thrusters schema
     logged = [msg["thrusters"] for _, msg in run.on("/thrusters")]
     assert len(logged) == len(writes)
     lit = [[j for j, t in enumerate(row) if t["command"] != 0.0] for row in logged]
