@@ -116,9 +116,7 @@ def nominal_case(params: VehicleParams, *, current_m_s: float = 0.0, seed: int =
     return VehicleCase(params, (0.0, float(current_m_s), 0.0), seed)
 
 
-def monte_carlo_cases(
-    params: VehicleParams, runs: int, *, perturb: float, current_m_s: float, seed: int
-) -> list[VehicleCase]:
+def monte_carlo_cases(params: VehicleParams, runs: int, *, perturb: float, current_m_s: float, seed: int) -> list[VehicleCase]:
     """``runs`` vehicles: mass, added mass and damping each scaled uniformly in
     [1 - perturb, 1 + perturb] (sim.batch.perturbed); a horizontal current of magnitude
     uniform in [0, current_m_s] and uniform direction; an own noise stream each. The same

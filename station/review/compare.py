@@ -90,7 +90,9 @@ class CompareSettings:
 @dataclass(frozen=True, slots=True)
 class ControllerOutcome:
     """One controller's runs: per-run metrics, and over time (T, 4) the median error, the
-    5/50/95 % error band (3, T, 4), the median position and the median reaching gain k."""
+    5/50/95 % error band (3, T, 4), the median position and the median reaching gain k;
+    per run, the horizontal distance (m) between the true and the estimated position at the
+    end (the dead-reckoning error the controller cannot see)."""
 
     spec: ControllerSpec
     evaluation: Evaluation
@@ -98,6 +100,7 @@ class ControllerOutcome:
     median_position: np.ndarray
     median_k: np.ndarray
     wall_s: float
+    final_estimate_error_m: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,16 +139,23 @@ def compare(
     for spec in specs:
         start = time.perf_counter()
         tick = None if progress is None else (lambda done, total, label=spec.label: progress(label, done, total))
-        result = run_batch(
-            mission, spec.config, cases, settings.batch, nominal=vehicle, duration_s=settings.duration_s, progress=tick
-        )
+        result = run_batch(mission, spec.config, cases, settings.batch, nominal=vehicle, duration_s=settings.duration_s, progress=tick)
         wall = time.perf_counter() - start
         t_s, reference = result.t_s, result.reference.position
         ev = evaluate(result.signals(), settings.metrics)
         error = tracking_error(reference, result.position.astype(float))
         band = np.percentile(error, QUANTILES, axis=1)
+        drift = result.position[-1, :, :2].astype(float) - result.estimate[-1, :, :2]
         outcomes.append(
-            ControllerOutcome(spec, ev, band, np.median(result.position, axis=1), np.median(result.k, axis=1), wall)
+            ControllerOutcome(
+                spec,
+                ev,
+                band,
+                np.median(result.position, axis=1),
+                np.median(result.k, axis=1),
+                wall,
+                np.hypot(drift[:, 0], drift[:, 1]),
+            )
         )
     assert t_s is not None and reference is not None
     return CompareResult(mission, vehicle.name, settings, t_s, reference, tuple(outcomes))
@@ -170,6 +180,7 @@ def summarise(outcome: ControllerOutcome) -> dict[str, Any]:
     for i, axis in enumerate(AXES):
         axes[axis] = {name: _stats(np.atleast_1d(ev.axes[name][..., i])) for name in AXIS_METRICS}
     run = {name: _stats(np.atleast_1d(ev.run[name])) for name in RUN_METRICS}
+    run["final_estimate_error_m"] = _stats(outcome.final_estimate_error_m)
     settling = np.atleast_2d(ev.axes["settling_time_s"])
     runs = int(settling.shape[0])
     return {
@@ -182,9 +193,7 @@ def summarise(outcome: ControllerOutcome) -> dict[str, Any]:
             "diverged": int(np.sum(np.atleast_1d(ev.run["diverged"]) > 0)),
             "saturated": int(np.sum(np.atleast_1d(ev.run["saturation_s"]) > 0)),
             "failsafe": int(np.sum(np.atleast_1d(ev.run["failsafe_events"]) > 0)),
-            "not_settled": {
-                axis: int(np.sum(~np.isfinite(settling[:, i]))) for i, axis in enumerate(AXES) if stepped[i]
-            },
+            "not_settled": {axis: int(np.sum(~np.isfinite(settling[:, i]))) for i, axis in enumerate(AXES) if stepped[i]},
         },
         "wall_s": outcome.wall_s,
     }
@@ -247,9 +256,7 @@ def markdown(result: CompareResult, summaries: dict[str, dict[str, Any]]) -> str
     ]
     if runs > 1:
         lines += ["Cells: mean / median / p95 over the runs.", ""]
-    order = [i for i in range(4) if sc["step_amplitude"][AXES[i]] != 0] + [
-        i for i in range(4) if sc["step_amplitude"][AXES[i]] == 0
-    ]
+    order = [i for i in range(4) if sc["step_amplitude"][AXES[i]] != 0] + [i for i in range(4) if sc["step_amplitude"][AXES[i]] == 0]
     for i in order:
         axis = AXES[i]
         amp = sc["step_amplitude"][axis]
@@ -271,8 +278,7 @@ def markdown(result: CompareResult, summaries: dict[str, dict[str, Any]]) -> str
         not_settled = ", ".join(f"{a} {n}" for a, n in c["not_settled"].items()) or "-"
         cells = [_cell(summary["run"][n], runs) for n in names]
         lines.append(
-            f"| {label} | " + " | ".join(cells) + f" | {c['diverged']}/{c['runs']} | {c['saturated']}/{c['runs']} |"
-            f" {not_settled} |"
+            f"| {label} | " + " | ".join(cells) + f" | {c['diverged']}/{c['runs']} | {c['saturated']}/{c['runs']} | {not_settled} |"
         )
     lines.append("")
     return "\n".join(lines)

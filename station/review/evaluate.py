@@ -131,8 +131,7 @@ def _window(t_s: np.ndarray, settings: MetricSettings) -> np.ndarray:
     mask = (t_s >= start) & (t_s <= end)
     if mask.sum() < 2:
         raise ValueError(
-            f"window {start:g}..{end:g} s holds {int(mask.sum())} samples of the run "
-            f"({t_s[0]:g}..{t_s[-1]:g} s): expected at least 2"
+            f"window {start:g}..{end:g} s holds {int(mask.sum())} samples of the run ({t_s[0]:g}..{t_s[-1]:g} s): expected at least 2"
         )
     return mask
 
@@ -159,9 +158,7 @@ def _step_metrics(
         y = disp.reshape((-1,) + (1,) * len(batch)) + e[i0:, ..., axis]
         if y.shape[0] < 2:
             continue
-        info = m.step_info(
-            t_s[i0:], y, a, settling_threshold=settings.settling_threshold, rise_limits=settings.rise_limits
-        )
+        info = m.step_info(t_s[i0:], y, a, settling_threshold=settings.settling_threshold, rise_limits=settings.rise_limits)
         out["rise_time_s"][..., axis] = info.rise_time_s
         out["settling_time_s"][..., axis] = info.settling_time_s
         out["overshoot_pct"][..., axis] = info.overshoot_pct
@@ -202,9 +199,7 @@ def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -
     def join(name: str) -> dict[str, np.ndarray]:
         return {k: np.concatenate([getattr(p, name)[k] for p in parts]) for k in getattr(first, name)}
 
-    return Evaluation(
-        join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window
-    )
+    return Evaluation(join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window)
 
 
 def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:

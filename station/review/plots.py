@@ -119,9 +119,7 @@ def thrusters(path: Path | str, t_s: np.ndarray, commands: np.ndarray, names: Se
     return _save(fig, path)
 
 
-def loop_timing(
-    path: Path | str, t_s: np.ndarray, compute_s: np.ndarray, lateness_s: np.ndarray, title: str = ""
-) -> Path:
+def loop_timing(path: Path | str, t_s: np.ndarray, compute_s: np.ndarray, lateness_s: np.ndarray, title: str = "") -> Path:
     """Tick compute time and lateness, shown in microseconds."""
     fig, axes = _figure(2)
     axes[0, 0].plot(t_s, compute_s * 1e6, lw=0.6)

@@ -183,13 +183,10 @@ def summary(run: RunData, sig: LogSignals, ev: Evaluation, settings: MetricSetti
         "settings": settings.as_dict(),
         "position_source": "/vehicle/state (the station's estimate)",
         "steps": {
-            axis: {"amplitude": float(ev.step_amplitude[i]), "time_s": _clean(float(ev.step_time_s[i]))}
-            for i, axis in enumerate(AXES)
+            axis: {"amplitude": float(ev.step_amplitude[i]), "time_s": _clean(float(ev.step_time_s[i]))} for i, axis in enumerate(AXES)
         },
         "axes": {axis: {k: _clean(float(v[i])) for k, v in ev.axes.items()} for i, axis in enumerate(AXES)},
-        "thrusters": {
-            name: {k: _clean(float(v[j])) for k, v in ev.thrusters.items()} for j, name in enumerate(sig.thruster_names)
-        },
+        "thrusters": {name: {k: _clean(float(v[j])) for k, v in ev.thrusters.items()} for j, name in enumerate(sig.thruster_names)},
         "run_metrics": {k: _clean(float(v)) for k, v in ev.run.items()},
         "loop": {
             "compute_p50_us": _clean(float(np.nanpercentile(compute, 50)) * 1e6),
@@ -229,9 +226,7 @@ def markdown(doc: dict[str, Any]) -> str:
     ]
     for axis, values in doc["axes"].items():
         amp = doc["steps"][axis]["amplitude"]
-        lines.append(
-            f"| {axis} | {_fmt(amp) if amp else 'hold'} | " + " | ".join(_fmt(values[k]) for k in AXIS_METRICS) + " |"
-        )
+        lines.append(f"| {axis} | {_fmt(amp) if amp else 'hold'} | " + " | ".join(_fmt(values[k]) for k in AXIS_METRICS) + " |")
     lines += [
         "",
         "## Thrusters",

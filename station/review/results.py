@@ -117,9 +117,7 @@ def load_tuning(cfg: ResultsConfig) -> dict[str, Any]:
     record: dict[str, Any] = json.loads(path.read_text())
     for kind in KINDS:
         if not (cfg.tuned_dir / f"{kind}.toml").is_file():
-            raise FileNotFoundError(
-                f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run without --skip-tuning"
-            )
+            raise FileNotFoundError(f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run without --skip-tuning")
     return record
 
 
@@ -138,9 +136,7 @@ def chattering_study(
     data = fsmc.config.model_dump(mode="json")
     for axis in ("surge", "sway", "heave", "yaw"):
         data[axis]["switching"] = "sign"
-    sign = ControllerSpec(
-        "fsmc-sgn", controller_from_data(data, "<fsmc with sgn(s)>"), fsmc.source + " (switching = sign)"
-    )
+    sign = ControllerSpec("fsmc-sgn", controller_from_data(data, "<fsmc with sgn(s)>"), fsmc.source + " (switching = sign)")
     return compare([fsmc, sign], mission, vehicle, CompareSettings(runs=1, seed=seed, batch=batch))
 
 
@@ -171,9 +167,7 @@ def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -
         report(log_path, out)
     log(f"crosscheck -> {out}")
     doc: dict[str, Any] = json.loads((out / "summary.json").read_text())
-    doc["command"] = "rov-station " + " ".join(
-        a if a != str(log_path) else f"runs/{CROSSCHECK_MISSION}.mcap" for a in args
-    )
+    doc["command"] = "rov-station " + " ".join(a if a != str(log_path) else f"runs/{CROSSCHECK_MISSION}.mcap" for a in args)
     return doc
 
 
@@ -195,9 +189,7 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
     for name, mission in missions.items():
         scenarios = {
             "nominal": CompareSettings(runs=1, seed=cfg.seed, batch=batch),
-            "monte_carlo": CompareSettings(
-                runs=cfg.runs, perturb=cfg.perturb, current_m_s=cfg.current_m_s, seed=cfg.seed, batch=batch
-            ),
+            "monte_carlo": CompareSettings(runs=cfg.runs, perturb=cfg.perturb, current_m_s=cfg.current_m_s, seed=cfg.seed, batch=batch),
         }
         comparisons[name] = {}
         for label, settings in scenarios.items():

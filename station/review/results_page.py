@@ -91,9 +91,7 @@ def _stat_table(result: CompareResult) -> list[str]:
         settle = values(o, "settling_time_s", axis)
         diverged = int(np.sum(values(o, "diverged", axis) > 0))
         lines.append(
-            f"| {o.spec.label} | "
-            + " | ".join(cells)
-            + f" | {diverged}/{runs} | {int(np.sum(~np.isfinite(settle)))}/{runs} |"
+            f"| {o.spec.label} | " + " | ".join(cells) + f" | {diverged}/{runs} | {int(np.sum(~np.isfinite(settle)))}/{runs} |"
         )
     return lines
 
@@ -134,8 +132,7 @@ def _claims(results: Results) -> list[str]:
         f" (nominal: {nom['rise_time_s'].word}, {nom['settling_time_s'].word}) |",
         f"| Fig. 4: FSMC overshoots less than SMC | smaller overshoot | {smaller}: {over.text()}"
         f" (nominal: {nom['overshoot_pct'].word}) |",
-        f"| Abstract: FSMC greatly reduces the chattering of SMC | lower command total variation | {less}: "
-        f"{chatter_text} |",
+        f"| Abstract: FSMC greatly reduces the chattering of SMC | lower command total variation | {less}: {chatter_text} |",
         f"| Fig. 5: good yaw tracking | yaw step against SMC | IAE {yaw['iae'].text()}, overshoot "
         f"{yaw['overshoot_pct'].text()}, settling {yaw['settling_time_s'].text()} |",
     ]
@@ -193,6 +190,20 @@ def _crosscheck(results: Results) -> list[str]:
     return lines
 
 
+def _drift(nominal: CompareResult, mc: CompareResult) -> str:
+    """The dead-reckoning error at the end, which the controllers cannot see."""
+    nom = ", ".join(f"{o.spec.label} {_fmt(float(o.final_estimate_error_m[0]))}" for o in nominal.outcomes)
+    many = ", ".join(
+        f"{o.spec.label} {_fmt(float(np.median(o.final_estimate_error_m)))} "
+        f"[{_fmt(float(np.percentile(o.final_estimate_error_m, 95)))}]"
+        for o in mc.outcomes
+    )
+    return (
+        "Estimator error at the end (horizontal distance between the true and the dead-reckoned position, m; the "
+        f"controllers act on the estimate and cannot see it): nominal {nom}; Monte Carlo median [p95] {many}."
+    )
+
+
 def _mission_section(name: str, pair: dict[str, CompareResult], runs: int) -> list[str]:
     nominal, mc = pair["nominal"], pair["monte_carlo"]
     axis = stepped_axis(nominal)
@@ -210,16 +221,14 @@ def _mission_section(name: str, pair: dict[str, CompareResult], runs: int) -> li
         "",
         *_stat_table(mc),
         "",
+        _drift(nominal, mc),
+        "",
     ]
     for scenario in ("nominal", "monte_carlo"):
         base = f"figures/{name}/{scenario}"
         lines.append(f"{scenario.replace('_', ' ')}: [table]({base}/compare.md), [json]({base}/compare.json)")
         lines.append("")
-        figs = (
-            ["fig4_north_error.png", "envelopes.png", "gain_k.png"]
-            if axis != 3
-            else ["fig5_yaw.png", "envelopes.png", "gain_k.png"]
-        )
+        figs = ["fig4_north_error.png", "envelopes.png", "gain_k.png"] if axis != 3 else ["fig5_yaw.png", "envelopes.png", "gain_k.png"]
         lines += [f"![{name} {scenario} {f}]({base}/{f})" for f in figs]
         lines.append("")
     return lines
@@ -228,9 +237,7 @@ def _mission_section(name: str, pair: dict[str, CompareResult], runs: int) -> li
 def render(results: Results) -> str:
     cfg = results.config
     b = results.batch
-    mc_steps = sum(
-        r["monte_carlo"].vehicle_steps * len(r["monte_carlo"].outcomes) for r in results.comparisons.values()
-    )
+    mc_steps = sum(r["monte_carlo"].vehicle_steps * len(r["monte_carlo"].outcomes) for r in results.comparisons.values())
     mc_wall = sum(o.wall_s for r in results.comparisons.values() for o in r["monte_carlo"].outcomes)
     north_mc = results.comparisons["paper_northbound"]["monte_carlo"]
     walls = ", ".join(f"{o.wall_s:.1f} s" for o in north_mc.outcomes)
@@ -321,8 +328,7 @@ def render(results: Results) -> str:
         "results, and the search box limits some gains (factors at 1/10 or 10 in figures/tuning.json).",
         "- The paper gives no gains, membership shapes or vehicle data; every such number is ours "
         "(configs/controllers, station/control/fuzzy.py).",
-        "- Reference shaping: the missions' own [shaping] limits; rise and settling times include the reference's "
-        "travel.",
+        "- Reference shaping: the missions' own [shaping] limits; rise and settling times include the reference's travel.",
         "",
     ]
     return "\n".join(lines)

@@ -69,14 +69,10 @@ class BatchSensing:
         self._gens = [np.random.default_rng(s) for s in seeds]
         self._block = np.empty((0,))
         s = sensors
-        self._due = {
-            name: due_ticks(p.rate_hz, rate_hz, steps)
-            for name, p in (("depth", s.depth), ("ahrs", s.ahrs), ("dvl", s.dvl))
-        }
+        self._due = {name: due_ticks(p.rate_hz, rate_hz, steps) for name, p in (("depth", s.depth), ("ahrs", s.ahrs), ("dvl", s.dvl))}
         # a sample arrives latency_s after its instant: the first tick at or after that
         self._lag = {
-            name: max(0, math.ceil(p.latency_s * rate_hz - 1e-9))
-            for name, p in (("depth", s.depth), ("ahrs", s.ahrs), ("dvl", s.dvl))
+            name: max(0, math.ceil(p.latency_s * rate_hz - 1e-9)) for name, p in (("depth", s.depth), ("ahrs", s.ahrs), ("dvl", s.dvl))
         }
         self._history: list[tuple[np.ndarray, np.ndarray]] = []
         self._draws: list[np.ndarray] = []
@@ -102,10 +98,7 @@ class BatchSensing:
         if i == 0:
             ticks = min(BLOCK_TICKS, self.steps - k)
             self._block = np.stack(
-                [
-                    np.concatenate((g.standard_normal((ticks, NORMALS)), g.random((ticks, UNIFORMS))), axis=1)
-                    for g in self._gens
-                ],
+                [np.concatenate((g.standard_normal((ticks, NORMALS)), g.random((ticks, UNIFORMS))), axis=1) for g in self._gens],
                 axis=1,
             )
         return self._block[i]
@@ -158,9 +151,7 @@ class BatchSensing:
             fresh = got & (span > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 alpha = 1.0 - np.exp(-2.0 * math.pi * est.attitude_rate_cutoff_hz * span)
-                self.roll_rate = np.where(
-                    fresh, self.roll_rate + alpha * ((roll - roll_prev) / span - self.roll_rate), self.roll_rate
-                )
+                self.roll_rate = np.where(fresh, self.roll_rate + alpha * ((roll - roll_prev) / span - self.roll_rate), self.roll_rate)
                 self.pitch_rate = np.where(
                     fresh, self.pitch_rate + alpha * ((pitch - pitch_prev) / span - self.pitch_rate), self.pitch_rate
                 )
@@ -185,10 +176,7 @@ class BatchSensing:
             valid = (e[:, 2] >= d.min_depth_m) & (altitude >= d.min_altitude_m) & (altitude <= d.max_altitude_m)
             if self.noise:
                 valid &= r[:, NORMALS + 2] >= d.dropout_probability
-                if (
-                    d.burst_length_s > 0.0
-                    and math.fmod(t_s + 1e-9, d.burst_period_s) >= d.burst_period_s - d.burst_length_s
-                ):
+                if d.burst_length_s > 0.0 and math.fmod(t_s + 1e-9, d.burst_period_s) >= d.burst_period_s - d.burst_length_s:
                     valid[:] = False
             self.dvl_uvw = v[:, :3] + on * (d.bias_m_s + d.noise_sd_m_s * r[:, 5:8])
             self.dvl_valid = valid

@@ -176,9 +176,7 @@ def tune_controller(
     data = config.model_dump(mode="json")
     missions = missions or {axis: load_mission(name) for axis, name in AXIS_MISSIONS.items()}
     rng = np.random.default_rng([settings.seed, list(TUNED_GAINS).index(config.kind)])
-    cases = monte_carlo_cases(
-        vehicle, settings.vehicles, perturb=0.0, current_m_s=settings.current_m_s, seed=settings.seed
-    )
+    cases = monte_carlo_cases(vehicle, settings.vehicles, perturb=0.0, current_m_s=settings.current_m_s, seed=settings.seed)
     results: dict[str, AxisTuning] = {}
     tuned = data
     for axis, mission in missions.items():
@@ -249,10 +247,7 @@ def write_tuned(result: TuningResult, path: Path, settings: TuningSettings, comm
         f" cost IAE/|step| + {settings.chatter_weight_s2:g} s^2 x command TV/s).",
     ]
     for tuning in result.axes.values():
-        header.append(
-            f"{tuning.axis} on {tuning.mission}: cost {tuning.shipped_cost:.4g} (shipped) -> "
-            f"{tuning.tuned_cost:.4g} (tuned)"
-        )
+        header.append(f"{tuning.axis} on {tuning.mission}: cost {tuning.shipped_cost:.4g} (shipped) -> {tuning.tuned_cost:.4g} (tuned)")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(controller_toml(result.config, "\n".join(header)))
     return path

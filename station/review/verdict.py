@@ -8,7 +8,8 @@ runs pair up. For every metric here lower is better.
 - Many runs: the median of the paired differences decides, and only when the Wilcoxon
   signed-rank test (``scipy.stats.wilcoxon``) rejects "no difference" at ``alpha`` and the
   median difference is beyond the tolerance around the median of |b|; otherwise "equal".
-  Runs where either value is NaN (a step that never settled) are left out of the pairs.
+  Runs where either value is NaN (a step that never settled) are left out of the pairs;
+  with fewer than MIN_PAIRS pairs left the verdict is "n/a".
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from scipy import stats
 
 REL_TOL = 0.05
 ALPHA = 0.01
+MIN_PAIRS = 10  # fewer finite pairs than this out of many runs (a step that rarely settles): n/a
 ABS_TOL: dict[str, float] = {
     "overshoot_pct": 0.5,  # percentage points
     "rise_time_s": 0.1,  # five ticks at 50 Hz
@@ -34,7 +36,7 @@ ABS_TOL: dict[str, float] = {
 
 @dataclass(frozen=True, slots=True)
 class Verdict:
-    """word: "better" | "equal" | "worse" (a against b) | "n/a" (no finite pairs).
+    """word: "better" | "equal" | "worse" (a against b) | "n/a" (no finite pairs, or too few).
     a, b: medians over the pairs; diff: median of a - b; p: Wilcoxon p-value (None for
     one run); pairs: number of finite pairs."""
 
@@ -47,25 +49,24 @@ class Verdict:
 
     def text(self) -> str:
         if self.word == "n/a":
-            return "n/a"
+            return f"n/a ({self.pairs} pairs)" if self.pairs else "n/a"
         detail = f"{self.a:.3g} vs {self.b:.3g}"
         if self.p is not None:
             detail += f", p={self.p:.1g}"
         return f"{self.word} ({detail})"
 
 
-def paired_verdict(
-    a: np.ndarray, b: np.ndarray, abs_tol: float = 0.0, rel_tol: float = REL_TOL, alpha: float = ALPHA
-) -> Verdict:
+def paired_verdict(a: np.ndarray, b: np.ndarray, abs_tol: float = 0.0, rel_tol: float = REL_TOL, alpha: float = ALPHA) -> Verdict:
     """``a`` against ``b``, per-run values of one metric on the same runs (lower is better)."""
     a = np.atleast_1d(np.asarray(a, dtype=float))
     b = np.atleast_1d(np.asarray(b, dtype=float))
     if a.shape != b.shape:
         raise ValueError(f"paired values have shapes {a.shape} and {b.shape}: expected the same runs")
     keep = np.isfinite(a) & np.isfinite(b)
+    runs = a.size
     a, b = a[keep], b[keep]
-    if a.size == 0:
-        return Verdict("n/a", math.nan, math.nan, math.nan, None, 0)
+    if a.size == 0 or (runs > 1 and a.size < MIN_PAIRS):
+        return Verdict("n/a", math.nan, math.nan, math.nan, None, int(a.size))
     d = a - b
     diff = float(np.median(d))
     tolerance = max(rel_tol * float(np.median(np.abs(b))), abs_tol)

@@ -53,7 +53,7 @@ def test_one_row_per_controller_and_reproducible(tmp_path: Path) -> None:
     assert set(surge) == set(AXIS_METRICS)
     assert set(surge["iae"]) == {"mean", "median", "p95"}
     assert surge["iae"]["mean"] > 0
-    assert set(first["controllers"]["pid"]["run"]) == set(RUN_METRICS)
+    assert set(first["controllers"]["pid"]["run"]) == {*RUN_METRICS, "final_estimate_error_m"}
     assert first["controllers"]["smc"]["counts"]["runs"] == 3
     assert 1.0 < first["scenario"]["step_amplitude"]["surge"] < 5.0  # the shaped reference, 2 s into the step
     md = (tmp_path / "a" / "compare.md").read_text()

@@ -27,9 +27,7 @@ def test_run_figures(tmp_path: Path) -> None:
         plots.tracking(tmp_path / "a" / "tracking.png", t, a4, a4 + 0.1),
         plots.errors(tmp_path / "errors.png", t, a4),
         plots.sliding(tmp_path / "sliding.png", t, a4, np.abs(a4)),
-        plots.thrusters(
-            tmp_path / "thrusters.png", t, np.tanh(rng.standard_normal((T, 8))), [f"T{i}" for i in range(8)]
-        ),
+        plots.thrusters(tmp_path / "thrusters.png", t, np.tanh(rng.standard_normal((T, 8))), [f"T{i}" for i in range(8)]),
         plots.loop_timing(tmp_path / "loop.png", t, np.full(T, 3e-5), np.abs(a4[:, 0]) * 1e-4),
     ]
     for path in written:

@@ -23,9 +23,7 @@ PLOTS = ("tracking.png", "errors.png", "sliding.png", "thrusters.png", "loop.png
 @pytest.fixture(scope="module")
 def sim_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("runs") / "yaw.mcap"
-    result = RUNNER.invoke(
-        app, ["sim", "--mission", "paper_yaw", "--duration", "9", "--out", str(path), "--no-progress"]
-    )
+    result = RUNNER.invoke(app, ["sim", "--mission", "paper_yaw", "--duration", "9", "--out", str(path), "--no-progress"])
     assert result.exit_code == 0, result.output
     return path
 
@@ -94,9 +92,7 @@ def test_report_on_a_log_without_control_topics(tmp_path: Path) -> None:
     assert "/control/reference" in result.output and "other.mcap" in result.output
 
 
-@pytest.mark.parametrize(
-    ("text", "expected"), [("5:60", (5.0, 60.0)), ("5:", (5.0, None)), (":7.5", (None, 7.5)), (":", (None, None))]
-)
+@pytest.mark.parametrize(("text", "expected"), [("5:60", (5.0, 60.0)), ("5:", (5.0, None)), (":7.5", (None, 7.5)), (":", (None, None))])
 def test_parse_window(text: str, expected: tuple[float | None, float | None]) -> None:
     assert parse_window(text) == expected
 

@@ -45,9 +45,7 @@ def test_one_vehicle_alone_equals_its_row_in_a_batch(vehicle, mission, kind: str
     alone = run_batch(mission, config, [cases[1]], SETTINGS, nominal=vehicle, duration_s=DURATION_S)
     assert together.size == 3 and alone.size == 1
     for name in ("position", "estimate", "s", "k", "force", "commands"):
-        np.testing.assert_allclose(
-            getattr(alone, name)[:, 0], getattr(together, name)[:, 1], rtol=1e-5, atol=1e-6, err_msg=name
-        )
+        np.testing.assert_allclose(getattr(alone, name)[:, 0], getattr(together, name)[:, 1], rtol=1e-5, atol=1e-6, err_msg=name)
     np.testing.assert_array_equal(alone.saturated[:, 0], together.saturated[:, 1])
     # the rows really differ (different vehicles, currents and noise), so the check has teeth
     assert np.abs(together.position[:, 0] - together.position[:, 1]).max() > 1e-4

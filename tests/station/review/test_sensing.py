@@ -113,6 +113,4 @@ def test_dvl_loss_near_the_surface_and_in_the_burst_gap() -> None:
 
 def test_bad_batch_shape_of_seeds_and_state() -> None:
     with pytest.raises(ValueError):
-        BatchSensing(
-            SensorSuiteParams(), EstimatorSettings(), [1, 2], rate_hz=RATE, steps=5, start_eta=np.zeros((3, 6))
-        )
+        BatchSensing(SensorSuiteParams(), EstimatorSettings(), [1, 2], rate_hz=RATE, steps=5, start_eta=np.zeros((3, 6)))

@@ -31,10 +31,12 @@ def test_paired_runs_need_significance() -> None:
 
 
 def test_nan_runs_are_left_out() -> None:
-    a = np.array([1.0, np.nan, 1.0, 1.0])
-    b = np.array([2.0, 2.0, np.nan, 2.0])
+    a = np.r_[np.ones(12), np.nan, 1.0]
+    b = np.r_[np.full(12, 2.0), 2.0, np.nan]
     v = paired_verdict(a, b)
-    assert v.pairs == 2
+    assert v.pairs == 12 and v.word == "better"
+    few = paired_verdict(np.r_[1.0, 1.0, np.full(30, np.nan)], np.full(32, 2.0))
+    assert few.word == "n/a" and few.pairs == 2 and few.text() == "n/a (2 pairs)"
     assert paired_verdict(np.array([np.nan]), np.array([1.0])).word == "n/a"
     with pytest.raises(ValueError, match="same runs"):
         paired_verdict(np.ones(3), np.ones(4))
