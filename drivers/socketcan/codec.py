@@ -11,6 +11,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import Enum
+from typing import cast
 
 import can
 from cantools.database.can import Database, Message
@@ -104,16 +105,17 @@ class RxCodec:
         if len(data) != spec.message.length or msg.is_fd:
             return RxKind.BAD_LENGTH, name, {}
         try:
-            values = spec.message.decode(data, decode_choices=False, scaling=True, allow_excess=False)
+            # decode_choices=False: every value is a number (cantools types it as a choice name too)
+            values = cast("dict[str, float]", spec.message.decode(data, decode_choices=False, scaling=True, allow_excess=False))
         except Exception:  # cantools raises several types for bytes it cannot decode
             return RxKind.DECODE_ERROR, name, {}
         for signal, lo, hi in spec.ranges:
-            value = values[signal]  # type: ignore[index]
+            value = values[signal]
             if not (lo <= value <= hi):  # also rejects NaN from float signals
                 return RxKind.OUT_OF_RANGE, name, {}
-        if spec.counter is not None and not self._counters[name].accept(int(values[spec.counter])):  # type: ignore[index]
+        if spec.counter is not None and not self._counters[name].accept(int(values[spec.counter])):
             return RxKind.STALE_COUNTER, name, {}
-        return RxKind.OK, name, values  # type: ignore[return-value]
+        return RxKind.OK, name, values
 
 
 class FrameEncoder:
@@ -128,7 +130,7 @@ class FrameEncoder:
         self._modulo = 1 << message.get_signal_by_name(self._counter).length if self._counter else 1
         self._count = 0
         self._ranges = {s.name: dbcmod.physical_range(s) for s in message.signals}
-        self._defaults = {s.name: self.clip(s.name, float(s.initial or 0)) for s in message.signals}
+        self._defaults = {s.name: self.clip(s.name, dbcmod.initial_value(s)) for s in message.signals}
 
     def clip(self, signal: str, value: float) -> float:
         lo, hi = self._ranges[signal]
@@ -151,7 +153,7 @@ class FrameEncoder:
 
 def choice_value(message: Message, signal: str, choice: str, fallback: int) -> int:
     """The number the DBC gives to ``choice`` (e.g. ``ARMED``) of a signal, or ``fallback``."""
-    choices = message.get_signal_by_name(signal).choices or {}
+    choices: Mapping[int, object] = message.get_signal_by_name(signal).choices or {}
     for number, name in choices.items():
         if str(name) == choice:
             return int(number)
@@ -159,7 +161,7 @@ def choice_value(message: Message, signal: str, choice: str, fallback: int) -> i
 
 
 def choice_name(message: Message, signal: str, value: float) -> str:
-    choices = message.get_signal_by_name(signal).choices or {}
+    choices: Mapping[int, object] = message.get_signal_by_name(signal).choices or {}
     name = choices.get(int(value))
     return str(name) if name is not None else str(int(value))
 

@@ -146,6 +146,17 @@ def physical_range(sig: Signal) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
+def initial_value(sig: Signal) -> float:
+    """The signal's DBC start value (GenSigStartValue) in physical units, 0 where it has none.
+
+    Computed from the raw start value: cantools gives ``Signal.initial`` as the choice (a
+    ``NamedSignalValue``, not a number) when the start value is one of the signal's choices.
+    """
+    if sig.raw_initial is None:
+        return 0.0
+    return float(sig.raw_initial * sig.scale + sig.offset)
+
+
 def cycle_time_s(msg: Message) -> float | None:
     """The DBC's GenMsgCycleTime of a message, in seconds, when it declares one."""
     return None if not msg.cycle_time else msg.cycle_time / 1000.0
