@@ -67,7 +67,7 @@ def parse_send(command: str) -> can.Message | None:
 
 def split_commands(buffer: str) -> tuple[list[str], str]:
     """Complete ``< ... >`` commands in ``buffer`` and the unfinished rest."""
-    commands = []
+    commands: list[str] = []
     while True:
         start = buffer.find("<")
         if start < 0:

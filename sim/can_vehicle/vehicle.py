@@ -16,7 +16,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, cast
 
 import can
 import numpy as np
@@ -197,12 +197,13 @@ class CanVehicle:
             self.counts["rx_bad"] += 1
             return
         try:
-            values = m.decode(bytes(msg.data), decode_choices=False)
+            # decode_choices=False: every value is a number (cantools types it as a choice name too)
+            values = cast("dict[str, float]", m.decode(bytes(msg.data), decode_choices=False))
         except Exception:  # cantools raises several types
             self.counts["rx_bad"] += 1
             return
         counter = self._counters.get(m.name)
-        if counter is not None and not counter.accept(values[p.COUNTER]):  # type: ignore[index]
+        if counter is not None and not counter.accept(values[p.COUNTER]):
             self.counts["rx_stale"] += 1
             return
         if m.name == p.HEARTBEAT:
@@ -212,7 +213,7 @@ class CanVehicle:
                 self.heartbeat_lost = False
         elif m.name == p.ARM_REQUEST:
             self.counts["rx_arm"] += 1
-            self._arm_request(bool(values["Request"]), int(values["Token"]))  # type: ignore[index]
+            self._arm_request(bool(values["Request"]), int(values["Token"]))
         elif self._dronecan is not None:
             self.counts["rx_ignored"] += 1  # DBC setpoints while the ESCs listen to DroneCAN
         else:
@@ -220,7 +221,7 @@ class CanVehicle:
             name, index, signals = self._thruster_msgs[(msg.arbitration_id, False)]
             with self._lock:
                 for i, sig in zip(index, signals):
-                    self._cmd[i] = float(values[sig])  # type: ignore[index]
+                    self._cmd[i] = float(values[sig])
                 self._cmd_time[name] = self.plant.time_s
 
     def _arm_request(self, arm: bool, token: int) -> None:
