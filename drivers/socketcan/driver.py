@@ -119,8 +119,14 @@ class SocketCanDriver(DriverBase):
         self._store = FrameStore(self._codec, self._now, tap=self._tap)
         self._notifier = can.Notifier(self._bus, [self._store], timeout=0.1)
         ref = weakref.ref(self)
-        self._atexit = lambda: (d := ref()) is not None and d._send_neutral()  # type: ignore[func-returns-value]
-        atexit.register(self._atexit)
+
+        def neutral_at_exit() -> None:
+            driver = ref()
+            if driver is not None:
+                driver._send_neutral()
+
+        self._atexit = neutral_at_exit
+        atexit.register(neutral_at_exit)
         self._send_neutral()
 
     def close(self) -> None:
