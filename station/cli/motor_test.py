@@ -290,6 +290,9 @@ class MotorTest:
             sends += 1
             next_t = max(next_t + period, clock.now())
             clock.sleep_until(next_t)
+        if index is not None and self.stop_reason is None:
+            driver.read(clock.now())
+            self._observe(index, watch)  # what the whole spin produced
         return sends, clock.now() - start, watch
 
     def _observe(self, index: int, watch: _Watch) -> None:

@@ -152,14 +152,18 @@ def test_each_thruster_alone_in_turn_with_thrust_in_the_simulator(recording, tmp
             assert commands.pwm_us[i] == round(1500 + 400 * expected_command(i))
             assert all(p == 1500 for j, p in enumerate(commands.pwm_us) if j != i)
 
-    # the simulated vehicle got thrust on that thruster (first-order lag: builds up over the spin)
+    # the simulated vehicle got thrust on that thruster: the simulator's thrust as the first
+    # neutral write after the spin found it (the physics follows the wall clock, so that is
+    # after >= 0.2 s of spin whatever the scheduling; first-order lag of 0.15 s)
     target = 0.1 * HEAVY.thrust_curve.max_forward_n
     for i in range(8):
-        during = [thrust for c, _, thrust in writes if nonzero(c) == [i]]
-        assert len(during) >= 3  # re-sent every 20 ms for 0.2 s (fewer only if the machine stalls)
-        peak = max(t[i] for t in during)
-        assert 0.4 * target < peak <= target
-        assert during[-1][i] > np.delete(np.abs(during[-1]), i).max()  # the others are spinning down
+        spin = [k for k, (c, _, _) in enumerate(writes) if nonzero(c) == [i]]
+        assert len(spin) >= 3  # re-sent every 20 ms for 0.2 s (fewer only if the machine stalls)
+        after = writes[spin[-1] + 1]
+        assert after[0].is_neutral
+        thrust = after[2]
+        assert 0.5 * target < thrust[i] <= target
+        assert thrust[i] > 2 * np.delete(np.abs(thrust), i).max()  # the others were neutral (spinning down)
 
     check_ended_safely(driver)
     for name in NAMES:
