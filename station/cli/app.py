@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.sim_vehicle",
     "station.cli.sim_vehicle_can",
     "station.cli.review",
+    "station.cli.motor_test",
 )
 
 
