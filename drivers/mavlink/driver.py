@@ -42,7 +42,7 @@ RATES_REFRESH_S = 0.5  # health() recomputes the message rates at most this ofte
 
 
 class MavlinkDriver(DriverBase):
-    """ArduSub over MAVLink 2 on UDP. See the module docstring and docs/pool-ardusub.md."""
+    """ArduSub over MAVLink 2 on UDP. See the module docstring and the README (In the pool)."""
 
     Settings = MavlinkSettings
 

@@ -1,6 +1,6 @@
 """``rov-station motor-test --config FILE``: spin one thruster at a time, through the driver seam.
 
-The first-dive check of every thruster's wiring and ``reversed`` flag (docs/pool-ardusub.md,
+The first-dive check of every thruster's wiring and ``reversed`` flag (README, "In the pool",
 checklist step 4), for any driver. Each selected thruster in turn gets a small positive thrust
 along its own ``direction`` (``--thrust-fraction`` of the curve's full forward thrust, through
 the station's inverse curve, so the vehicle file's ``reversed`` flag is honoured) while every
