@@ -78,8 +78,7 @@ def test_served_vehicle_talks_over_socketcand_and_stops_on_sigterm():
 
 
 def test_registered_as_rov_station_sim_vehicle_can():
-    if "station.cli.sim_vehicle_can" not in app_module.COMMAND_MODULES:
-        pytest.skip("station.cli.sim_vehicle_can is not yet in COMMAND_MODULES of station/cli/app.py (the lead wires it)")
+    assert "station.cli.sim_vehicle_can" in app_module.COMMAND_MODULES
     app_module._register()
     result = CliRunner().invoke(app_module.app, ["sim-vehicle", "can", "--help"])
     assert result.exit_code == 0 and "--serve" in result.output
