@@ -49,7 +49,7 @@ class Verdict:
 
     def text(self) -> str:
         if self.word == "n/a":
-            return f"n/a ({self.pairs} pairs)" if self.pairs else "n/a"
+            return f"n/a ({self.pairs} pair{'s' if self.pairs != 1 else ''})" if self.pairs else "n/a"
         detail = f"{self.a:.3g} vs {self.b:.3g}"
         if self.p is not None:
             detail += f", p={self.p:.1g}"
