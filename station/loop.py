@@ -20,13 +20,17 @@ import numpy as np
 
 from drivers.base import Driver
 from drivers.messages import Health, Measurement, ThrusterCommands
+from station.allocation import Allocator
 from station.clock import Clock
 from station.config.mission import MissionConfig
+from station.control.factory import Controller
 from station.control.level import LevelGains, level_moments
 from station.control.types import AxisOutput, AxisReference, AxisState
 from station.estimator import EstimatedState, Estimator
 from station.reference import MissionPlayer, ReferenceShaper
 from station.safety import FailsafeAction, SafetyError, SafetyState, Supervisor
+from station.telemetry import TickLogger
+from station.thruster_map import ThrusterMap
 
 HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway force
 
@@ -72,12 +76,12 @@ class ControlLoop:
         clock: Clock,
         estimator: Estimator,
         shaper: ReferenceShaper,
-        controller: object,
-        allocator: object,
-        thruster_map: object,
+        controller: Controller,
+        allocator: Allocator,
+        thruster_map: ThrusterMap,
         supervisor: Supervisor,
         rate_hz: float = 50.0,
-        logger: object | None = None,
+        logger: TickLogger | None = None,
         controller_name: str = "",
         level_gains: LevelGains | None = LevelGains(),
     ) -> None:
@@ -167,7 +171,7 @@ class ControlLoop:
         scale = 1.0
         if sup.armed and state.is_finite():
             axis_state = AxisState(position=np.array(state.position), velocity=np.array(state.velocity))
-            output = self.controller.update(axis_state, reference, self.period_s)  # type: ignore[attr-defined]
+            output = self.controller.update(axis_state, reference, self.period_s)
             force = output.force
             if sup.state == SafetyState.FAILSAFE:
                 force = force * HORIZONTAL
@@ -178,15 +182,16 @@ class ControlLoop:
                     self.level_gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s,
                     state.pitch_rate_rad_s)
                 tau = np.array([force[0], force[1], force[2], k_level, m_level, force[3]])
-                alloc = self.allocator.allocate(tau)  # type: ignore[attr-defined]
+                alloc = self.allocator.allocate(tau)
                 thrust, achieved, saturated = alloc.thrust_n, alloc.achieved, alloc.saturated
                 scale = float(np.min(alloc.scale))
-                normalised = self.thruster_map.normalised(thrust)  # type: ignore[attr-defined]
-                pwm = self.thruster_map.pwm_us(normalised)  # type: ignore[attr-defined]
+                normalised = self.thruster_map.normalised(thrust)
+                pwm = self.thruster_map.pwm_us(normalised)
+                w = tau.tolist()
                 commands = ThrusterCommands(
                     normalised=tuple(normalised.tolist()),
                     pwm_us=tuple(int(p) for p in pwm.tolist()),
-                    wrench=tuple(tau.tolist()),  # type: ignore[arg-type]
+                    wrench=(w[0], w[1], w[2], w[3], w[4], w[5]),
                     time_s=start,
                 )
         if not sup.armed:
@@ -267,7 +272,7 @@ class ControlLoop:
     def _fault(self, t_s: float, cause: str) -> None:
         self.supervisor.trip(t_s, cause)
         if self.logger is not None:
-            self.logger.event(t_s, "error", cause)  # type: ignore[attr-defined]
+            self.logger.event(t_s, "error", cause)
 
     def _apply_requests(self, t_s: float, state: EstimatedState) -> None:
         sup = self.supervisor
@@ -291,7 +296,7 @@ class ControlLoop:
                 self._drain_requests()
                 self._arm_wait_since = None
                 if self.logger is not None:
-                    self.logger.event(t_s, "error", "refused arm: depth or heading not received (pre-arm check)")  # type: ignore[attr-defined]
+                    self.logger.event(t_s, "error", "refused arm: depth or heading not received (pre-arm check)")
                 break
             self._pending.pop(0)
             self._arm_wait_since = None
@@ -328,7 +333,7 @@ class ControlLoop:
                     self.stop_requested.set()
             except SafetyError as exc:
                 if self.logger is not None:
-                    self.logger.event(t_s, "warning", f"refused {req.kind}: {exc}")  # type: ignore[attr-defined]
+                    self.logger.event(t_s, "warning", f"refused {req.kind}: {exc}")
 
     @staticmethod
     def _prearm_ok(state: EstimatedState) -> bool:
@@ -374,24 +379,43 @@ class ControlLoop:
             if want:
                 self.supervisor.disarm(t_s, f"arm failed: {exc}")
             if self.logger is not None:
-                self.logger.event(t_s, "error", f"driver {'arm' if want else 'disarm'} failed: {exc}")  # type: ignore[attr-defined]
+                self.logger.event(t_s, "error", f"driver {'arm' if want else 'disarm'} failed: {exc}")
 
     def _log_transitions(self) -> None:
         transitions = self.supervisor.drain_transitions()
         if self.logger is not None:
             action = self.supervisor.effective_action.value
             for tr in transitions:
-                self.logger.transition(tr, action)  # type: ignore[attr-defined]
+                self.logger.transition(tr, action)
 
-    def _log(self, t_s, planned, compute, lateness, overrun, measurement, state, health, reference,
-             source, output, tau, achieved, scale, thrust, commands, saturated) -> None:  # type: ignore[no-untyped-def]
+    def _log(
+        self,
+        t_s: float,
+        planned: float,
+        compute: float,
+        lateness: float,
+        overrun: bool,
+        measurement: Measurement,
+        state: EstimatedState,
+        health: Health | None,
+        reference: AxisReference,
+        source: str,
+        output: AxisOutput | None,
+        tau: np.ndarray,
+        achieved: np.ndarray,
+        scale: float,
+        thrust: np.ndarray,
+        commands: ThrusterCommands,
+        saturated: np.ndarray,
+    ) -> None:
+        assert self.logger is not None
         self._log_transitions()
         drain = getattr(self.driver, "drain_events", None)
         if drain is not None:
             for _, level, text in drain():
-                self.logger.event(t_s, level, text)  # type: ignore[union-attr]
+                self.logger.event(t_s, level, text)
         sup = self.supervisor
-        self.logger.tick(  # type: ignore[union-attr]
+        self.logger.tick(
             t_s=t_s, tick=self._tick, planned_s=planned, compute_s=compute, lateness_s=lateness,
             overrun=overrun, overruns=self.stats.overruns, period_s=self.period_s,
             measurement=measurement, state=state, health=health, reference=reference,
@@ -402,11 +426,5 @@ class ControlLoop:
 
     def _log_final_neutral(self, t_s: float, neutral: ThrusterCommands) -> None:
         """The last /thrusters message of a run is the neutral command that was sent."""
-        ch = self.logger._ch["/thrusters"]  # type: ignore[union-attr]
-        self.logger.log.log(ch, self.logger.time_ns(t_s + 1e-6), {  # type: ignore[union-attr]
-            "thrusters": [
-                {"name": name, "thrust_n": 0.0, "command": 0.0, "pwm_us": 1500, "saturated": False}
-                for name in self.logger.thruster_names  # type: ignore[union-attr]
-            ],
-            "any_saturated": False,
-        })
+        assert self.logger is not None
+        self.logger.thrusters_neutral(t_s + 1e-6)

@@ -46,6 +46,16 @@ class TickLogger:
             if topic not in ("/tf", "/events")
         }
 
+    def thrusters_neutral(self, t_s: float) -> None:
+        """A /thrusters message saying every thruster is neutral (what shutdown sent)."""
+        self.log.log(self._ch["/thrusters"], self.time_ns(t_s), {
+            "thrusters": [
+                {"name": name, "thrust_n": 0.0, "command": 0.0, "pwm_us": 1500, "saturated": False}
+                for name in self.thruster_names
+            ],
+            "any_saturated": False,
+        })
+
     def time_ns(self, t_s: float) -> int:
         return self.t0_ns + int(round(t_s * 1e9))
 
