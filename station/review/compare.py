@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -126,8 +127,6 @@ def compare(
     progress: Progress | None = None,
 ) -> CompareResult:
     """Fly ``mission`` with every controller of ``specs`` on the same vehicle(s)."""
-    import time
-
     if settings.runs == 1:
         cases = [nominal_case(vehicle, current_m_s=settings.current_m_s, seed=settings.seed)]
     else:

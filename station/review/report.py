@@ -192,14 +192,17 @@ def summary(run: RunData, sig: LogSignals, ev: Evaluation, settings: MetricSetti
             "compute_p50_us": _clean(float(np.nanpercentile(compute, 50)) * 1e6),
             "compute_p99_us": _clean(float(np.nanpercentile(compute, 99)) * 1e6),
             "lateness_p99_us": _clean(float(np.nanpercentile(lateness, 99)) * 1e6),
-            "overruns": int(np.nanmax(_loop_overruns(run)) if _loop_overruns(run).size else 0),
+            "overruns": _loop_overruns(run),
         },
         "safety_events": safety_events(sig),
     }
 
 
-def _loop_overruns(run: RunData) -> np.ndarray:
-    return np.array([_number(_get(m, "overruns")) for _, m in run.on("/loop")], dtype=float)
+def _loop_overruns(run: RunData) -> int:
+    """The loop's own overrun count at the end of the log (0 when it never logged one)."""
+    counts = [_number(_get(m, "overruns")) for _, m in run.on("/loop")]
+    finite = [c for c in counts if math.isfinite(c)]
+    return int(max(finite)) if finite else 0
 
 
 def _fmt(value: float | None) -> str:
