@@ -14,11 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from drivers import create_driver
+from sim.params import VehicleParams
 from station.allocation import Allocator
 from station.clock import LockstepClock, RealClock
 from station.config.station import ResolvedStation
 from station.control import make_controller, nominal_model
-from station.control.level import LevelGains
 from station.estimator import Estimator, EstimatorSettings
 from station.loop import ControlLoop
 from station.reference import ReferenceShaper
@@ -57,6 +57,24 @@ class Station:
                     self.log.close()
 
 
+def thruster_chain(
+    params: VehicleParams, *, weights: list[float] | None = None, priority: bool = True
+) -> tuple[ThrusterMap, Allocator]:
+    """The thruster map and the allocator of a vehicle, as the station uses them: all six
+    rows allocated, heave/yaw/levelling first when saturated, limits from the thrust curve."""
+    thruster_map = ThrusterMap(params.thrust_curve, [t.reversed for t in params.thrusters])
+    f_min, f_max = thruster_map.thrust_limits()
+    allocator = Allocator(
+        params.allocation_array(),
+        f_min,
+        f_max,
+        weights=weights,
+        dof_mask=ALLOCATED_DOF,
+        priority=PRIORITY if priority else None,
+    )
+    return thruster_map, allocator
+
+
 def _versions() -> dict[str, str]:
     import importlib.metadata as md
 
@@ -92,16 +110,7 @@ def build_station(
     if isinstance(clock, LockstepClock):
         clock.bind(driver.advance_to)  # type: ignore[attr-defined]  # lockstep is refused above for all but the sim driver
 
-    thruster_map = ThrusterMap(params.thrust_curve, [t.reversed for t in params.thrusters])
-    f_min, f_max = thruster_map.thrust_limits()
-    allocator = Allocator(
-        params.allocation_array(),
-        f_min,
-        f_max,
-        weights=cfg.allocation.weights,
-        dof_mask=ALLOCATED_DOF,
-        priority=PRIORITY if cfg.allocation.priority else None,
-    )
+    thruster_map, allocator = thruster_chain(params, weights=cfg.allocation.weights, priority=cfg.allocation.priority)
     controller = make_controller(resolved.controller, nominal_model(params))
     limits = (resolved.mission.shaping if resolved.mission and resolved.mission.shaping else cfg.reference).limits()
     start = resolved.mission.start.as_array() if resolved.mission else (0.0, 0.0, 0.0, 0.0)
@@ -150,9 +159,7 @@ def build_station(
         rate_hz=cfg.rate_hz,
         logger=tick_logger,
         controller_name=resolved.controller.kind,
-        level_gains=None if not cfg.level.enabled else LevelGains(
-            roll_kp=cfg.level.roll_kp, roll_kd=cfg.level.roll_kd, pitch_kp=cfg.level.pitch_kp,
-            pitch_kd=cfg.level.pitch_kd, moment_limit_n_m=cfg.level.moment_limit_n_m),
+        level_gains=cfg.level.gains(),
     )
     try:
         driver.open()

@@ -12,6 +12,7 @@ from pydantic import Field, ValidationError
 
 from station.config.base import ConfigError, ConfigModel, errors_from_validation, read_toml, validate_data
 from station.config.shaping import ShapingSection
+from station.control.level import LevelGains
 from station.paths import config_dir, shipped
 
 HERE_KEYS = ("vehicle", "controller", "mission")
@@ -45,6 +46,13 @@ class LevelSection(ConfigModel):
     pitch_kp: float = Field(default=6.0, ge=0.0)
     pitch_kd: float = Field(default=2.0, ge=0.0)
     moment_limit_n_m: float = Field(default=15.0, gt=0.0)
+
+    def gains(self) -> LevelGains | None:
+        """The leveller's gains, or None when levelling is off."""
+        if not self.enabled:
+            return None
+        return LevelGains(roll_kp=self.roll_kp, roll_kd=self.roll_kd, pitch_kp=self.pitch_kp,
+                          pitch_kd=self.pitch_kd, moment_limit_n_m=self.moment_limit_n_m)
 
 
 class LogSection(ConfigModel):
