@@ -8,8 +8,8 @@ One tick for all N vehicles at once, no processes:
     reference the mission's shaped reference (station.reference.reference_trajectory)
     control   the station's controller (station.control.make_controller) on (N, 4) arrays,
               plus the station's roll/pitch leveller (station.control.level) when enabled
-    allocate  station.allocation.Allocator, wired as station.runtime wires it
-    map       station.thruster_map.ThrusterMap -> normalised commands -> sim.batch.BatchPlant
+    allocate  the station's allocator and thruster map (station.runtime.thruster_chain)
+    map       normalised commands -> sim.batch.BatchPlant
 
 There is no safety supervisor: a row whose control output is not finite latches to neutral
 thrust and counts one failsafe event, as the station's supervisor would trip. Each vehicle's
@@ -26,7 +26,6 @@ import numpy as np
 
 from sim.batch import BatchPlant, perturbed
 from sim.params import VehicleParams
-from station.allocation import Allocator
 from station.config.controller import ControllerConfig
 from station.config.mission import MissionConfig
 from station.config.station import load_station_config
@@ -37,8 +36,7 @@ from station.paths import shipped
 from station.reference import ShapingLimits, reference_trajectory
 from station.review.evaluate import RunSignals
 from station.review.sensing import BatchSensing
-from station.runtime import ALLOCATED_DOF, PRIORITY
-from station.thruster_map import ThrusterMap
+from station.runtime import thruster_chain
 
 Progress = Callable[[int, int], None]
 
@@ -67,18 +65,6 @@ class BatchSettings:
         cfg = load_station_config(shipped("station", station))
         driver = cfg.driver
         weights = cfg.allocation.weights
-        lv = cfg.level
-        level = (
-            None
-            if not lv.enabled
-            else LevelGains(
-                roll_kp=lv.roll_kp,
-                roll_kd=lv.roll_kd,
-                pitch_kp=lv.pitch_kp,
-                pitch_kd=lv.pitch_kd,
-                moment_limit_n_m=lv.moment_limit_n_m,
-            )
-        )
         return cls(
             rate_hz=cfg.rate_hz,
             plant=plant or str(driver.get("plant", "6dof")),
@@ -86,7 +72,7 @@ class BatchSettings:
             limits=cfg.reference.limits(),
             allocation_weights=None if weights is None else tuple(weights),
             allocation_priority=cfg.allocation.priority,
-            level=level,
+            level=cfg.level.gains(),
             estimator=EstimatorSettings(
                 depth_stale_s=cfg.safety.depth_stale_s,
                 attitude_stale_s=cfg.safety.attitude_stale_s,
@@ -256,15 +242,10 @@ def run_batch(
         model=settings.plant,  # type: ignore[arg-type]
         initial_eta=start_eta,
     )
-    thruster_map = ThrusterMap(nominal.thrust_curve, [t.reversed for t in nominal.thrusters])
-    f_min, f_max = thruster_map.thrust_limits()
-    allocator = Allocator(
-        nominal.allocation_array(),
-        f_min,
-        f_max,
-        weights=settings.allocation_weights,
-        dof_mask=ALLOCATED_DOF,
-        priority=PRIORITY if settings.allocation_priority else None,
+    thruster_map, allocator = thruster_chain(
+        nominal,
+        weights=None if settings.allocation_weights is None else list(settings.allocation_weights),
+        priority=settings.allocation_priority,
     )
     sensing = BatchSensing(
         nominal.sensors,
