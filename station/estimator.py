@@ -5,7 +5,8 @@ dead reckoning, the body velocity rotated into NED by the measured heading and i
 at the tick rate; heave velocity comes from the DVL when it is valid and otherwise from the
 depth derivative, low-pass filtered. Each signal is flagged stale when its age exceeds its
 limit; a stale DVL contributes no motion (north/east hold, u/v decay to zero with the
-filter's time constant), and the safety monitor decides what staleness means.
+filter's time constant), and the safety monitor decides what staleness means. The DVL's age
+is that of its last *valid* report: a report without bottom lock holds the last velocity.
 """
 
 from __future__ import annotations
@@ -86,6 +87,8 @@ class Estimator:
         self._last_depth_time = math.nan
         self._last_time: float | None = None
         self._last_attitude = (math.nan, 0.0, 0.0)  # (time, roll, pitch) of the last sample
+        self._dvl_valid_time = math.nan  # station time of the last valid DVL report
+        self._dvl_velocity = (0.0, 0.0, 0.0)
         self._roll_rate = 0.0
         self._pitch_rate = 0.0
 
@@ -96,16 +99,23 @@ class Estimator:
         s = self.settings
         dt = 0.0 if self._last_time is None else max(0.0, now_s - self._last_time)
         self._last_time = now_s
-        depth_age, attitude_age, dvl_age = m.ages_s(now_s)
+        depth_age, attitude_age, _ = m.ages_s(now_s)
         depth_stale = depth_age > s.depth_stale_s or not math.isfinite(m.depth_m)
         heading_stale = attitude_age > s.attitude_stale_s or not math.isfinite(m.heading_rad)
-        dvl_stale = dvl_age > s.dvl_stale_s or not m.dvl_valid
+        # A DVL report without bottom lock carries no velocity: the last valid one is held
+        # until it is older than its limit, so a dropped report or the A50's short periodic
+        # gap does not stop the dead reckoning.
+        if m.dvl_valid and m.dvl_time_s != self._dvl_valid_time and all(map(math.isfinite, m.dvl_velocity_m_s)):
+            self._dvl_valid_time = m.dvl_time_s
+            self._dvl_velocity = m.dvl_velocity_m_s
+        dvl_age = now_s - self._dvl_valid_time if math.isfinite(self._dvl_valid_time) else math.inf
+        dvl_stale = dvl_age > s.dvl_stale_s
 
         self._update_depth_rate(m)
         self._update_attitude_rate(m)
 
         if not dvl_stale:
-            self._u, self._v, w_dvl = m.dvl_velocity_m_s
+            self._u, self._v, w_dvl = self._dvl_velocity
         elif dt > 0.0:
             decay = math.exp(-dt / s.velocity_decay_s)
             self._u *= decay

@@ -19,7 +19,7 @@ from station.allocation import Allocator
 from station.clock import LockstepClock, RealClock
 from station.config.station import ResolvedStation
 from station.control import make_controller, nominal_model
-from station.estimator import Estimator, EstimatorSettings
+from station.estimator import Estimator
 from station.loop import ControlLoop
 from station.reference import ReferenceShaper
 from station.safety import FailsafeAction, SafetySettings, Supervisor
@@ -114,16 +114,9 @@ def build_station(
     controller = make_controller(resolved.controller, nominal_model(params))
     limits = (resolved.mission.shaping if resolved.mission and resolved.mission.shaping else cfg.reference).limits()
     start = resolved.mission.start.as_array() if resolved.mission else (0.0, 0.0, 0.0, 0.0)
-    est = cfg.estimator
     safety = cfg.safety
     estimator = Estimator(
-        EstimatorSettings(
-            depth_stale_s=safety.depth_stale_s,
-            attitude_stale_s=safety.attitude_stale_s,
-            dvl_stale_s=safety.dvl_stale_s,
-            depth_rate_cutoff_hz=est.depth_rate_cutoff_hz,
-            velocity_decay_s=est.velocity_decay_s,
-        ),
+        cfg.estimator_settings(),
         start_north_m=start[0],
         start_east_m=start[1],
     )

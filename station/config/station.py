@@ -13,6 +13,7 @@ from pydantic import Field, ValidationError
 from station.config.base import ConfigError, ConfigModel, errors_from_validation, read_toml, validate_data
 from station.config.shaping import ShapingSection
 from station.control.level import LevelGains
+from station.estimator import EstimatorSettings
 from station.paths import config_dir, shipped
 
 HERE_KEYS = ("vehicle", "controller", "mission")
@@ -74,6 +75,16 @@ class StationConfig(ConfigModel):
     allocation: AllocationSection = AllocationSection()
     level: LevelSection = LevelSection()
     log: LogSection = LogSection()
+
+    def estimator_settings(self) -> EstimatorSettings:
+        """The estimator's limits: staleness from [safety], filters from [estimator]."""
+        return EstimatorSettings(
+            depth_stale_s=self.safety.depth_stale_s,
+            attitude_stale_s=self.safety.attitude_stale_s,
+            dvl_stale_s=self.safety.dvl_stale_s,
+            depth_rate_cutoff_hz=self.estimator.depth_rate_cutoff_hz,
+            velocity_decay_s=self.estimator.velocity_decay_s,
+        )
 
 
 @dataclass(frozen=True)

@@ -73,13 +73,7 @@ class BatchSettings:
             allocation_weights=None if weights is None else tuple(weights),
             allocation_priority=cfg.allocation.priority,
             level=cfg.level.gains(),
-            estimator=EstimatorSettings(
-                depth_stale_s=cfg.safety.depth_stale_s,
-                attitude_stale_s=cfg.safety.attitude_stale_s,
-                dvl_stale_s=cfg.safety.dvl_stale_s,
-                depth_rate_cutoff_hz=cfg.estimator.depth_rate_cutoff_hz,
-                velocity_decay_s=cfg.estimator.velocity_decay_s,
-            ),
+            estimator=cfg.estimator_settings(),
         )
 
     @property

@@ -10,7 +10,8 @@ in a random dropout and in the periodic-cycling gap (the last ``burst_length_s``
 count per tick, so a vehicle gets the same sensor stream alone or in any batch.
 
 Estimator: station.estimator.Estimator's rules on (N,) arrays: depth, heading and yaw rate
-as last received; u, v from the DVL while it is fresh and valid, else decaying to zero;
+as last received; u, v from the last valid DVL report while it is fresher than its limit, else
+decaying to zero;
 north/east dead reckoned from (u, v) rotated by the heading while both are fresh; heave
 speed from the DVL, else from the low-passed depth derivative; roll and pitch rates from
 the low-passed attitude derivative. The sensors are taken as warm at t = 0 (the first
@@ -86,6 +87,7 @@ class BatchSensing:
         altitude0 = d.water_depth_m - eta0[:, 2]
         valid0 = (eta0[:, 2] >= d.min_depth_m) & (altitude0 >= d.min_altitude_m) & (altitude0 <= d.max_altitude_m)
         self.dvl_uvw, self.dvl_valid, self.dvl_time = np.zeros((n, 3)), valid0, np.zeros(n)
+        self.dvl_valid_time = np.where(valid0, 0.0, -np.inf)
         self.u, self.v = np.zeros(n), np.zeros(n)
         # the previous sample each derivative is taken from (station: _last_depth, _last_attitude)
         self._depth_prev, self._depth_prev_time = self.depth.copy(), np.zeros(n)
@@ -178,12 +180,15 @@ class BatchSensing:
                 valid &= r[:, NORMALS + 2] >= d.dropout_probability
                 if d.burst_length_s > 0.0 and math.fmod(t_s + 1e-9, d.burst_period_s) >= d.burst_period_s - d.burst_length_s:
                     valid[:] = False
-            self.dvl_uvw = v[:, :3] + on * (d.bias_m_s + d.noise_sd_m_s * r[:, 5:8])
+            uvw = v[:, :3] + on * (d.bias_m_s + d.noise_sd_m_s * r[:, 5:8])
             self.dvl_valid = valid
             self.dvl_time = np.full(self.n, t_s)
+            # as the estimator: a report without bottom lock holds the last valid velocity
+            self.dvl_uvw = np.where(valid[:, None], uvw, self.dvl_uvw)
+            self.dvl_valid_time = np.where(valid, t_s, self.dvl_valid_time)
 
         # the station estimator's rules (station/estimator.py), on arrays
-        dvl_stale = (now - self.dvl_time > est.dvl_stale_s) | ~self.dvl_valid
+        dvl_stale = now - self.dvl_valid_time > est.dvl_stale_s
         heading_stale = now - self.ahrs_time > est.attitude_stale_s
         if k > 0:
             decay = math.exp(-dt / est.velocity_decay_s)

@@ -61,3 +61,22 @@ def test_roll_and_pitch_rates_from_differenced_attitude():
     assert s.roll_rate_rad_s == pytest.approx(0.1, rel=1e-3)
     assert s.pitch_rate_rad_s == pytest.approx(-0.05, rel=1e-3)
     assert s.roll_rad == pytest.approx(0.1 * 199 * dt)
+
+
+def test_a_dropped_dvl_report_holds_the_last_velocity_until_it_is_stale():
+    est = Estimator(EstimatorSettings(dvl_stale_s=1.0))
+    dt = 0.02
+    for k in range(100):  # 2 s moving north at 0.5 m/s
+        t = k * dt
+        s = est.update(meas(t, dvl=(0.5, 0.0, 0.0)), t)
+    north = s.north_m
+    for k in range(100, 110):  # 0.2 s of reports without bottom lock
+        t = k * dt
+        s = est.update(meas(t, dvl=(math.nan,) * 3, valid=False), t)
+        assert not s.dvl_stale and s.u_m_s == 0.5 and s.heave_source == "dvl"
+    assert s.north_m == pytest.approx(north + 0.5 * 0.2, abs=1e-9)
+    assert s.dvl_age_s == pytest.approx(0.2, abs=1e-9)  # since the last valid report at 1.98 s
+    for k in range(110, 160):  # a long loss: stale after 1 s, velocity decays
+        t = k * dt
+        s = est.update(meas(t, dvl=(math.nan,) * 3, valid=False), t)
+    assert s.dvl_stale and s.u_m_s < 0.5 and s.heave_source == "depth"
