@@ -55,6 +55,15 @@ def _colour(name: str, index: int) -> str:
     return COLOURS.get(name, f"C{index}")
 
 
+def _unwrap(angle: np.ndarray) -> np.ndarray:
+    """np.unwrap over the finite samples only: one NaN (a signal not yet received) would
+    otherwise turn the whole unwrapped series into NaN."""
+    out = np.array(angle, dtype=float)
+    finite = np.isfinite(out)
+    out[finite] = np.unwrap(out[finite])
+    return out
+
+
 def tracking(path: Path | str, t_s: np.ndarray, reference: np.ndarray, position: np.ndarray, title: str = "") -> Path:
     """Setpoint vs actual per axis. reference, position: (T, 4) earth frame."""
     fig, axes = _figure(4)
@@ -62,7 +71,7 @@ def tracking(path: Path | str, t_s: np.ndarray, reference: np.ndarray, position:
         ax = axes[i, 0]
         ref, pos = reference[:, i], position[:, i]
         if i == 3:
-            ref, pos = np.unwrap(ref), np.unwrap(pos)
+            ref, pos = _unwrap(ref), _unwrap(pos)
         ax.plot(t_s, _shown(i, ref), "k--", lw=1.0, label="setpoint")
         ax.plot(t_s, _shown(i, pos), lw=1.2, label="actual")
         ax.set_ylabel(POSITION_LABELS[i])
@@ -170,10 +179,10 @@ def axis_comparison(
     fig, axes = _figure(1, height=3.4)
     ax = axes[0, 0]
     if reference is not None:
-        ref = np.unwrap(reference) if axis == 3 else reference
+        ref = _unwrap(reference) if axis == 3 else reference
         ax.plot(t_s, _shown(axis, ref), "k--", lw=1.0, label="setpoint")
     for j, (name, values) in enumerate(series.items()):
-        shown = np.unwrap(values) if (axis == 3 and not error) else values
+        shown = _unwrap(values) if (axis == 3 and not error) else values
         ax.plot(t_s, _shown(axis, shown), color=_colour(name, j), lw=1.3, label=name)
     if error:
         ax.axhline(0.0, color="k", lw=0.5)
