@@ -13,6 +13,7 @@ import math
 import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -33,6 +34,7 @@ from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
 HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway force
+STATS_WINDOW = 200_000  # ticks of timing kept in memory (over an hour at 50 Hz)
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,10 +48,13 @@ class Request:
 
 @dataclass
 class LoopStats:
+    """Counts since the start, and the timing of the most recent ticks (bounded, so a pool
+    session of hours at 1 kHz does not grow without end; every tick's timing is in the log)."""
+
     ticks: int = 0
     overruns: int = 0
-    compute_s: list[float] = field(default_factory=list)
-    lateness_s: list[float] = field(default_factory=list)
+    compute_s: deque[float] = field(default_factory=lambda: deque(maxlen=STATS_WINDOW))
+    lateness_s: deque[float] = field(default_factory=lambda: deque(maxlen=STATS_WINDOW))
 
 
 @dataclass(frozen=True, slots=True)

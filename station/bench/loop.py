@@ -54,7 +54,7 @@ def run(quick: bool = False) -> list[BenchRow]:
         # 1. tick compute in lockstep, no log: the control work alone
         st = _station(tmp, lockstep=True, rate_hz=50.0, log=False)
         st.loop.run(20.0 if quick else 60.0)
-        compute = np.array(st.loop.stats.compute_s[50:]) * 1e6
+        compute = np.array(st.loop.stats.compute_s)[50:] * 1e6
         st.close()
         rows.append(BenchRow(SECTION, "tick compute p50 (sim, FSMC, 8 thr)", float(np.percentile(compute, 50)), "us"))
         rows.append(BenchRow(SECTION, "tick compute p99 (sim, FSMC, 8 thr)", float(np.percentile(compute, 99)), "us",
@@ -66,7 +66,7 @@ def run(quick: bool = False) -> list[BenchRow]:
             base = bare_sleep_lateness(rate, seconds) * 1e6
             st = _station(tmp, lockstep=False, rate_hz=rate, log=True)
             st.loop.run(seconds)
-            late = np.array(st.loop.stats.lateness_s[5:]) * 1e6
+            late = np.array(st.loop.stats.lateness_s)[5:] * 1e6
             overruns = st.loop.stats.overruns
             st.close()
             b99, l99 = float(np.percentile(base, 99)), float(np.percentile(late, 99))
