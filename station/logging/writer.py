@@ -63,6 +63,12 @@ def _encode_plain(log_time_ns: int, payload: Any) -> bytes:
     return encode_json(payload)
 
 
+# Items written between two GIL hand-backs (time.sleep(0)) of the writer thread. The tick
+# waits for the GIL while the writer holds it: in a lockstep run with full logging, tick
+# compute p99 was 2.6-3.3 ms with 256, 0.9-1.2 ms with 32 (p50 unchanged, ~200 us).
+DRAIN_BATCH = 32
+
+
 class RunLog:
     """A run's MCAP log: JSON messages with JSON Schema, written by a background thread.
 
@@ -302,7 +308,7 @@ class RunLog:
         next_flush = time.monotonic() + self._flush_interval_s
         unflushed = False
         while True:
-            n = self._drain(256)
+            n = self._drain(DRAIN_BATCH)
             unflushed = unflushed or n > 0
             now = time.monotonic()
             if now >= next_flush:
