@@ -24,7 +24,8 @@ import pytest
 from typer.testing import CliRunner
 
 import drivers
-import station.cli.motor_test as motor_test
+import station.cli.motor_test  # noqa: F401  (registers the motor-test command on the app)
+import station.motor_test as motor_test
 from drivers.mavlink.driver import MavlinkDriver
 from drivers.messages import DriverError, Health, ThrusterCommands
 from drivers.sim_driver import SimDriver
