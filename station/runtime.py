@@ -137,7 +137,8 @@ def build_station(
                          overwrite=True)
         run_log.start()
         t0_ns = time.time_ns()
-        tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns)
+        tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns,
+                                 lossless=lockstep)
         _write_run_metadata(run_log, resolved, lockstep, t0_ns)
 
     loop = ControlLoop(

@@ -33,13 +33,18 @@ def world_pose(north_m: float, east_m: float, depth_m: float, roll: float, pitch
 class TickLogger:
     """Writes each tick to a RunLog (station.logging.writer) on the standard topics."""
 
-    def __init__(self, run_log: Any, thruster_names: Sequence[str], controller_name: str, t0_ns: int) -> None:
+    def __init__(
+        self, run_log: Any, thruster_names: Sequence[str], controller_name: str, t0_ns: int, *, lossless: bool = False
+    ) -> None:
+        """``lossless``: wait for room in the log queue instead of dropping (lockstep runs,
+        which have no deadline; a real-time tick must never wait, so it drops and counts)."""
         from station.logging.schemas import TOPICS
 
         self.log = run_log
         self.thruster_names = list(thruster_names)
         self.controller_name = controller_name
         self.t0_ns = t0_ns
+        self.lossless = lossless
         self._ch = {
             topic: run_log.add_channel(topic, schema)
             for topic, schema in TOPICS.items()
@@ -94,6 +99,8 @@ class TickLogger:
         cause: str,
         failsafe_action: str,
     ) -> None:
+        if self.lossless:
+            self.log.wait_for_room()
         t = self.time_ns(t_s)
         log, ch = self.log.log, self._ch
         m = measurement

@@ -262,6 +262,23 @@ class RunLog:
         """Items waiting for the writer thread."""
         return len(self._queue)
 
+    def wait_for_room(self, fraction: float = 0.5, timeout_s: float = 10.0) -> bool:
+        """Block until the queue is at most ``fraction`` full (or ``timeout_s`` passed).
+
+        For producers with no deadline, such as a lockstep simulation that outruns the
+        writer: they wait instead of dropping. A real-time tick never calls this.
+        Returns False on timeout, or when there is no writer thread to wait for.
+        """
+        if self._thread is None or self._closed:
+            return False
+        limit = int(self._maxsize * fraction)
+        deadline = time.monotonic() + timeout_s
+        while len(self._queue) > limit:
+            if time.monotonic() > deadline or not self._thread.is_alive():
+                return False
+            time.sleep(0.001)
+        return True
+
     @property
     def errors(self) -> int:
         """Messages that could not be encoded or written (see ``last_error``)."""
