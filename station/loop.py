@@ -34,6 +34,7 @@ from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
 HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway force
+ARM_JOIN_TIMEOUT_S = 10.0  # longest wait at shutdown for an arm request still in flight
 STATS_WINDOW = 200_000  # ticks of timing kept in memory (over an hour at 50 Hz)
 
 
@@ -112,6 +113,8 @@ class ControlLoop:
         self._tick = 0
         self._t_start: float | None = None
         self._driver_armed = False
+        self._arming: threading.Thread | None = None  # a driver arm() in flight (real time)
+        self._arm_error: BaseException | None = None
         self._last_overrun = False
         self._last_command = ThrusterCommands.neutral(self.n_thrusters)
         self.stats = LoopStats()
@@ -208,7 +211,7 @@ class ControlLoop:
         # command has gone out (a real vehicle may take a while to acknowledge either)
         if sup.armed:
             self._sync_driver_arming(start)
-            if not sup.armed:  # the driver refused to arm
+            if not (sup.armed and self._driver_armed):  # still arming, or the driver refused
                 commands = ThrusterCommands.neutral(self.n_thrusters, start)
         try:
             self.driver.write(commands)
@@ -262,6 +265,10 @@ class ControlLoop:
             self.driver.write(neutral)
         except Exception:
             pass
+        if self._arming is not None:
+            # an arm still in flight must not land after the disarm below
+            self._arming.join(timeout=ARM_JOIN_TIMEOUT_S)
+            self._arming = None
         try:
             self.driver.disarm()
         except Exception:
@@ -370,8 +377,28 @@ class ControlLoop:
         return self.shaper.update(self.period_s), source
 
     def _sync_driver_arming(self, t_s: float) -> None:
+        """Bring the driver's armed state to the supervisor's.
+
+        A real vehicle takes a while to acknowledge an arm (MAVLink: COMMAND_ACK and the
+        heartbeat's armed bit; CAN: the ARM_ACK frame), so in real time the driver's arm()
+        runs on a worker thread and the ticks go on, neutral, until it returns. In lockstep
+        there is no deadline, and arming in the tick keeps the run deterministic.
+        """
+        if self._arming is not None:
+            if self._arming.is_alive():
+                return  # still waiting for the vehicle: neutral meanwhile
+            self._arming = None
+            error, self._arm_error = self._arm_error, None
+            if error is None:
+                self._driver_armed = True
+            else:
+                self._arm_failed(t_s, error)
         want = self.supervisor.armed
         if want == self._driver_armed:
+            return
+        if want and self.clock.realtime:
+            self._arming = threading.Thread(target=self._arm_worker, name="driver-arm", daemon=True)
+            self._arming.start()
             return
         try:
             if want:
@@ -380,11 +407,24 @@ class ControlLoop:
                 self.driver.disarm()
             self._driver_armed = want
         except Exception as exc:
-            self._driver_armed = False
             if want:
-                self.supervisor.disarm(t_s, f"arm failed: {exc}")
-            if self.logger is not None:
-                self.logger.event(t_s, "error", f"driver {'arm' if want else 'disarm'} failed: {exc}")
+                self._arm_failed(t_s, exc)
+            else:
+                self._driver_armed = False
+                if self.logger is not None:
+                    self.logger.event(t_s, "error", f"driver disarm failed: {exc}")
+
+    def _arm_worker(self) -> None:
+        try:
+            self.driver.arm()
+        except Exception as exc:  # reported by the next tick
+            self._arm_error = exc
+
+    def _arm_failed(self, t_s: float, exc: BaseException) -> None:
+        self._driver_armed = False
+        self.supervisor.disarm(t_s, f"arm failed: {exc}")
+        if self.logger is not None:
+            self.logger.event(t_s, "error", f"driver arm failed: {exc}")
 
     def _log_transitions(self) -> None:
         transitions = self.supervisor.drain_transitions()

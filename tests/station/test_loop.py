@@ -204,3 +204,59 @@ def test_a_driver_that_refuses_to_arm_leaves_the_station_disarmed_and_neutral():
     assert all(r.commands.is_neutral for r in results)
     assert max(abs(c) for c in inner.sim.commands) == 0.0
     st.close()
+
+
+class SlowArmDriver:
+    """Wraps the sim driver; arm() takes as long as a real vehicle's acknowledgement."""
+
+    def __init__(self, inner, arm_s, fail=False):
+        self.inner, self.arm_s, self.fail = inner, arm_s, fail
+        self.n_thrusters = inner.n_thrusters
+        self.arm_calls = 0
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def arm(self):
+        import time as _time
+
+        self.arm_calls += 1
+        _time.sleep(self.arm_s)
+        if self.fail:
+            raise DriverError("no COMMAND_ACK within 0.2 s")
+        self.inner.arm()
+
+
+def realtime_station():
+    resolved = load_station("sim", mission="paper_yaw")
+    return build_station(resolved, lockstep=False, log_path=None,
+                         driver_overrides={"start_depth_m": 1.0})
+
+
+def test_in_real_time_a_slow_arm_does_not_stall_the_ticks():
+    st = realtime_station()
+    slow = SlowArmDriver(st.loop.driver, arm_s=0.3)
+    st.loop.driver = slow
+    st.loop.arm()
+    results = []
+    st.loop.run(1.0, on_tick=results.append)
+    armed_ticks = [r for r in results if r.safety_state == SafetyState.ARMED]
+    assert len(armed_ticks) > 20  # the loop ticked on while the vehicle was acknowledging
+    first_thrust = next(i for i, r in enumerate(results) if not r.commands.is_neutral)
+    waited = results[first_thrust].t_s - armed_ticks[0].t_s
+    assert 0.25 <= waited <= 0.6  # neutral until arm() returned
+    assert max(r.lateness_s for r in armed_ticks) < 0.2  # no tick waited for the arm
+    assert slow.arm_calls == 1
+    st.close()
+
+
+def test_in_real_time_a_failed_arm_disarms_with_the_cause():
+    st = realtime_station()
+    st.loop.driver = SlowArmDriver(st.loop.driver, arm_s=0.2, fail=True)
+    st.loop.arm()
+    results = []
+    st.loop.run(1.0, on_tick=results.append)
+    assert results[-1].safety_state == SafetyState.DISARMED
+    assert "arm failed: no COMMAND_ACK" in st.loop.supervisor.cause
+    assert all(r.commands.is_neutral for r in results)
+    st.close()
