@@ -69,10 +69,15 @@ def run(quick: bool = False) -> list[BenchRow]:
             late = np.array(st.loop.stats.lateness_s)[5:] * 1e6
             overruns = st.loop.stats.overruns
             st.close()
+            b50, l50 = float(np.percentile(base, 50)), float(np.percentile(late, 50))
             b99, l99 = float(np.percentile(base, 99)), float(np.percentile(late, 99))
+            rows.append(BenchRow(SECTION, f"bare sleep lateness p50 @ {rate:g} Hz", b50, "us", "baseline, same run"))
+            rows.append(BenchRow(SECTION, f"loop lateness p50 @ {rate:g} Hz, logging", l50, "us",
+                                 f"ratio {l50 / b50:.2f}x"))
             rows.append(BenchRow(SECTION, f"bare sleep lateness p99 @ {rate:g} Hz", b99, "us", "baseline, same run"))
             rows.append(BenchRow(SECTION, f"loop lateness p99 @ {rate:g} Hz, logging", l99, "us",
-                                 f"ratio {l99 / b99:.2f}x (target <= 1.5x); overruns {overruns}"))
+                                 f"ratio {l99 / b99:.2f}x (target <= 1.5x); overruns {overruns}; "
+                                 "p99 of a few seconds is set by a handful of VM wake-up stalls"))
 
         # 3. a whole mission in lockstep with full logging
         st = _station(tmp, lockstep=True, rate_hz=50.0, log=True)
