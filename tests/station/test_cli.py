@@ -141,3 +141,14 @@ def test_run_operator_console_over_stdin(tmp_path):
     run = read_run(log)
     _, heading_ref = run.series("/control/reference", "heading_deg_d")
     assert heading_ref[-1] > 5.0  # the shaped heading reference is on its way to 45 degrees
+
+
+def test_bench_prints_the_loop_table_and_rejects_an_unknown_section():
+    out = rov("bench", "--quick", "--only", "loop", timeout=300)
+    assert out.returncode == 0, out.stderr
+    for name in ("tick compute p99", "bare sleep lateness p99 @ 50 Hz", "loop lateness p99 @ 500 Hz",
+                 "sim real-time factor"):
+        assert name in out.stdout, name
+    assert "failed" not in out.stdout
+    bad = rov("bench", "--only", "gpu")
+    assert bad.returncode == 2 and "gpu" in bad.stderr
