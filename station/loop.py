@@ -34,7 +34,7 @@ from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
 HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway force
-ARM_JOIN_TIMEOUT_S = 10.0  # longest wait at shutdown for an arm request still in flight
+ARM_JOIN_TIMEOUT_S = 10.0  # longest wait at shutdown for an arm or disarm still in flight
 STATS_WINDOW = 200_000  # ticks of timing kept in memory (over an hour at 50 Hz)
 
 
@@ -113,8 +113,9 @@ class ControlLoop:
         self._tick = 0
         self._t_start: float | None = None
         self._driver_armed = False
-        self._arming: threading.Thread | None = None  # a driver arm() in flight (real time)
-        self._arm_error: BaseException | None = None
+        # a driver arm() or disarm() in flight on a worker thread (real time), and its error
+        self._driver_request: tuple[threading.Thread, bool] | None = None
+        self._driver_error: BaseException | None = None
         self._last_overrun = False
         self._last_command = ThrusterCommands.neutral(self.n_thrusters)
         self.stats = LoopStats()
@@ -211,7 +212,8 @@ class ControlLoop:
         # command has gone out (a real vehicle may take a while to acknowledge either)
         if sup.armed:
             self._sync_driver_arming(start)
-            if not (sup.armed and self._driver_armed):  # still arming, or the driver refused
+            if not (sup.armed and self._driver_armed and self._driver_request is None):
+                # still arming (or disarming), or the driver refused
                 commands = ThrusterCommands.neutral(self.n_thrusters, start)
         try:
             self.driver.write(commands)
@@ -265,10 +267,10 @@ class ControlLoop:
             self.driver.write(neutral)
         except Exception:
             pass
-        if self._arming is not None:
+        if self._driver_request is not None:
             # an arm still in flight must not land after the disarm below
-            self._arming.join(timeout=ARM_JOIN_TIMEOUT_S)
-            self._arming = None
+            self._driver_request[0].join(timeout=ARM_JOIN_TIMEOUT_S)
+            self._driver_request = None
         try:
             self.driver.disarm()
         except Exception:
@@ -379,52 +381,49 @@ class ControlLoop:
     def _sync_driver_arming(self, t_s: float) -> None:
         """Bring the driver's armed state to the supervisor's.
 
-        A real vehicle takes a while to acknowledge an arm (MAVLink: COMMAND_ACK and the
-        heartbeat's armed bit; CAN: the ARM_ACK frame), so in real time the driver's arm()
-        runs on a worker thread and the ticks go on, neutral, until it returns. In lockstep
-        there is no deadline, and arming in the tick keeps the run deterministic.
+        A real vehicle takes a while to acknowledge an arm or a disarm (MAVLink: COMMAND_ACK
+        and the heartbeat's armed bit; CAN: the ARM_ACK frame), so in real time the driver's
+        arm() or disarm() runs on a worker thread and the ticks go on, neutral, until it
+        returns (a disarm starts only after the neutral command went out). In lockstep there
+        is no deadline, and the request runs in the tick, which keeps the run deterministic.
         """
-        if self._arming is not None:
-            if self._arming.is_alive():
+        if self._driver_request is not None:
+            thread, target = self._driver_request
+            if thread.is_alive():
                 return  # still waiting for the vehicle: neutral meanwhile
-            self._arming = None
-            error, self._arm_error = self._arm_error, None
-            if error is None:
-                self._driver_armed = True
-            else:
-                self._arm_failed(t_s, error)
+            self._driver_request = None
+            failed, self._driver_error = self._driver_error, None
+            self._driver_done(t_s, target, failed)
         want = self.supervisor.armed
         if want == self._driver_armed:
             return
-        if want and self.clock.realtime:
-            self._arming = threading.Thread(target=self._arm_worker, name="driver-arm", daemon=True)
-            self._arming.start()
+        if self.clock.realtime:
+            thread = threading.Thread(target=self._driver_worker, args=(want,), name="driver-arming", daemon=True)
+            self._driver_request = (thread, want)
+            thread.start()
             return
+        error: BaseException | None = None
         try:
-            if want:
-                self.driver.arm()
-            else:
-                self.driver.disarm()
-            self._driver_armed = want
+            self.driver.arm() if want else self.driver.disarm()
         except Exception as exc:
-            if want:
-                self._arm_failed(t_s, exc)
-            else:
-                self._driver_armed = False
-                if self.logger is not None:
-                    self.logger.event(t_s, "error", f"driver disarm failed: {exc}")
+            error = exc
+        self._driver_done(t_s, want, error)
 
-    def _arm_worker(self) -> None:
+    def _driver_worker(self, arm: bool) -> None:
         try:
-            self.driver.arm()
+            self.driver.arm() if arm else self.driver.disarm()
         except Exception as exc:  # reported by the next tick
-            self._arm_error = exc
+            self._driver_error = exc
 
-    def _arm_failed(self, t_s: float, exc: BaseException) -> None:
+    def _driver_done(self, t_s: float, target: bool, error: BaseException | None) -> None:
+        if error is None:
+            self._driver_armed = target
+            return
         self._driver_armed = False
-        self.supervisor.disarm(t_s, f"arm failed: {exc}")
+        if target:
+            self.supervisor.disarm(t_s, f"arm failed: {error}")
         if self.logger is not None:
-            self.logger.event(t_s, "error", f"driver arm failed: {exc}")
+            self.logger.event(t_s, "error", f"driver {'arm' if target else 'disarm'} failed: {error}")
 
     def _log_transitions(self) -> None:
         transitions = self.supervisor.drain_transitions()

@@ -260,3 +260,35 @@ def test_in_real_time_a_failed_arm_disarms_with_the_cause():
     assert "arm failed: no COMMAND_ACK" in st.loop.supervisor.cause
     assert all(r.commands.is_neutral for r in results)
     st.close()
+
+
+def test_in_real_time_a_slow_disarm_does_not_stall_the_ticks_and_neutral_goes_first():
+    from station.loop import Request
+
+    class SlowDisarm(SlowArmDriver):
+        def disarm(self):
+            import time as _time
+
+            self.disarm_started_after = list(self.written)
+            _time.sleep(0.3)
+            self.inner.disarm()
+
+        def write(self, commands):
+            self.written.append(commands.is_neutral)
+            self.inner.write(commands)
+
+    st = realtime_station()
+    slow = SlowDisarm(st.loop.driver, arm_s=0.0)
+    slow.written = []
+    st.loop.driver = slow
+    st.loop.arm()
+    st.loop.run(0.6)
+    st.loop.request(Request("disarm"))
+    results = []
+    st.loop.run(0.8, on_tick=results.append)
+    assert slow.disarm_started_after[-1] is True  # the neutral command went out before disarm()
+    assert len(results) >= 30  # ticks went on while the vehicle acknowledged the disarm
+    assert max(r.lateness_s for r in results) < 0.2
+    assert all(r.commands.is_neutral for r in results)
+    assert not slow.inner.armed
+    st.close()
