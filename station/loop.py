@@ -34,6 +34,7 @@ from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
 HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway force
+URGENT_REQUESTS = frozenset({"estop", "disarm", "stop"})  # never wait behind a pending arm
 ARM_JOIN_TIMEOUT_S = 10.0  # longest wait at shutdown for an arm or disarm still in flight
 STATS_WINDOW = 200_000  # ticks of timing kept in memory (over an hour at 50 Hz)
 
@@ -290,24 +291,26 @@ class ControlLoop:
 
     def _apply_requests(self, t_s: float, state: EstimatedState) -> None:
         sup = self.supervisor
-        while True:
-            if self._pending:
-                req = self._pending[0]
-            else:
-                try:
-                    req = self._requests.get_nowait()
-                except queue.Empty:
-                    break
-                self._pending.append(req)
+        while True:  # everything queued, in order, into the pending list
+            try:
+                self._pending.append(self._requests.get_nowait())
+            except queue.Empty:
+                break
+        while self._pending:
+            req = self._pending[0]
             if req.kind == "arm" and sup.state == SafetyState.DISARMED and not self._prearm_ok(state):
                 # Pre-arm check: wait for fresh depth and heading (sensors may still be
-                # starting), and refuse once the wait is over; later requests wait behind it.
+                # starting), and refuse once the wait is over; later requests wait behind it,
+                # except an e-stop, disarm or stop, which cancels the waiting arm at once.
+                if any(r.kind in URGENT_REQUESTS for r in self._pending[1:]):
+                    self._pending.pop(0)
+                    self._arm_wait_since = None
+                    continue
                 if self._arm_wait_since is None:
                     self._arm_wait_since = t_s
                 if t_s - self._arm_wait_since < self.arm_timeout_s:
                     break
                 self._pending.clear()
-                self._drain_requests()
                 self._arm_wait_since = None
                 if self.logger is not None:
                     self.logger.event(t_s, "error", "refused arm: depth or heading not received (pre-arm check)")
@@ -352,13 +355,6 @@ class ControlLoop:
     @staticmethod
     def _prearm_ok(state: EstimatedState) -> bool:
         return not state.depth_stale and not state.heading_stale and state.is_finite()
-
-    def _drain_requests(self) -> None:
-        while True:
-            try:
-                self._requests.get_nowait()
-            except queue.Empty:
-                return
 
     def _reference(self, t_s: float, state: EstimatedState) -> tuple[AxisReference, str]:
         sup = self.supervisor

@@ -292,3 +292,18 @@ def test_in_real_time_a_slow_disarm_does_not_stall_the_ticks_and_neutral_goes_fi
     assert all(r.commands.is_neutral for r in results)
     assert not slow.inner.armed
     st.close()
+
+
+def test_an_estop_does_not_wait_behind_an_arm_held_by_the_pre_arm_check():
+    st = build(None)
+    st.loop.tick()  # first tick: no sensor sample has arrived yet, so arming must wait
+    st.loop.arm()
+    first = st.loop.tick()
+    assert first.safety_state == SafetyState.DISARMED  # the arm is held by the pre-arm check
+    st.loop.request(Request("estop"))
+    second = st.loop.tick()
+    assert second.safety_state == SafetyState.ESTOP  # at once, and the arm is cancelled
+    for _ in range(100):
+        last = st.loop.tick()
+    assert last.safety_state == SafetyState.ESTOP and last.commands.is_neutral
+    st.close()
