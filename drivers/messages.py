@@ -90,6 +90,9 @@ class Health:
     link_age_s: seconds since anything valid arrived from the vehicle (inf if never).
     faults: short machine-readable names of active faults ("link_lost", "leak", "bus_off", ...).
     counters: monotonically increasing counts (frames received, dropped, malformed, ...).
+    arm_blockers: conditions the driver knows make arming unsafe right now, one readable line
+        each (no vehicle status yet, stream rate below its floor, vehicle parameters that
+        contradict the station's files); the pre-arm check refuses while any is present.
     """
 
     ok: bool = True
@@ -99,6 +102,7 @@ class Health:
     battery_v: float = NAN
     latency_s: float = NAN  # measured round trip, when the driver measures one
     detail: str = ""
+    arm_blockers: tuple[str, ...] = ()
 
 
 class DriverError(RuntimeError):
