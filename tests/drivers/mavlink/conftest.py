@@ -17,7 +17,7 @@ from sim.params import VehicleParams
 from station.config.vehicle import load_vehicle
 from station.paths import shipped
 
-DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "ardusub-sitl"
+DATA = Path(__file__).resolve().parents[2] / "data" / "ardusub-sitl"  # the recorded dive (README there)
 
 
 @pytest.fixture(scope="session")
@@ -28,8 +28,7 @@ def heavy() -> VehicleParams:
 @pytest.fixture(scope="session")
 def dive_tlog() -> Path:
     path = DATA / "dive.tlog"
-    if not path.exists():
-        pytest.skip(f"recorded ArduSub dive not found at {path} (shared/ folder absent)")
+    assert path.is_file(), f"recorded ArduSub dive missing: {path} (it ships in the repository)"
     return path
 
 
@@ -92,7 +91,7 @@ class VehicleThread:
                  endpoint: str = "udpin:127.0.0.1:0") -> None:
         import threading
 
-        from sim.ardusub.runner import VehicleSocket, run_vehicle
+        from sim.ardusub.runner import VehicleSocket
         from sim.ardusub.vehicle import ArduSubVehicle
         from sim.ardusub.wire import parse_endpoint
         from sim.vehicle import SimVehicle

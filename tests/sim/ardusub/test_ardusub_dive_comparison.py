@@ -1,6 +1,6 @@
 """The simulated vehicle against real ArduSub: the recorded dive's command script replayed.
 
-dive.tlog (../shared/data/ardusub-sitl, beside the repository) is ArduSub SITL's traffic during
+dive.tlog (tests/data/ardusub-sitl, README there) is ArduSub SITL's traffic during
 a scripted 47 s dive; dive.events.txt lists what the ground station did when. The same script
 runs here against the simulated vehicle in virtual time (about 1 s of wall time). Compared:
 default and requested stream rates (within 20 %), when arming, the mode changes and the GCS
@@ -20,10 +20,7 @@ from sim.ardusub.failsafe import FailsafeSettings
 from sim.ardusub.settings import ArduSubSettings
 from sim.ardusub.wire import mavlink
 
-DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "ardusub-sitl"
-pytestmark = pytest.mark.skipif(
-    not (DATA / "dive.tlog").exists(), reason=f"recorded ArduSub dive not found at {DATA} (shared/ folder absent)"
-)
+DATA = Path(__file__).resolve().parents[2] / "data" / "ardusub-sitl"  # the recorded dive (README there)
 
 STREAMED = ("ATTITUDE", "VFR_HUD", "GLOBAL_POSITION_INT", "SYS_STATUS", "BATTERY_STATUS", "SERVO_OUTPUT_RAW",
             "SCALED_PRESSURE", "SCALED_PRESSURE2", "RC_CHANNELS", "SYSTEM_TIME", "HEARTBEAT")
