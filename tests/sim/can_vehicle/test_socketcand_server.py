@@ -90,6 +90,16 @@ def recv_until(bus, predicate, timeout_s=2.0):
     return None
 
 
+def counts_reach(server, minimum: dict[str, int], timeout_s: float = 5.0) -> dict[str, int]:
+    """The server's counters once each has reached its minimum (or at the deadline): the server
+    thread bumps a counter after ``sendall``/``bus.send`` returns, which can be after the peer
+    already holds the frame."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and any(server.counts[k] < n for k, n in minimum.items()):
+        time.sleep(0.01)
+    return dict(server.counts)
+
+
 @pytest.mark.integration
 def test_frames_cross_both_ways_through_python_cans_client(served):
     server, vehicle_bus, host, port = served
@@ -105,9 +115,10 @@ def test_frames_cross_both_ways_through_python_cans_client(served):
         vehicle_bus.send(can.Message(arbitration_id=0x040, is_error_frame=True, data=bytes(8)))
         err = recv_until(bus, lambda m: m.is_error_frame)
         assert err is not None and err.arbitration_id == 0x040
+        counts = counts_reach(server, {"frames_in": 1, "frames_out": 2})
     finally:
         bus.shutdown()
-    assert server.counts["frames_in"] == 1 and server.counts["frames_out"] >= 2
+    assert counts["frames_in"] == 1 and counts["frames_out"] >= 2
 
 
 @pytest.mark.integration
@@ -163,4 +174,4 @@ def test_garbage_from_a_client_is_counted_and_ignored(served):
         sock.sendall(b"< send 123 1 5a >")
         got = recv_until(vehicle_bus, lambda m: m.arbitration_id == 0x123)
         assert got is not None and bytes(got.data) == b"\x5a"
-    assert server.counts["bad_commands"] == 3
+    assert counts_reach(server, {"bad_commands": 3})["bad_commands"] == 3
