@@ -21,6 +21,7 @@ from station.config.station import ResolvedStation
 from station.control import make_controller, nominal_model
 from station.estimator import Estimator
 from station.loop import ControlLoop
+from station.plant import check_flyable
 from station.reference import ReferenceShaper
 from station.safety import FailsafeAction, SafetySettings, Supervisor
 from station.telemetry import TickLogger
@@ -93,11 +94,20 @@ def build_station(
     lockstep: bool,
     log_path: Path | None = None,
     driver_overrides: dict[str, Any] | None = None,
+    sim_vehicle: VehicleParams | None = None,
 ) -> Station:
     """Everything the loop needs, from validated configuration. Nothing moves yet: the
-    driver is open (telemetry flows) but disarmed."""
+    driver is open (telemetry flows) but disarmed.
+
+    ``sim_vehicle`` (sim driver only): the vehicle the simulator flies instead of the
+    station's file (``--sim-vehicle``); the nominal model, gains, allocation and thruster
+    map still come from the station's vehicle file (station.plant)."""
     cfg = resolved.config
     params = resolved.vehicle.to_params()
+    if sim_vehicle is not None:
+        if resolved.driver_name != "sim":
+            raise ValueError(f"--sim-vehicle: driver {resolved.driver_name!r} is a real vehicle: only the sim driver flies one")
+        check_flyable(params, sim_vehicle)
     settings = dict(resolved.driver_settings)
     if resolved.driver_name == "sim":
         settings["lockstep"] = lockstep
@@ -106,7 +116,8 @@ def build_station(
     settings.update(driver_overrides or {})
 
     clock = LockstepClock() if lockstep else RealClock()
-    driver = create_driver(resolved.driver_name, settings, vehicle=params, now=clock.now)
+    flown = params if sim_vehicle is None else sim_vehicle
+    driver = create_driver(resolved.driver_name, settings, vehicle=flown, now=clock.now)
     if isinstance(clock, LockstepClock):
         clock.bind(driver.advance_to)  # type: ignore[attr-defined]  # lockstep is refused above for all but the sim driver
 
@@ -139,7 +150,7 @@ def build_station(
         t0_ns = time.time_ns()
         tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns,
                                  lossless=lockstep)
-        _write_run_metadata(run_log, resolved, lockstep, t0_ns)
+        _write_run_metadata(run_log, resolved, lockstep, t0_ns, None if sim_vehicle is None else sim_vehicle.name)
 
     loop = ControlLoop(
         driver=driver,
@@ -164,7 +175,9 @@ def build_station(
     return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
 
 
-def _write_run_metadata(run_log: Any, resolved: ResolvedStation, lockstep: bool, t0_ns: int) -> None:
+def _write_run_metadata(
+    run_log: Any, resolved: ResolvedStation, lockstep: bool, t0_ns: int, sim_vehicle: str | None = None
+) -> None:
     cfg = resolved.config
     run_log.add_metadata("run", {
         "start_time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0_ns / 1e9)),
@@ -175,6 +188,7 @@ def _write_run_metadata(run_log: Any, resolved: ResolvedStation, lockstep: bool,
         "vehicle": resolved.vehicle.name if hasattr(resolved.vehicle, "name") else str(resolved.vehicle_path),
         "controller": resolved.controller.kind,
         "mission": resolved.mission.name if resolved.mission else "",
+        "sim_vehicle": sim_vehicle or "",
         "host": platform.node(),
     })
     run_log.add_metadata("versions", _versions())

@@ -16,6 +16,7 @@ from station.config.mission import load_mission
 from station.config.vehicle import load_vehicle
 from station.logging.reader import RunLogError
 from station.paths import shipped
+from station.plant import simulated_vehicle
 from station.review.batch import BatchSettings
 from station.review.compare import CompareSettings, compare, resolve_controllers, write_compare
 from station.review.report import ReportError, report
@@ -74,6 +75,18 @@ def compare_command(
     out: Annotated[Path | None, typer.Option(help="Output folder (default runs/compare-<mission>).")] = None,
     plant: Annotated[str | None, typer.Option(help="6dof | 4dof (default: the station file's).")] = None,
     station: Annotated[str, typer.Option(help="Station file for rate, limits and allocation.")] = "sim",
+    sim_vehicle: Annotated[
+        str | None,
+        typer.Option(
+            "--sim-vehicle",
+            help="Vehicle file or shipped name the simulator flies (Monte Carlo: perturbed around it); "
+            "the controllers' model and gains stay --vehicle's.",
+        ),
+    ] = None,
+    sim_scale: Annotated[
+        str | None,
+        typer.Option("--sim-scale", help="Scale the simulated vehicle: damping=F,mass=F,added_mass=F."),
+    ] = None,
     duration: Annotated[float | None, typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
@@ -84,6 +97,7 @@ def compare_command(
         specs = resolve_controllers(controllers)
         mission_cfg = load_mission(mission)
         params = load_vehicle(shipped("vehicles", vehicle)).to_params()
+        flown = simulated_vehicle(params, sim_vehicle, sim_scale)
         batch = BatchSettings.from_station(station, plant=plant)
         settings = CompareSettings(
             runs=runs,
@@ -114,7 +128,7 @@ def compare_command(
             if done % 25 == 0 or done == total:
                 bar.update(tasks[label], completed=done, total=total)
 
-        result = compare(specs, mission_cfg, params, settings, progress=tick)
+        result = compare(specs, mission_cfg, params, settings, progress=tick, sim_vehicle=flown)
     for path in write_compare(result, target):
         typer.echo(str(path))
     steps = result.vehicle_steps * len(specs)

@@ -19,6 +19,7 @@ from station.config.base import ConfigError
 from station.config.station import load_station
 from station.control.types import AXES
 from station.loop import TickResult
+from station.plant import parse_current, simulated_vehicle
 from station.runtime import Station, build_station
 
 AXIS_UNITS = ("m", "m", "m", "deg")
@@ -110,6 +111,24 @@ def sim_command(
     out: Annotated[Path | None, typer.Option(help="MCAP log to write (default runs/<mission>-<time>.mcap).")] = None,
     config: Annotated[str, typer.Option(help="Station file (driver must be sim).")] = "sim",
     plant: Annotated[str | None, typer.Option(help="6dof | 4dof (the paper's decoupled model).")] = None,
+    sim_vehicle: Annotated[
+        str | None,
+        typer.Option(
+            "--sim-vehicle",
+            help="Vehicle file or shipped name the simulator flies; the station's model and gains stay --vehicle's.",
+        ),
+    ] = None,
+    sim_scale: Annotated[
+        str | None,
+        typer.Option(
+            "--sim-scale",
+            help="Scale the simulated vehicle: damping=F,mass=F,added_mass=F (e.g. damping=0.6,mass=1.3).",
+        ),
+    ] = None,
+    current: Annotated[
+        str | None,
+        typer.Option(help="Constant current SPEED[@FROM_DEG]: m/s, coming from FROM_DEG (default 270: flowing east)."),
+    ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Run a mission against the simulated vehicle and write its MCAP log."""
@@ -136,9 +155,19 @@ def sim_command(
         if plant not in ("6dof", "4dof"):
             raise bad_input(f"--plant {plant!r}: expected 6dof or 4dof")
         overrides["plant"] = plant
+    try:
+        if current is not None:
+            overrides["current_ned_m_s"] = parse_current(current)
+        flown = simulated_vehicle(resolved.vehicle.to_params(), sim_vehicle, sim_scale)
+    except ConfigError as exc:
+        raise config_error(exc) from None
+    except ValueError as exc:
+        raise bad_input(str(exc)) from None
     log_path = out if out is not None else default_log_path(resolved.mission_path or "sim")
     try:
-        station = build_station(resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides)
+        station = build_station(
+            resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown
+        )
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     wall0 = time.perf_counter()

@@ -203,16 +203,23 @@ def run_batch(
 
     ``controller`` is one configuration for every vehicle, or a sequence of M configurations
     for M equal blocks of consecutive vehicles (the tuning search: one block per candidate).
-    Every controller is built on the nominal model of ``nominal`` (default: the first case's
-    parameters): the Monte Carlo perturbs the plant, never the controller's
-    knowledge of it. Recorded arrays are float32 (1,000 vehicles x 3,000 ticks fit in
-    memory); the computation is float64.
+    Every controller, the allocator and the thruster map are built on ``nominal`` (default:
+    the first case's parameters): the Monte Carlo perturbs the plant, never the controller's
+    knowledge of it; the plant may be another vehicle file altogether (``--sim-vehicle``) with
+    as many thrusters. The sensors are the flown vehicle's (the first case's). Recorded
+    arrays are float32 (1,000 vehicles x 3,000 ticks fit in memory); the computation is
+    float64.
     """
     cases = list(cases)
     if not cases:
         raise ValueError("cases is empty: expected at least one vehicle")
     n = len(cases)
     nominal = cases[0].params if nominal is None else nominal
+    if nominal.n_thrusters != cases[0].params.n_thrusters:
+        raise ValueError(
+            f"station vehicle {nominal.name} has {nominal.n_thrusters} thrusters, the simulated "
+            f"{cases[0].params.name} {cases[0].params.n_thrusters}: expected the same number"
+        )
     model = nominal_model(nominal)
     if isinstance(controller, Sequence):
         if not controller or n % len(controller):
@@ -242,7 +249,7 @@ def run_batch(
         priority=settings.allocation_priority,
     )
     sensing = BatchSensing(
-        nominal.sensors,
+        cases[0].params.sensors,  # the flown vehicle's sensors; the estimator's rules are the station's
         settings.estimator,
         [c.noise_seed for c in cases],
         rate_hz=settings.rate_hz,

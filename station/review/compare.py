@@ -112,6 +112,7 @@ class CompareResult:
     t_s: np.ndarray
     reference: np.ndarray
     outcomes: tuple[ControllerOutcome, ...]
+    sim_vehicle_name: str = ""  # what the plant flew (the station's vehicle when equal to vehicle_name)
 
     @property
     def vehicle_steps(self) -> int:
@@ -125,13 +126,19 @@ def compare(
     settings: CompareSettings = CompareSettings(),
     *,
     progress: Progress | None = None,
+    sim_vehicle: VehicleParams | None = None,
 ) -> CompareResult:
-    """Fly ``mission`` with every controller of ``specs`` on the same vehicle(s)."""
+    """Fly ``mission`` with every controller of ``specs`` on the same vehicle(s).
+
+    ``vehicle`` is the station's file (nominal model, gains, allocation, thruster map);
+    ``sim_vehicle`` (default: ``vehicle``) is what the plant flies, nominal or perturbed
+    around it for the Monte Carlo (``--sim-vehicle``, station.plant)."""
+    flown = vehicle if sim_vehicle is None else sim_vehicle
     if settings.runs == 1:
-        cases = [nominal_case(vehicle, current_m_s=settings.current_m_s, seed=settings.seed)]
+        cases = [nominal_case(flown, current_m_s=settings.current_m_s, seed=settings.seed)]
     else:
         cases = monte_carlo_cases(
-            vehicle, settings.runs, perturb=settings.perturb, current_m_s=settings.current_m_s, seed=settings.seed
+            flown, settings.runs, perturb=settings.perturb, current_m_s=settings.current_m_s, seed=settings.seed
         )
     outcomes = []
     t_s = reference = None
@@ -157,7 +164,9 @@ def compare(
             )
         )
     assert t_s is not None and reference is not None
-    return CompareResult(mission, vehicle.name, settings, t_s, reference, tuple(outcomes))
+    return CompareResult(
+        mission, vehicle.name, settings, t_s, reference, tuple(outcomes), sim_vehicle_name=flown.name
+    )
 
 
 def _stats(values: np.ndarray) -> dict[str, float | None]:
@@ -204,6 +213,7 @@ def scenario(result: CompareResult) -> dict[str, Any]:
     return {
         "mission": result.mission.name,
         "vehicle": result.vehicle_name,
+        "sim_vehicle": result.sim_vehicle_name or result.vehicle_name,
         "runs": s.runs,
         "perturb": s.perturb if s.runs > 1 else 0.0,
         "current_m_s": s.current_m_s,
@@ -239,8 +249,9 @@ def markdown(result: CompareResult, summaries: dict[str, dict[str, Any]]) -> str
     """The comparison tables as Markdown."""
     sc = scenario(result)
     runs = sc["runs"]
+    flew = "" if sc["sim_vehicle"] == sc["vehicle"] else f" (simulator flies {sc['sim_vehicle']})"
     lines = [
-        f"# {sc['mission']} on {sc['vehicle']}: {', '.join(summaries)}",
+        f"# {sc['mission']} on {sc['vehicle']}{flew}: {', '.join(summaries)}",
         "",
         (
             f"{runs} vehicles, mass/added mass/damping +-{sc['perturb'] * 100:g} %,"

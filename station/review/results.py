@@ -29,6 +29,7 @@ from station.config.controller import controller_from_data, load_controller
 from station.config.mission import MissionConfig, load_mission
 from station.config.vehicle import load_vehicle
 from station.paths import REPO_ROOT, config_dir, shipped
+from station.plant import simulated_vehicle
 from station.review.batch import BatchSettings
 from station.review.compare import CompareResult, CompareSettings, ControllerSpec, compare, write_compare
 from station.review.report import report
@@ -48,6 +49,7 @@ class ResultsConfig:
     docs: Path = REPO_ROOT / "docs"
     tuned_dir: Path = field(default_factory=lambda: config_dir() / "controllers" / "tuned")
     vehicle: str = "bluerov2_heavy"
+    sim_vehicle: str | None = None  # what the plant flies (None: ``vehicle``); the station's model stays ``vehicle``
     station: str = "sim"
     runs: int = 1000
     perturb: float = 0.3
@@ -129,7 +131,12 @@ def _rel(path: Path) -> str:
 
 
 def chattering_study(
-    specs: list[ControllerSpec], mission: MissionConfig, vehicle: Any, batch: BatchSettings, seed: int
+    specs: list[ControllerSpec],
+    mission: MissionConfig,
+    vehicle: Any,
+    batch: BatchSettings,
+    seed: int,
+    sim_vehicle: Any = None,
 ) -> CompareResult:
     """The tuned FSMC with its boundary layer against the same gains with sgn(s)."""
     fsmc = next(s for s in specs if s.label == "fsmc")
@@ -137,7 +144,7 @@ def chattering_study(
     for axis in ("surge", "sway", "heave", "yaw"):
         data[axis]["switching"] = "sign"
     sign = ControllerSpec("fsmc-sgn", controller_from_data(data, "<fsmc with sgn(s)>"), fsmc.source + " (switching = sign)")
-    return compare([fsmc, sign], mission, vehicle, CompareSettings(runs=1, seed=seed, batch=batch))
+    return compare([fsmc, sign], mission, vehicle, CompareSettings(runs=1, seed=seed, batch=batch), sim_vehicle=sim_vehicle)
 
 
 def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -> dict[str, Any]:
@@ -160,6 +167,8 @@ def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -
         ]
         if cfg.duration_s is not None:
             args += ["--duration", str(cfg.duration_s)]
+        if cfg.sim_vehicle is not None:
+            args += ["--sim-vehicle", cfg.sim_vehicle]
         cmd = [sys.executable, "-c", "from station.cli.app import main; main()", *args]
         done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT, check=False)
         if done.returncode != 0:
@@ -174,6 +183,7 @@ def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -
 def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
     """Every step above; returns what the page needs (the page itself: write_page)."""
     vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
+    flown = simulated_vehicle(vehicle, cfg.sim_vehicle, None)
     batch = BatchSettings.from_station(cfg.station)
     missions = _missions(cfg)
     wall: dict[str, float] = {}
@@ -195,11 +205,11 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
         for label, settings in scenarios.items():
             plural = "s" if settings.runs > 1 else ""
             log(f"{name}: {label} ({settings.runs} vehicle{plural} x {len(specs)} controllers)")
-            result = compare(specs, mission, vehicle, settings)
+            result = compare(specs, mission, vehicle, settings, sim_vehicle=flown)
             write_compare(result, cfg.figures / name / label)
             comparisons[name][label] = result
     wall["comparisons"] = time.perf_counter() - start
-    chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed)
+    chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed, flown)
     write_compare(chatter, cfg.figures / "chattering")
     check = crosscheck(cfg, specs[0].source, log) if cfg.crosscheck else None
     return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall)
@@ -211,6 +221,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tuned-dir", type=Path, default=None, help="where the tuned controller files go")
     parser.add_argument("--runs", type=int, default=1000, help="Monte Carlo vehicles per controller")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--sim-vehicle",
+        default=None,
+        help="vehicle file or shipped name the simulator flies (the station's model and gains stay the Heavy's)",
+    )
     parser.add_argument("--skip-tuning", action="store_true", help="use the tuned files already written")
     parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
     parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
@@ -227,6 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         tune=not args.skip_tuning,
         duration_s=args.duration,
         crosscheck=not args.no_crosscheck,
+        sim_vehicle=args.sim_vehicle,
     )
     if args.quick:
         cfg = replace(

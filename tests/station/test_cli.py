@@ -36,6 +36,33 @@ def test_sim_writes_a_log_and_prints_a_summary(tmp_path):
     assert len(run.messages["/loop"]) == 1000
 
 
+def test_sim_flies_another_vehicle_in_a_current(tmp_path):
+    log = tmp_path / "wu.mcap"
+    out = rov(
+        "sim", "--mission", "paper_yaw", "--duration", "4", "--out", str(log), "--no-progress",
+        "--sim-vehicle", "bluerov2_heavy_wu2018", "--sim-scale", "damping=0.6", "--current", "0.2@90",
+    )
+    assert out.returncode == 0, out.stderr
+    run = read_run(log)
+    assert run.metadata["run"]["sim_vehicle"] == "bluerov2_heavy_wu2018 (scaled)"
+    assert run.metadata["run"]["vehicle"] == "bluerov2_heavy"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--current", "0.2@north"], "--current"),
+        (["--sim-scale", "drag=2"], "--sim-scale"),
+        (["--sim-vehicle", "bluerov2"], "thrusters"),
+        (["--sim-vehicle", "no_such_vehicle"], "no_such_vehicle"),
+    ],
+)
+def test_sim_bad_plant_options_exit_2(tmp_path, args, needle):
+    out = rov("sim", "--duration", "1", "--out", str(tmp_path / "x.mcap"), "--no-progress", *args)
+    assert out.returncode == 2, out.stdout
+    assert needle in out.stderr
+
+
 def test_sim_bad_value_exits_2_naming_the_key(tmp_path):
     out = rov("sim", "--rate", "5000", "--out", str(tmp_path / "x.mcap"))
     assert out.returncode == 2

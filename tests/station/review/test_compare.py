@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -124,3 +125,34 @@ def test_compare_bad_input(args: list[str], needle: str) -> None:
     result = RUNNER.invoke(app, ["compare", *args, "--no-progress"])
     assert result.exit_code == 2
     assert needle in result.output
+
+
+def test_sim_vehicle_flies_another_plant_with_the_station_model(tmp_path: Path) -> None:
+    heavy = load_vehicle("bluerov2_heavy").to_params()
+    wu = load_vehicle("bluerov2_heavy_wu2018").to_params()
+    specs = resolve_controllers("smc")
+    settings = CompareSettings(runs=1, seed=2, duration_s=6.0, batch=BATCH)
+    mission = load_mission("paper_northbound")
+    same = compare(specs, mission, heavy, settings)
+    other = compare(specs, mission, heavy, settings, sim_vehicle=wu)
+    assert other.vehicle_name == "bluerov2_heavy" and other.sim_vehicle_name == "bluerov2_heavy_wu2018"
+    a = same.outcomes[0].evaluation.axes["iae"][..., 0]
+    b = other.outcomes[0].evaluation.axes["iae"][..., 0]
+    assert not np.allclose(a, b)
+    write_compare(other, tmp_path)
+    doc = json.loads((tmp_path / "compare.json").read_text())
+    assert doc["scenario"]["sim_vehicle"] == "bluerov2_heavy_wu2018"
+    assert "simulator flies bluerov2_heavy_wu2018" in (tmp_path / "compare.md").read_text()
+
+
+def test_compare_command_sim_vehicle_and_scale(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    args = ["compare", "--controllers", "smc", "--mission", "depth_step", "--duration", "3", "--plant", "4dof"]
+    result = RUNNER.invoke(
+        app, [*args, "--sim-vehicle", "bluerov2_heavy_wu2018", "--sim-scale", "damping=0.6", "--out", str(out), "--no-progress"]
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "compare.json").read_text())
+    assert doc["scenario"]["sim_vehicle"] == "bluerov2_heavy_wu2018 (scaled)"
+    bad = RUNNER.invoke(app, [*args, "--sim-vehicle", "bluerov2", "--no-progress"])
+    assert bad.exit_code == 2 and "thrusters" in bad.output
