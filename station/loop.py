@@ -321,6 +321,7 @@ class ControlLoop:
                 if req.kind == "arm":
                     if sup.state == SafetyState.DISARMED:
                         self.shaper.hold_at(state.position)
+                        self.controller.reset()  # bumpless: integrals start at zero on arming
                     sup.arm(t_s)
                 elif req.kind == "disarm":
                     sup.disarm(t_s)

@@ -8,9 +8,13 @@ Sliding-mode axes (fsmc, smc):
     c > 0 (1/s), eps >= 0 (m/s^2 | rad/s^2), switching = "sign" | "sat" | "tanh" (default
     "sat"), phi > 0 (m/s | rad/s, boundary-layer width; required, ignored by "sign"),
     force_limit > 0 (N | N m, optional: clip of the commanded force).
+    ki >= 0 (1/s^2, optional, default 0: integral of s in the reaching law),
+    integral_limit > 0 (N | N m, optional: bound on the integral's force |E ki z|).
     smc: k > 0 (1/s). fsmc: 0 < k_min <= k_max (1/s), slope_e > 0 (1/m | 1/rad),
     slope_de > 0 (s/m | s/rad).
-PID axes: kp, ki, kd >= 0, integral_limit > 0 (bound on |ki I|, N | N m), output_limit > 0.
+PID axes: kp, ki, kd >= 0, integral_limit > 0 (bound on |ki I|, N | N m), output_limit > 0,
+d_filter_s >= 0 (s, derivative low-pass, default 0). PID file: feedforward = true | false
+(default false): the model feed-forward E (xdd_d - alpha) and D on the velocity error.
 
 Numbers must be numbers: strings and booleans are rejected, integers are accepted as floats.
 """
@@ -40,6 +44,8 @@ class SlidingAxisConfig(ConfigModel):
     switching: Literal["sign", "sat", "tanh"] = "sat"
     phi: Positive
     force_limit: Positive | None = None
+    ki: NonNegative | None = None
+    integral_limit: Positive | None = None
 
 
 class SmcAxisConfig(SlidingAxisConfig):
@@ -67,6 +73,7 @@ class PidAxisConfig(ConfigModel):
     kd: NonNegative
     integral_limit: Positive
     output_limit: Positive
+    d_filter_s: NonNegative | None = None
 
 
 class FsmcConfig(ConfigModel):
@@ -90,6 +97,7 @@ class SmcConfig(ConfigModel):
 class PidConfig(ConfigModel):
     kind: Literal["pid"]
     description: str = ""
+    feedforward: bool = False
     surge: PidAxisConfig
     sway: PidAxisConfig
     heave: PidAxisConfig

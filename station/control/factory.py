@@ -53,6 +53,8 @@ def sliding_gains(config: FsmcConfig | SmcConfig) -> SlidingGains:
         eps=_per_axis(config, "eps"),
         switching=AxisSwitching(kinds=kinds, phi=phi),
         force_limit=_per_axis(config, "force_limit"),
+        ki=_per_axis(config, "ki", missing=0.0),
+        integral_limit=_per_axis(config, "integral_limit"),
     )
 
 
@@ -63,6 +65,7 @@ def pid_gains(config: PidConfig) -> PidGains:
         kd=_per_axis(config, "kd"),
         integral_limit=_per_axis(config, "integral_limit"),
         output_limit=_per_axis(config, "output_limit"),
+        d_filter_s=_per_axis(config, "d_filter_s", missing=0.0),
     )
 
 
@@ -79,5 +82,5 @@ def make_controller(config: ControllerConfig, model: NominalModel) -> Controller
     if isinstance(config, SmcConfig):
         return SlidingModeController(model, sliding_gains(config), FixedGain(k=_per_axis(config, "k")))
     if isinstance(config, PidConfig):
-        return PidController(model, pid_gains(config))
+        return PidController(model, pid_gains(config), feedforward=config.feedforward)
     raise TypeError(f"make_controller: unsupported controller config {type(config).__name__}")

@@ -11,6 +11,22 @@ SMC uses a fixed k; FSMC sets k = k_min + (k_max - k_min) adapt_gain(e1 slope_e,
 per axis. An optional per-axis force limit clips F to +-force_limit (N, N m), so a huge error
 (a new far waypoint, a bad estimate) does not ask the thrusters for kilonewtons; u is then
 reported as the clipped F / E. Axes without a limit carry +inf.
+
+Integral action (optional per axis, ``ki`` > 0): a PI reaching law on the same surface,
+
+    u = -(alpha - xdd_d) - eps sw(s) - k s - ki z - C e2,     dz/dt = s
+
+so with a constant unmodelled force d (a current, a wrong net buoyancy, less drag than the
+file) the closed loop ds/dt = -k s - ki z + d/E settles at s = 0, hence e1 = 0 (the plain law
+settles at s = d / (E k), an offset of d / (E k C) in position). ki is in 1/s^2; z in the units
+of s times seconds (m, rad). Chosen over a disturbance observer by measurement (docs/results.md):
+it needs no acceleration estimate, so the noisy DVL does not enter it twice. Anti-windup:
+
+- z is bounded so that the integral's force |E ki z| <= integral_limit (N, N m);
+- conditional integration: z is not advanced where the unclipped force is beyond force_limit
+  and integrating would push it further out;
+- bumpless: z starts at 0 when the controller is built or :meth:`reset` (on arming), and is
+  kept across mission changes and holds (the disturbance it has learnt is still there).
 """
 
 from __future__ import annotations
@@ -52,16 +68,31 @@ class SlidingGains:
     eps: np.ndarray
     switching: AxisSwitching
     force_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
+    ki: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    integral_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
     force_floor: np.ndarray = field(init=False, repr=False, compare=False)  # -force_limit
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c", _axis_array(self.c, "c", positive=True))
         object.__setattr__(self, "eps", _axis_array(self.eps, "eps"))
+        object.__setattr__(self, "ki", _axis_array(self.ki, "ki"))
+        object.__setattr__(
+            self, "integral_limit", _axis_array(self.integral_limit, "integral_limit", positive=True, allow_inf=True)
+        )
         limit = _axis_array(self.force_limit, "force_limit", positive=True, allow_inf=True)
         object.__setattr__(self, "force_limit", limit)
         floor = -limit
         floor.flags.writeable = False
         object.__setattr__(self, "force_floor", floor)
+
+    @property
+    def integrating(self) -> bool:
+        return bool(np.any(self.ki > 0.0))
+
+    def integral_bound(self, inertia: np.ndarray) -> np.ndarray:
+        """Bound on |z| per axis: integral_limit / (E ki); 0 where ki = 0 (no integral)."""
+        on = self.ki > 0.0
+        return np.where(on, self.integral_limit / (inertia * np.where(on, self.ki, 1.0)), 0.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,14 +138,18 @@ def sliding_mode_step(
     e2: np.ndarray,
     xdd_d_body: np.ndarray,
     velocity: np.ndarray,
+    integral: np.ndarray | None = None,
 ) -> AxisOutput:
     """One evaluation of the law (eqs 19-21, 13), vectorised over (..., 4).
 
     velocity is the measured body velocity [u, v, w, r] that alpha is evaluated at; k is
-    the reaching-law gain per axis (fixed or fuzzy).
+    the reaching-law gain per axis (fixed or fuzzy); ``integral`` the integral z of s (m, rad)
+    when the law has integral action (see the module docstring), else None.
     """
     s = gains.c * e1 + e2  # eq 19
     reaching = -gains.eps * gains.switching(s) - k * s  # eq 20
+    if integral is not None:
+        reaching = reaching - gains.ki * integral
     u = (xdd_d_body - alpha(model, velocity)) + reaching - gains.c * e2  # eq 21
     force = np.minimum(np.maximum(model.inertia * u, gains.force_floor), gains.force_limit)  # eq 13, clipped
     if np.shape(k) != s.shape:
@@ -122,36 +157,71 @@ def sliding_mode_step(
     return AxisOutput(e1=e1, e2=e2, s=s, k=k, u=force / model.inertia, force=force)
 
 
-class SlidingModeController:
+def advance_integral(
+    gains: SlidingGains, bound: np.ndarray, integral: np.ndarray, out: AxisOutput, dt_s: float
+) -> np.ndarray:
+    """z after one step of dt_s (s): z + s dt, frozen where the force is at its limit and
+    integrating would push it further out, bounded by ``bound``; a new array."""
+    # the integral's force is -E ki z: growing z along s pushes the force towards -sign(s)
+    at_limit = (out.force >= gains.force_limit) | (out.force <= gains.force_floor)
+    winding = at_limit & (np.sign(out.force) == -np.sign(out.s))
+    candidate = np.where(winding, integral, integral + out.s * dt_s)
+    candidate = np.where(np.isfinite(candidate), candidate, 0.0)
+    return np.minimum(np.maximum(candidate, -bound), bound)
+
+
+class _SlidingLaw:
+    """What SMC and FSMC share: the law, its integral state and the reset."""
+
+    def __init__(self, model: NominalModel, gains: SlidingGains) -> None:
+        self.model = model
+        self.gains = gains
+        self._bound = gains.integral_bound(model.inertia)
+        self._integral: np.ndarray | None = None
+
+    @property
+    def integral(self) -> np.ndarray | None:
+        """Integral z of s per axis (m, rad), None before the first step or without ki."""
+        return self._integral
+
+    def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
+        """One step of length dt_s (s): the time since the previous step (integral only)."""
+        e1, e2, xdd_d = axis_errors(state, ref)
+        k = self._gain(e1, e2)
+        if not self.gains.integrating:
+            return sliding_mode_step(self.model, self.gains, k, e1, e2, xdd_d, state.velocity)
+        z = self._integral
+        if z is None or z.shape != e1.shape:
+            z = np.zeros_like(e1)
+        out = sliding_mode_step(self.model, self.gains, k, e1, e2, xdd_d, state.velocity, z)
+        self._integral = advance_integral(self.gains, self._bound, z, out, dt_s)
+        return out
+
+    def reset(self) -> None:
+        """Forget the integral (on arming): the next step starts from z = 0."""
+        self._integral = None
+
+
+class SlidingModeController(_SlidingLaw):
     """Conventional SMC with a fixed reaching-law gain (the paper's comparison)."""
 
     def __init__(self, model: NominalModel, gains: SlidingGains, gain: FixedGain) -> None:
-        self.model = model
-        self.gains = gains
+        super().__init__(model, gains)
         self.gain = gain
 
-    def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
-        """One step; the law is memoryless, so dt_s (s) does not enter it."""
-        e1, e2, xdd_d = axis_errors(state, ref)
-        return sliding_mode_step(self.model, self.gains, self.gain.k, e1, e2, xdd_d, state.velocity)
-
-    def reset(self) -> None:
-        """Nothing to forget: the sliding-mode law keeps no state between steps."""
+    def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+        return self.gain.k
 
 
-class FuzzySlidingModeController:
+class FuzzySlidingModeController(_SlidingLaw):
     """FSMC: the sliding-mode law with the reaching gain k set per step by the fuzzy adapter."""
 
     def __init__(self, model: NominalModel, gains: SlidingGains, gain: FuzzyGain) -> None:
-        self.model = model
-        self.gains = gains
+        super().__init__(model, gains)
         self.gain = gain
 
-    def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
-        """One step; the law and the adapter are memoryless, so dt_s (s) does not enter it."""
-        e1, e2, xdd_d = axis_errors(state, ref)
-        k = self.gain.gain(e1, e2)
-        return sliding_mode_step(self.model, self.gains, k, e1, e2, xdd_d, state.velocity)
-
-    def reset(self) -> None:
-        """Nothing to forget: the law and the fuzzy adapter keep no state between steps."""
+    def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+        return self.gain.gain(e1, e2)

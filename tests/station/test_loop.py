@@ -103,6 +103,26 @@ def test_neutral_unless_armed(tmp_path):
     st.close()
 
 
+def test_arming_resets_the_controller_integral_and_a_mission_change_keeps_it():
+    st = build(None, mission="depth_step", controller="pid")
+    loop = st.loop
+    loop.arm()
+    loop.run(3.0)
+    assert loop.controller.integral is not None and np.any(loop.controller.integral != 0.0)
+    loop.start_mission(st.resolved.mission)
+    loop.run(0.04)
+    assert loop.controller.integral is not None  # a mission change keeps what was learnt
+    loop.request(Request("disarm"))
+    loop.run(0.1)
+    learnt = loop.controller.integral.copy()
+    loop.arm()
+    loop.run(0.02)  # the arming tick: integral restarted from zero, one step of e1 dt
+    after = loop.controller.integral
+    # one step from zero: e1 dt, e1 below a metre on the arming tick; before: seconds of error
+    assert np.abs(after).max() <= 1.0 * loop.period_s < np.abs(learnt).max()
+    st.close()
+
+
 def test_events_log_safety_transitions_with_cause(pool_box_run):
     _, _, run = pool_box_run
     texts = [m["message"] for _, m in run.messages["/events"]]
