@@ -8,17 +8,26 @@ typed ``["number", "null"]``: the writer turns NaN and infinity into ``null``. L
 is always known and typed ``number``. ``/tf`` and ``/events`` use the official Foxglove
 schemas (vendored in ``foxglove_schemas/``, MIT).
 
-``TOPICS`` maps topic -> schema; :func:`validate` checks a message against its topic.
+``TOPICS`` maps topic -> strict schema; :func:`validate` checks a message against its topic.
+What goes into an MCAP file or over a live WebSocket is the viewer-safe form of the same
+schema (``VIEWER_TOPICS``, built by :func:`station.logging.viewer_schema.viewer_schema`):
+Foxglove-family viewers refuse a type array, so a nullable number is written
+``"type": "number", "nullable": true`` there, and every object has ``properties``.
+``CHANNELS`` lists the channels with both forms, for every writer (the run log, the live
+server) to take from this one place.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from typing import Any
 
 import jsonschema
+
+from station.logging.viewer_schema import viewer_schema
 
 DRAFT = "https://json-schema.org/draft/2020-12/schema"
 TF_TOPIC = "/tf"
@@ -100,6 +109,30 @@ STATE = _topic(
     },
 )
 
+# Counters the shipped drivers report (sim: writes, samples; MAVLink link and driver;
+# SocketCAN store and driver). Named here so that the viewers offer them as fields (their
+# schema reader only knows listed properties); any other counter a driver adds is still
+# logged and valid (additionalProperties) and shows in the Raw Messages panel.
+HEALTH_COUNTERS = (
+    "writes",
+    "samples",
+    "rx_datagrams",
+    "rx_frames",
+    "rx_dropped",
+    "rx_other_system",
+    "rx_foreign_datagrams",
+    "rx_socket_errors",
+    "rx_total",
+    "rx_bus_exceptions",
+    "tx_frames",
+    "tx_errors",
+    "tx_no_peer",
+    "tx_socket_errors",
+    "events_dropped",
+    "rate_rerequests",
+    "vehicle_address_changes",
+)
+
 HEALTH = _topic(
     "rov_station.Health",
     "Link and vehicle health as the driver sees it; counters only ever increase.",
@@ -109,7 +142,11 @@ HEALTH = _topic(
         "faults": {"type": "array", "items": STRING},
         "battery_v": NUMBER_OR_NULL,
         "latency_s": NUMBER_OR_NULL,
-        "counters": {"type": "object", "additionalProperties": COUNT},
+        "counters": {
+            "type": "object",
+            "properties": {name: COUNT for name in HEALTH_COUNTERS},
+            "additionalProperties": COUNT,
+        },
     },
 )
 
@@ -206,6 +243,38 @@ TOPICS: dict[str, dict[str, Any]] = {
     EVENTS_TOPIC: LOG_SCHEMA,
     TF_TOPIC: FRAME_TRANSFORM_SCHEMA,
 }
+
+
+VIEWER_TOPICS: dict[str, dict[str, Any]] = {topic: viewer_schema(schema) for topic, schema in TOPICS.items()}
+
+
+@dataclass(frozen=True, slots=True)
+class ChannelSpec:
+    """One channel of the log and the live view: topic, strict schema, viewer-safe schema.
+
+    ``encoding`` is the message encoding ("json"); ``schema_name`` is the schema's title.
+    """
+
+    topic: str
+    schema: dict[str, Any]
+    viewer_schema: dict[str, Any]
+
+    @property
+    def schema_name(self) -> str:
+        return str(self.schema["title"])
+
+    @property
+    def encoding(self) -> str:
+        return "json"
+
+    def schema_bytes(self) -> bytes:
+        """The viewer-safe schema as compact UTF-8 JSON (what a Schema record holds)."""
+        return json.dumps(self.viewer_schema, separators=(",", ":")).encode("utf-8")
+
+
+CHANNELS: tuple[ChannelSpec, ...] = tuple(
+    ChannelSpec(topic, TOPICS[topic], VIEWER_TOPICS[topic]) for topic in TOPICS
+)
 
 
 @cache

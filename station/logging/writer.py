@@ -44,6 +44,7 @@ from station.logging.backends import BACKENDS, COMPRESSIONS, Backend, open_backe
 from station.logging.encoding import encode_json
 from station.logging.foxglove_messages import frame_transform, log_level, log_message
 from station.logging.schemas import EVENTS_TOPIC, FRAME_TRANSFORM_SCHEMA, LOG_SCHEMA, TF_TOPIC
+from station.logging.viewer_schema import viewer_schema
 
 _CONTROL = None  # queue items (_CONTROL, 0, fn) run fn(backend) on the writer thread, in order
 EVENT_RESERVE = 256  # events may exceed the bound by this much so a failsafe cause still gets in
@@ -175,8 +176,11 @@ class RunLog:
     def add_channel(self, topic: str, schema: dict[str, Any]) -> int:
         """Register a JSON channel with its JSON Schema (schema name = ``schema["title"]``).
 
+        The file gets the schema's viewer-safe form (:func:`viewer_schema`: one string type
+        per field, properties on every object), which Foxglove-family viewers read.
         Returns the handle to pass to :meth:`log`. Raises ValueError for a topic already
-        registered or a schema that is not a titled ``"type": "object"`` JSON Schema.
+        registered, a schema that is not a titled ``"type": "object"`` JSON Schema, or one
+        the viewers cannot read even in that form (the message names the field).
         """
         if not isinstance(topic, str) or not topic:
             raise ValueError(f"topic = {topic!r}: expected a non-empty string such as '/vehicle/state'")
@@ -293,11 +297,15 @@ class RunLog:
     def _add(self, topic: str, schema: dict[str, Any], encoder: Callable[[int, Any], bytes]) -> int:
         if topic in self._topics:
             raise ValueError(f"topic {topic!r} is already registered in {self.path}")
+        try:
+            safe = viewer_schema(schema)  # what every writer path puts into the file
+        except ValueError as exc:
+            raise ValueError(f"{topic}: schema {schema.get('title')!r} cannot be read by Foxglove viewers: {exc}") from None
         handle = len(self._topics)
         self._topics.append(topic)
         self._encoders.append(encoder)
         self._last_time.append(0)
-        self._control(lambda backend: _check_handle(handle, backend.add_channel(topic, schema)))
+        self._control(lambda backend: _check_handle(handle, backend.add_channel(topic, safe)))
         return handle
 
     def _put(self, handle: int, log_time_ns: int, payload: object, bound: int) -> bool:

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from station.logging import RunLog, RunLogError, read_run, recover
-from station.logging.schemas import TOPICS, errors
+from station.logging.schemas import TOPICS, VIEWER_TOPICS, errors
 from station.logging.writer import EVENT_RESERVE
 
 Messages = Callable[[int], dict[str, dict[str, Any]]]
@@ -59,7 +59,7 @@ def test_short_run_reads_back_complete_and_valid(tmp_path: Path, backend: str, s
         info = run.channels[topic]
         assert (info.message_encoding, info.schema_encoding) == ("json", "jsonschema")
         assert info.schema_name == TOPICS[topic]["title"]
-        assert info.schema == TOPICS[topic]
+        assert info.schema == VIEWER_TOPICS[topic]  # the viewer-safe form goes into the file
         times = [t for t, _ in rows]
         assert times == sorted(times) and len(set(times)) == len(times), topic
         for _, msg in rows:
