@@ -13,7 +13,7 @@ from drivers.base import Driver, DriverBase
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
 
 if TYPE_CHECKING:
-    from sim.params import VehicleParams
+    from vehicle.params import VehicleParams
 
 DRIVERS: dict[str, str] = {
     "sim": "drivers.sim_driver:SimDriver",

@@ -17,9 +17,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from drivers.base import DriverBase
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
-from sim.params import CurrentParams, VehicleParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample
 from sim.vehicle import SimVehicle
+from vehicle.params import CurrentParams, VehicleParams
 
 
 class SimDriverSettings(BaseModel):

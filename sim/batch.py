@@ -21,11 +21,11 @@ from numpy.typing import ArrayLike
 
 from sim.decoupled import DecoupledRhs
 from sim.integrate import rk4_step, substeps
-from sim.params import VehicleParams
 from sim.rigid_body import RigidBody
 from sim.rigid_body_rhs import RigidBodyRhs
 from sim.thrusters import ThrusterBank
 from sim.vehicle import PlantModel, check_model, check_physics_dt, initial_state
+from vehicle.params import VehicleParams
 
 
 def perturbed(params: VehicleParams, rng: np.random.Generator, fraction: float) -> VehicleParams:

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from sim.params import CurrentParams
+from vehicle.params import CurrentParams
 
 
 def gauss_markov_step(

@@ -1,6 +1,6 @@
 """Off-design vehicles: a vehicle's parameters with its mass, added mass and damping scaled.
 
-Pure functions on :class:`sim.params.VehicleParams`; nothing else of the vehicle changes.
+Pure functions on :class:`vehicle.params.VehicleParams`; nothing else of the vehicle changes.
 The mass is scaled as inertia only: weight and buoyancy (the trim, weighed separately) are
 kept, as are the moments of inertia, the thrusters and the sensors. Damping scales the
 linear and the quadratic coefficients alike. Used by ``--sim-scale`` on ``rov-station sim``
@@ -14,7 +14,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 
 @dataclass(frozen=True, slots=True)

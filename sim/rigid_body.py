@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

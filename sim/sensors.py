@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.params import AhrsParams, DepthSensorParams, DvlParams, SensorSuiteParams
+from vehicle.params import AhrsParams, DepthSensorParams, DvlParams, SensorSuiteParams
 
 NAN = math.nan
 _EPS_S = 1e-9

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sim.params import ThrustCurve, ThrusterParams
+from vehicle.params import ThrustCurve, ThrusterParams
 
 
 def curve_thrust(command: ArrayLike, curve: ThrustCurve) -> np.ndarray:

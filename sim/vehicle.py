@@ -24,11 +24,11 @@ import numpy as np
 from sim.decoupled import DecoupledRhs
 from sim.environment import Current
 from sim.integrate import rk4_step_floats, substeps
-from sim.params import CurrentParams, VehicleParams
 from sim.rigid_body import RigidBody
 from sim.rigid_body_rhs import RigidBodyRhs
 from sim.sensors import Sample, SensorSuite, wrap_angle
 from sim.thrusters import ThrusterBank
+from vehicle.params import CurrentParams, VehicleParams
 
 PlantModel = Literal["6dof", "4dof"]
 STILL_WATER = CurrentParams()

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.params import DOF_NAMES
+from vehicle.params import DOF_NAMES
 
 _LIMIT_RTOL = 1e-9
 

@@ -15,11 +15,11 @@ import numpy as np
 
 from drivers import Driver, ThrusterCommands
 from drivers.sim_driver import SimDriver
-from sim.params import VehicleParams
 from station.clock import Clock
 from station.logging.schemas import THRUSTERS
 from station.logging.writer import RunLog
 from station.thruster_map import PWM_NEUTRAL_US, ThrusterMap
+from vehicle.params import VehicleParams
 
 THRUST_FRACTION_MAX = 0.3  # safety limit of --thrust-fraction (of full forward thrust)
 SECONDS_MAX = 10.0  # longest spin of one thruster, s

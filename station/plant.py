@@ -8,7 +8,7 @@ SPEED[@FROM_DEG]`` sets a constant horizontal current.
 
 Functions (pure, shared by ``sim``, ``compare``, the results generator and sweeps):
 
-- :func:`sim_vehicle_params` (name or file, optional scale) -> ``sim.params.VehicleParams``
+- :func:`sim_vehicle_params` (name or file, optional scale) -> ``vehicle.params.VehicleParams``
 - :func:`check_flyable` (station params, simulated params): same thruster count, or a clear
   error
 - :func:`parse_current` ("0.2@90") -> NED velocity (m/s)
@@ -19,10 +19,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from sim.params import VehicleParams
 from sim.perturb import VehicleScale, parse_scale, scale_vehicle
 from station.config.vehicle import load_vehicle
 from station.paths import shipped
+from vehicle.params import VehicleParams
 
 # a current given without a direction flows east (comes from 270 deg), across a north leg,
 # as compare's nominal case

@@ -11,22 +11,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from station.config.mission import MissionConfig
+from station.config.shaping import ShapingLimits
 from station.control.types import AxisReference
 
 AXIS_NAMES = ("north", "east", "depth", "heading")
-
-
-@dataclass(frozen=True, slots=True)
-class ShapingLimits:
-    """Per-axis limits [north, east, depth, heading]: m/s (rad/s) and m/s^2 (rad/s^2)."""
-
-    max_velocity: tuple[float, float, float, float] = (0.3, 0.3, 0.25, math.radians(30.0))
-    max_acceleration: tuple[float, float, float, float] = (0.1, 0.1, 0.1, math.radians(20.0))
+__all__ = ["AXIS_NAMES", "MissionPlayer", "ReferenceShaper", "ShapingLimits", "reference_trajectory"]
 
 
 def _wrap(angle: float) -> float:

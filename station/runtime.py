@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from drivers import create_driver
-from sim.params import VehicleParams
 from station.allocation import Allocator
 from station.clock import LockstepClock, RealClock
 from station.config.station import ResolvedStation
@@ -26,6 +25,7 @@ from station.reference import ReferenceShaper
 from station.safety import FailsafeAction, SafetySettings, Supervisor
 from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
+from vehicle.params import VehicleParams
 
 # The 4-DOF law commands surge, sway and heave forces and a yaw moment; the leveller adds
 # roll and pitch moments (K, M) and allocation solves all six rows, because horizontal

@@ -1,6 +1,6 @@
 """Thrust (N) -> normalised command and PWM (us), through the inverse bollard thrust curve.
 
-The curve (``sim.params.ThrustCurve``) maps a normalised command c in [-1, 1] (PWM =
+The curve (``vehicle.params.ThrustCurve``) maps a normalised command c in [-1, 1] (PWM =
 1500 + 400 c) to thrust T(c), zero through the deadband. The inverse is taken on its two
 monotone branches with ``np.interp``:
 
@@ -11,7 +11,7 @@ monotone branches with ``np.interp``:
 - beyond the curve's range -> the end command (+-1).
 
 A thruster with ``reversed=True`` spins the other way for a positive command, so the thrust
-along its direction is T(-c) (the ``sim.params`` convention: the flag applies to the command
+along its direction is T(-c) (the ``vehicle.params`` convention: the flag applies to the command
 before the curve). Its command is therefore the curve's inverse with the sign flipped, and
 its thrust limits along its direction are those of the curve itself.
 """
@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sim.params import ThrustCurve
+from vehicle.params import ThrustCurve
 
 PWM_NEUTRAL_US = 1500
 PWM_RANGE_US = 400

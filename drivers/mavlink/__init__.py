@@ -8,8 +8,8 @@
 - :mod:`~drivers.mavlink.output`: RC override passthrough and MANUAL_CONTROL scaling.
 - :mod:`~drivers.mavlink.health`, :mod:`~drivers.mavlink.service`, :mod:`~drivers.mavlink.signing`.
 
-MAVLink 2 and the ardupilotmega dialect throughout (see :mod:`sim.ardusub.wire`, shared with
-the simulated vehicle).
+MAVLink 2 and the ardupilotmega dialect throughout; the framing and codec are
+:mod:`drivers.mavlink.wire` (the simulated vehicles in ``sim.ardusub`` use it from here).
 """
 
 from drivers.mavlink.driver import MavlinkDriver

@@ -13,8 +13,8 @@ from collections.abc import Callable
 from drivers.mavlink.link import MavlinkLink
 from drivers.mavlink.store import VehicleStatus
 from drivers.mavlink.telemetry import MODE_NUMBERS
+from drivers.mavlink.wire import mavlink
 from drivers.messages import DriverError
-from sim.ardusub.wire import mavlink
 
 ARM_DISARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 DO_SET_MODE = mavlink.MAV_CMD_DO_SET_MODE

@@ -35,7 +35,7 @@ from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.signing import load_signing_key
 from drivers.mavlink.store import VehicleStatus
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 CLOSE_NEUTRAL_REPEATS = 3
 RATES_REFRESH_S = 0.5  # health() recomputes the message rates at most this often

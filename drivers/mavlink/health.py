@@ -23,8 +23,8 @@ from collections.abc import Mapping
 
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.store import VehicleStatus
+from drivers.mavlink.wire import mavlink
 from drivers.messages import Health
-from sim.ardusub.wire import mavlink
 
 FATAL = ("link_lost", "heartbeat_lost", "vehicle_disarmed")
 

@@ -20,8 +20,8 @@ from collections.abc import Callable
 
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.store import TelemetryStore
+from drivers.mavlink.wire import Message, SequenceTracker, WireCodec, parse_endpoint
 from drivers.messages import DriverError
-from sim.ardusub.wire import Message, SequenceTracker, WireCodec, parse_endpoint
 
 RECV_POLL_S = 0.1
 MAX_DATAGRAM = 65535

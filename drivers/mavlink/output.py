@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 RC_IGNORE = 65535
 N_RC_CHANNELS = 18

@@ -17,7 +17,7 @@ from drivers.mavlink.commands import CommandClient
 from drivers.mavlink.health import low_rates
 from drivers.mavlink.link import MavlinkLink
 from drivers.mavlink.settings import message_id
-from sim.ardusub.wire import mavlink
+from drivers.mavlink.wire import mavlink
 
 
 class GcsService:

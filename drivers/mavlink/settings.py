@@ -11,7 +11,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from sim.ardusub.wire import mavlink, parse_endpoint
+from drivers.mavlink.wire import mavlink, parse_endpoint
 
 DEFAULT_RATES_HZ = {
     "ATTITUDE": 20.0,

@@ -16,8 +16,8 @@ from dataclasses import dataclass, replace
 
 from drivers.mavlink import telemetry as tm
 from drivers.mavlink.settings import MavlinkSettings
+from drivers.mavlink.wire import Message, mavlink
 from drivers.messages import Measurement
-from sim.ardusub.wire import Message, mavlink
 
 NAN = math.nan
 MAX_EVENTS = 1000

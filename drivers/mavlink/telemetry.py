@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sim.ardusub.wire import mavlink
+from drivers.mavlink.wire import mavlink
 
 GRAVITY_M_S2 = 9.80665
 UINT16_UNKNOWN = 65535

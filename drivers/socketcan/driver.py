@@ -33,7 +33,7 @@ from drivers.socketcan.health import LinkState, assess
 from drivers.socketcan.measure import MeasurementReader
 from drivers.socketcan.settings import SocketCanSettings
 from drivers.socketcan.store import FrameStore
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 ARM_RESEND_S = 0.25  # an unanswered arm/disarm request is repeated (same token) this often
 

@@ -5,7 +5,7 @@
 - :mod:`sim.ardusub.runner`: the UDP socket and wall-clock pacing (``run_vehicle``).
 - :mod:`sim.ardusub.mixer`, :mod:`~sim.ardusub.modes`, :mod:`~sim.ardusub.failsafe`,
   :mod:`~sim.ardusub.streams`, :mod:`~sim.ardusub.telemetry`: ArduSub's behaviour piece by piece.
-- :mod:`sim.ardusub.wire`: MAVLink 2 framing per datagram, shared with ``drivers.mavlink``.
-
-Nothing here imports ``station`` or ``drivers``; submodules are imported only when used.
+The MAVLink 2 framing is the driver's own, :mod:`drivers.mavlink.wire`: a simulated vehicle
+speaks the protocol, it does not define it. Nothing here imports ``station``, and nothing of
+``drivers`` but that codec; submodules are imported only when used.
 """

@@ -7,7 +7,7 @@ import numpy as np
 
 from sim.ardusub.mixer import PWM_RANGE_US, PWM_TRIM_US, motor_directions
 from sim.ardusub.settings import MOTOR_FUNCTION_BASE, N_SERVOS, RCIN_FUNCTION_BASE, ArduSubSettings
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 N_MOTOR_FUNCTIONS = 12
 N_RCIN_FUNCTIONS = 16

@@ -28,8 +28,8 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from drivers.mavlink.wire import EndpointSpec
 from sim.ardusub.vehicle import ArduSubVehicle
-from sim.ardusub.wire import EndpointSpec
 
 MAX_BACKLOG_S = 0.25
 MAX_DATAGRAM = 65535

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sim.ardusub.wire import mavlink
+from drivers.mavlink.wire import mavlink
 
 HEARTBEAT_PERIOD_S = 1.0
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from drivers.mavlink.wire import mavlink
 from sim.ardusub.modes import NavState
-from sim.ardusub.wire import mavlink
 
 GRAVITY_M_S2 = 9.80665
 BASE_MODE_DISARMED = (

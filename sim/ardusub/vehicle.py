@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from drivers.mavlink.wire import WireCodec, mavlink
 from sim.ardusub import telemetry
 from sim.ardusub.estimate import Estimates
 from sim.ardusub.failsafe import SEVERITY_INFO, Action, Failsafes
@@ -33,7 +34,6 @@ from sim.ardusub.outputs import ServoOutputs
 from sim.ardusub.rc import RcInputs
 from sim.ardusub.settings import N_RC_CHANNELS, N_SERVOS, ArduSubSettings
 from sim.ardusub.streams import HEARTBEAT_PERIOD_S, StreamScheduler
-from sim.ardusub.wire import WireCodec, mavlink
 from sim.vehicle import SimVehicle
 
 

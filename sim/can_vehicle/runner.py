@@ -13,8 +13,8 @@ import can
 
 from sim.can_vehicle.socketcand import SocketcandServer
 from sim.can_vehicle.vehicle import CanVehicle, CanVehicleSettings
-from sim.params import VehicleParams
 from sim.vehicle import SimVehicle
+from vehicle.params import VehicleParams
 
 MAX_CATCH_UP_S = 0.25  # further behind than this, the runner re-anchors instead of bursting
 _channels = itertools.count()

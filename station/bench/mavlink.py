@@ -88,7 +88,7 @@ def _percentiles_us(samples_s: np.ndarray) -> tuple[float, float]:
 def command_round_trips(driver, n: int) -> np.ndarray:
     """COMMAND_LONG -> COMMAND_ACK round trips (s) through the driver (an idempotent request:
     ATTITUDE at the rate it already has)."""
-    from sim.ardusub.wire import mavlink
+    from drivers.mavlink.wire import mavlink
 
     rate = driver.settings.message_rates_hz.get("ATTITUDE", 20.0)
     out = np.empty(n)

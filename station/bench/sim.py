@@ -24,11 +24,11 @@ import numpy as np
 
 from sim.batch import BatchPlant, perturbed
 from sim.integrate import rk4_step
-from sim.params import VehicleParams
 from sim.rigid_body import RigidBody, derivative
 from sim.vehicle import PlantModel, SimVehicle
 from station.bench import BenchRow, print_table
 from station.config.vehicle import load_vehicle
+from vehicle.params import VehicleParams
 
 SECTION = "sim"
 VEHICLE = "bluerov2_heavy"

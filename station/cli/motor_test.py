@@ -21,7 +21,6 @@ from typing import Annotated, Any
 import typer
 
 from drivers import Driver, DriverError, create_driver
-from sim.params import VehicleParams
 from station.cli.app import app
 from station.cli.common import EXIT_FAILURE, EXIT_OK, bad_input, config_error, stop_on_signals
 from station.clock import Clock, RealClock
@@ -36,6 +35,7 @@ from station.motor_test import (
     check_settings,
     select_thrusters,
 )
+from vehicle.params import VehicleParams
 
 
 class _Interrupted(Exception):

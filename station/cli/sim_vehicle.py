@@ -81,13 +81,13 @@ def mavlink_vehicle(
 ) -> None:
     """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP."""
     from drivers.mavlink.signing import load_signing_key
+    from drivers.mavlink.wire import parse_endpoint
     from drivers.messages import DriverError
     from sim.ardusub.failsafe import FailsafeSettings
     from sim.ardusub.mixer import FRAME_NAMES
     from sim.ardusub.runner import VehicleSocket, run_vehicle
     from sim.ardusub.settings import ArduSubSettings, passthrough_functions
     from sim.ardusub.vehicle import ArduSubVehicle
-    from sim.ardusub.wire import parse_endpoint
     from sim.vehicle import SimVehicle
 
     if connect and listen:

@@ -13,7 +13,7 @@ A vehicle TOML (see ``configs/vehicles/``) holds, in SI units with Fossen's sign
                          non-decreasing, zero at 1500 us)
     allocation_matrix    optional, 6 rows (X Y Z K M N) of one column per thruster; without
                          it the matrix is built from the geometry, column i = [e_i; r_i x e_i]
-    [sensors.depth] [sensors.ahrs] [sensors.dvl]   optional overrides of sim.params defaults
+    [sensors.depth] [sensors.ahrs] [sensors.dvl]   optional overrides of vehicle.params defaults
 
 Positions are metres from the body origin in the FRD body frame; a thruster's ``direction``
 is the way positive thrust pushes (normalised on load). Errors raise ConfigError naming the
@@ -39,7 +39,9 @@ from pydantic import (
     model_validator,
 )
 
-from sim.params import (
+from station.config.base import ConfigModel, load_model
+from station.paths import shipped
+from vehicle.params import (
     DEFAULT_HULL_HEIGHT_M,
     DEFAULT_TIME_CONSTANT_S,
     AhrsParams,
@@ -50,8 +52,6 @@ from sim.params import (
     ThrusterParams,
     VehicleParams,
 )
-from station.config.base import ConfigModel, load_model
-from station.paths import shipped
 
 GRAVITY_M_S2 = 9.80665
 PWM_NEUTRAL_US = 1500.0

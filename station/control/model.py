@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.params import VehicleParams
+from vehicle.params import VehicleParams
 
 # indices of (surge, sway, heave, yaw) in six-DOF vectors (X, Y, Z, K, M, N)
 AXIS_DOF = (0, 1, 2, 5)

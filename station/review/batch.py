@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.batch import BatchPlant, perturbed
-from sim.params import VehicleParams
 from station.config.controller import ControllerConfig
 from station.config.mission import MissionConfig
 from station.config.station import load_station_config
@@ -37,6 +36,7 @@ from station.reference import ShapingLimits, reference_trajectory
 from station.review.evaluate import RunSignals
 from station.review.sensing import BatchSensing
 from station.runtime import thruster_chain
+from vehicle.params import VehicleParams
 
 Progress = Callable[[int, int], None]
 

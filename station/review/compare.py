@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 
-from sim.params import VehicleParams
 from station.config.controller import ControllerConfig, load_controller
 from station.config.mission import MissionConfig
 from station.control.types import AXES
@@ -33,6 +32,7 @@ from station.review.evaluate import (
     evaluate,
     tracking_error,
 )
+from vehicle.params import VehicleParams
 
 Progress = Callable[[str, int, int], None]
 QUANTILES = (5.0, 50.0, 95.0)

@@ -21,62 +21,21 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 from station.config.controller import controller_from_data, load_controller
 from station.config.mission import MissionConfig, load_mission
 from station.config.vehicle import load_vehicle
-from station.paths import REPO_ROOT, config_dir, shipped
+from station.paths import REPO_ROOT, shipped
 from station.plant import simulated_vehicle
 from station.review.batch import BatchSettings
 from station.review.compare import CompareResult, CompareSettings, ControllerSpec, compare, write_compare
 from station.review.report import report
-from station.review.tuning import AXIS_MISSIONS, TuningSettings, tune_controller, write_tuned
-
-COMMAND = "python -m station.review.results"
-MISSIONS = ("paper_northbound", "paper_yaw", "depth_step")
-KINDS = ("fsmc", "smc", "pid")
-CROSSCHECK_MISSION = "paper_yaw"
-
-
-@dataclass(frozen=True)
-class ResultsConfig:
-    """What the page is made of. ``duration_s`` truncates every mission (for a quick look;
-    the committed page uses the missions' own durations)."""
-
-    docs: Path = REPO_ROOT / "docs"
-    tuned_dir: Path = field(default_factory=lambda: config_dir() / "controllers" / "tuned")
-    vehicle: str = "bluerov2_heavy"
-    sim_vehicle: str | None = None  # what the plant flies (None: ``vehicle``); the station's model stays ``vehicle``
-    station: str = "sim"
-    runs: int = 1000
-    perturb: float = 0.3
-    current_m_s: float = 0.1
-    seed: int = 1
-    tune: bool = True
-    tuning: TuningSettings = TuningSettings(range_factor=10.0)
-    duration_s: float | None = None
-    crosscheck: bool = True
-
-    @property
-    def figures(self) -> Path:
-        return self.docs / "figures"
-
-
-@dataclass
-class Results:
-    """Everything the page shows."""
-
-    config: ResultsConfig
-    batch: BatchSettings
-    tuning: dict[str, Any]
-    specs: list[ControllerSpec]
-    comparisons: dict[str, dict[str, CompareResult]]
-    chattering: CompareResult | None
-    crosscheck: dict[str, Any] | None
-    wall_s: dict[str, float]
+from station.review.results_model import COMMAND, CROSSCHECK_MISSION, KINDS, MISSIONS, Results, ResultsConfig
+from station.review.results_page import write_page
+from station.review.tuning import AXIS_MISSIONS, tune_controller, write_tuned
 
 
 def _missions(cfg: ResultsConfig) -> dict[str, MissionConfig]:
@@ -253,7 +212,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     if args.tuned_dir is not None:
         cfg = replace(cfg, tuned_dir=args.tuned_dir)
-    from station.review.results_page import write_page
 
     start = time.perf_counter()
     results = run_all(cfg, log=lambda text: print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr))

@@ -13,7 +13,7 @@ import numpy as np
 import station
 from station.control.types import AXES
 from station.review.compare import CompareResult, ControllerOutcome
-from station.review.results import COMMAND, CROSSCHECK_MISSION, Results
+from station.review.results_model import COMMAND, CROSSCHECK_MISSION, Results
 from station.review.verdict import ABS_TOL, Verdict, paired_verdict
 
 AXIS_KEYS = ("iae", "overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error", "effort")

@@ -25,8 +25,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sim.params import SensorSuiteParams
 from station.estimator import EstimatorSettings
+from vehicle.params import SensorSuiteParams
 
 # random numbers per tick and vehicle: depth (1 normal), AHRS roll, pitch, heading, yaw
 # rate (4), DVL u, v, w (3), then one uniform each for the depth, AHRS and DVL dropouts

@@ -39,11 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.params import VehicleParams
 from station.config.controller import ControllerConfig, controller_from_data
 from station.config.mission import MissionConfig, load_mission
 from station.review.batch import BatchSettings, VehicleCase, monte_carlo_cases, run_batch
 from station.review.evaluate import Evaluation, evaluate
+from vehicle.params import VehicleParams
 
 TUNED_GAINS: dict[str, tuple[str, ...]] = {
     "fsmc": ("c", "eps", "phi", "k_min", "k_max", "slope_e", "slope_de"),

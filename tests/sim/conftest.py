@@ -6,8 +6,8 @@ import dataclasses
 
 import pytest
 
-from sim.params import SensorSuiteParams, VehicleParams
 from station.config.vehicle import load_vehicle
+from vehicle.params import SensorSuiteParams, VehicleParams
 
 
 @pytest.fixture(scope="session")
@@ -28,7 +28,7 @@ def neutral(params: VehicleParams) -> VehicleParams:
 
 
 def quiet(params: VehicleParams) -> VehicleParams:
-    """The same vehicle with the sim.params default sensors (no DVL bursts or dropouts)."""
+    """The same vehicle with the vehicle.params default sensors (no DVL bursts or dropouts)."""
     s = SensorSuiteParams()
     dvl = dataclasses.replace(s.dvl, dropout_probability=0.0, burst_length_s=0.0)
     return dataclasses.replace(params, sensors=dataclasses.replace(s, dvl=dvl))

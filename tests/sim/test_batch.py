@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from sim.batch import BatchPlant, perturbed
-from sim.params import CurrentParams, VehicleParams
 from sim.vehicle import SimVehicle
+from vehicle.params import CurrentParams, VehicleParams
 
 
 def commands_at(k: int, n: int, offset: float) -> np.ndarray:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.params import VehicleParams
 from station.bench import BenchRow
 from station.bench.sim import batch_rate, real_time_factor, reference_step_us, single_step_costs
+from vehicle.params import VehicleParams
 
 
 def test_building_blocks_return_positive_figures(heavy: VehicleParams) -> None:

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from sim.decoupled import DecoupledRhs, axis_inertia, derivative
-from sim.params import VehicleParams
 from sim.rigid_body import RigidBody
 from sim.vehicle import SimVehicle
+from vehicle.params import VehicleParams
 
 
 def decay(u0: float, t: np.ndarray, lin: float, quad: float, inertia: float) -> np.ndarray:

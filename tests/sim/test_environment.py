@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from sim.environment import Current, gauss_markov_step
-from sim.params import CurrentParams, VehicleParams
 from sim.vehicle import SimVehicle
+from vehicle.params import CurrentParams, VehicleParams
 
 
 def test_gauss_markov_statistics() -> None:

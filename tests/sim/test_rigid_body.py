@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from sim.batch import perturbed
-from sim.params import VehicleParams
 from sim.rigid_body import (
     RigidBody,
     coriolis_added_mass,
@@ -30,6 +29,7 @@ from sim.rigid_body import (
     submerged_buoyancy,
 )
 from sim.rigid_body_rhs import RigidBodyRhs
+from vehicle.params import VehicleParams
 
 RNG = np.random.default_rng(7)
 

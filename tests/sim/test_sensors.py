@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.params import VehicleParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample, wrap_angle
 from sim.vehicle import SimVehicle
+from vehicle.params import VehicleParams
 
 
 def with_sensors(params: VehicleParams, **changes: dict[str, float]) -> VehicleParams:

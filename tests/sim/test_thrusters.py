@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from sim.params import VehicleParams
 from sim.thrusters import ThrusterBank, curve_thrust, lag_response
 from sim.vehicle import SimVehicle
+from vehicle.params import VehicleParams
 
 KGF = 9.80665
 

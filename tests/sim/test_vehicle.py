@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.params import CurrentParams, VehicleParams
 from sim.vehicle import SimVehicle
+from vehicle.params import CurrentParams, VehicleParams
 
 CMD = [0.4, 0.3, -0.2, -0.5, 0.3, -0.3, -0.25, 0.35]
 

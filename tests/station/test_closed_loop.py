@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from sim.params import ThrustCurve, ThrusterParams, VehicleParams
 from sim.vehicle import SimVehicle
 from station.allocation import Allocator
 from station.config.controller import load_controller
@@ -24,6 +23,7 @@ from station.control import make_controller, nominal_model
 from station.control.errors import wrap_angle
 from station.control.types import AxisReference, AxisState
 from station.thruster_map import ThrusterMap
+from vehicle.params import ThrustCurve, ThrusterParams, VehicleParams
 
 DT_S = 0.02  # 50 Hz control
 DEG = math.pi / 180.0

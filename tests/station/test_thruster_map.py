@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.params import ThrustCurve
 from station.thruster_map import ThrusterMap
+from vehicle.params import ThrustCurve
 
 KGF = 9.80665
 # Blue Robotics T200 public data, 16 V: PWM (us) -> bollard thrust (kgf)

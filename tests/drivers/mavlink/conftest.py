@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from sim.params import VehicleParams
 from station.config.vehicle import load_vehicle
 from station.paths import shipped
+from vehicle.params import VehicleParams
 
 DATA = Path(__file__).resolve().parents[2] / "data" / "ardusub-sitl"  # the recorded dive (README there)
 
@@ -91,9 +91,9 @@ class VehicleThread:
                  endpoint: str = "udpin:127.0.0.1:0") -> None:
         import threading
 
+        from drivers.mavlink.wire import parse_endpoint
         from sim.ardusub.runner import VehicleSocket
         from sim.ardusub.vehicle import ArduSubVehicle
-        from sim.ardusub.wire import parse_endpoint
         from sim.vehicle import SimVehicle
 
         self.vehicle = ArduSubVehicle(SimVehicle(params, seed=3), settings, signing_key=signing_key)

@@ -149,7 +149,7 @@ def test_fsmc_in_manual_control_then_the_vehicle_dies(vehicle_process) -> None:
 
 def test_killed_station_is_disarmed_by_the_vehicles_gcs_failsafe(vehicle_process, tmp_path: Path) -> None:
     """``rov-station run`` armed in its own process, then SIGKILL: no neutral, no disarm, no goodbye."""
-    from sim.ardusub.wire import WireCodec
+    from drivers.mavlink.wire import WireCodec
 
     vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--fs-gcs-timeout", "2",
                          "--fs-pilot-input", "0")

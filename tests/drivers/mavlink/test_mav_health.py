@@ -11,8 +11,8 @@ from drivers.mavlink import MavlinkDriver
 from drivers.mavlink.health import build_health, low_rates, rates_text
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.store import VehicleStatus
+from drivers.mavlink.wire import mavlink
 from drivers.messages import ThrusterCommands
-from sim.ardusub.wire import mavlink
 
 S = MavlinkSettings(link_timeout_s=1.0, heartbeat_timeout_s=3.5)
 

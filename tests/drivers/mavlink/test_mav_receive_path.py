@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from drivers.mavlink.link import MavlinkLink
 from drivers.mavlink.settings import MavlinkSettings
-from sim.ardusub.wire import WireCodec
+from drivers.mavlink.wire import WireCodec
 
 VEHICLE = WireCodec(1, 1)
 STRANGER = WireCodec(7, 1)

@@ -119,7 +119,7 @@ def test_signing_on_both_ends(vehicle_thread, heavy, tmp_path) -> None:
 def test_junk_on_the_socket_is_counted_and_ignored(vehicle_thread, heavy) -> None:
     import socket
 
-    from sim.ardusub.wire import WireCodec
+    from drivers.mavlink.wire import WireCodec
 
     now = clock()
     driver = MavlinkDriver({"connection": "udpin:127.0.0.1:0"}, vehicle=heavy, now=now)

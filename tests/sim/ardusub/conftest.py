@@ -7,13 +7,13 @@ from dataclasses import dataclass, field
 
 import pytest
 
+from drivers.mavlink.wire import WireCodec, mavlink
 from sim.ardusub.settings import ArduSubSettings
 from sim.ardusub.vehicle import ArduSubVehicle
-from sim.ardusub.wire import WireCodec, mavlink
-from sim.params import VehicleParams
 from sim.vehicle import SimVehicle
 from station.config.vehicle import load_vehicle
 from station.paths import shipped
+from vehicle.params import VehicleParams
 
 
 @dataclass

@@ -16,9 +16,9 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from drivers.mavlink.wire import mavlink
 from sim.ardusub.failsafe import FailsafeSettings
 from sim.ardusub.settings import ArduSubSettings
-from sim.ardusub.wire import mavlink
 
 DATA = Path(__file__).resolve().parents[2] / "data" / "ardusub-sitl"  # the recorded dive (README there)
 

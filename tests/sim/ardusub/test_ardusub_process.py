@@ -9,7 +9,7 @@ import pytest
 from pymavlink import mavutil
 from typer.testing import CliRunner
 
-from sim.ardusub.wire import WireCodec, mavlink
+from drivers.mavlink.wire import WireCodec, mavlink
 from station.cli.sim_vehicle import sim_vehicle_app
 
 pytestmark = pytest.mark.integration

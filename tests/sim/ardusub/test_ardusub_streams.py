@@ -6,8 +6,8 @@ from collections import Counter
 
 import pytest
 
+from drivers.mavlink.wire import mavlink
 from sim.ardusub.streams import DEFAULT_RATES_HZ, StreamScheduler
-from sim.ardusub.wire import mavlink
 
 ATTITUDE = mavlink.MAVLINK_MSG_ID_ATTITUDE
 SYS_STATUS = mavlink.MAVLINK_MSG_ID_SYS_STATUS

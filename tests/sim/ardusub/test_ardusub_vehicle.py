@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
+from drivers.mavlink.wire import WireCodec, mavlink
 from sim.ardusub.failsafe import FailsafeSettings
 from sim.ardusub.settings import ArduSubSettings, passthrough_functions
-from sim.ardusub.wire import WireCodec, mavlink
 
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 SET_MODE = mavlink.MAV_CMD_DO_SET_MODE

@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from sim.params import VehicleParams
 from station.config.base import ConfigError, validate_data
 from station.config.vehicle import VehicleConfig, load_vehicle, thruster_matrix, vehicle_path
+from vehicle.params import VehicleParams
 
 # Wu 2018 allocation matrix (vehicle-data.md section 2, OsloMet-OceanLab/BlueROV2)
 WU_MATRIX = np.array(

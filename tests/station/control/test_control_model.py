@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.params import ThrustCurve, VehicleParams
 from station.control.model import NominalModel, alpha, f_vis, nominal_model
+from vehicle.params import ThrustCurve, VehicleParams
 
 
 def heavy_params() -> VehicleParams:

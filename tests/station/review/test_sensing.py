@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from drivers.messages import Measurement
-from sim.params import DvlParams, SensorSuiteParams
 from station.estimator import Estimator, EstimatorSettings
 from station.review.sensing import BatchSensing, due_ticks
+from vehicle.params import DvlParams, SensorSuiteParams
 
 RATE = 50.0
 DT = 1.0 / RATE

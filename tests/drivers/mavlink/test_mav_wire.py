@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.ardusub.wire import SequenceTracker, WireCodec, mavlink, parse_endpoint
+from drivers.mavlink.wire import SequenceTracker, WireCodec, mavlink, parse_endpoint
 
 KEY = bytes(range(32))
 

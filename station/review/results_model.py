@@ -1,0 +1,56 @@
+"""What the results page is made of and what it shows (shared by the runner,
+:mod:`station.review.results`, and the page, :mod:`station.review.results_page`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from station.paths import REPO_ROOT, config_dir
+from station.review.batch import BatchSettings
+from station.review.compare import CompareResult, ControllerSpec
+from station.review.tuning import TuningSettings
+
+COMMAND = "python -m station.review.results"
+MISSIONS = ("paper_northbound", "paper_yaw", "depth_step")
+KINDS = ("fsmc", "smc", "pid")
+CROSSCHECK_MISSION = "paper_yaw"
+
+
+@dataclass(frozen=True)
+class ResultsConfig:
+    """What the page is made of. ``duration_s`` truncates every mission (for a quick look;
+    the committed page uses the missions' own durations)."""
+
+    docs: Path = REPO_ROOT / "docs"
+    tuned_dir: Path = field(default_factory=lambda: config_dir() / "controllers" / "tuned")
+    vehicle: str = "bluerov2_heavy"
+    sim_vehicle: str | None = None  # what the plant flies (None: ``vehicle``); the station's model stays ``vehicle``
+    station: str = "sim"
+    runs: int = 1000
+    perturb: float = 0.3
+    current_m_s: float = 0.1
+    seed: int = 1
+    tune: bool = True
+    tuning: TuningSettings = TuningSettings(range_factor=10.0)
+    duration_s: float | None = None
+    crosscheck: bool = True
+
+    @property
+    def figures(self) -> Path:
+        return self.docs / "figures"
+
+
+@dataclass
+class Results:
+    """Everything the page shows."""
+
+    config: ResultsConfig
+    batch: BatchSettings
+    tuning: dict[str, Any]
+    specs: list[ControllerSpec]
+    comparisons: dict[str, dict[str, CompareResult]]
+    chattering: CompareResult | None
+    crosscheck: dict[str, Any] | None
+    wall_s: dict[str, float]
