@@ -28,6 +28,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.sim_vehicle_can",
     "station.cli.review",
     "station.cli.motor_test",
+    "station.cli.sweep",
 )
 
 
