@@ -20,6 +20,7 @@ from station.plant import simulated_vehicle
 from station.review.batch import BatchSettings
 from station.review.compare import CompareSettings, compare, resolve_controllers, write_compare
 from station.review.report import ReportError, report
+from station.sweep.engine import check_workers, open_executor
 
 PLANTS = ("6dof", "4dof")
 
@@ -89,8 +90,13 @@ def compare_command(
     ] = None,
     duration: Annotated[float | None, typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    cluster: Annotated[str | None, typer.Option(help="Dask scheduler address (tcp://HOST:8786) for the Monte Carlo.")] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Run the Monte Carlo on a LocalCluster of this many worker processes (0: here).")
+    ] = None,
 ) -> None:
-    """The same scenario for each controller, nominal or as a vectorised Monte Carlo batch."""
+    """The same scenario for each controller, nominal or as a vectorised Monte Carlo batch
+    (on Dask with --workers or --cluster: chunks of vehicles as tasks, the same result)."""
     if plant is not None and plant not in PLANTS:
         raise bad_input(f"--plant {plant!r}: expected one of {', '.join(PLANTS)}")
     try:
@@ -107,6 +113,7 @@ def compare_command(
             duration_s=duration,
             batch=batch,
         )
+        check_workers(workers)
     except ConfigError as exc:
         raise config_error(exc) from None
     except ValueError as exc:
@@ -128,7 +135,14 @@ def compare_command(
             if done % 25 == 0 or done == total:
                 bar.update(tasks[label], completed=done, total=total)
 
-        result = compare(specs, mission_cfg, params, settings, progress=tick, sim_vehicle=flown)
+        if cluster is None and workers is None:
+            result = compare(specs, mission_cfg, params, settings, progress=tick, sim_vehicle=flown)
+        else:
+            with open_executor(cluster, workers) as executor:
+                console.print(f"Monte Carlo on {executor.description}")
+                if executor.dashboard:
+                    console.print(f"Dask dashboard: {executor.dashboard}")
+                result = compare(specs, mission_cfg, params, settings, sim_vehicle=flown, executor=executor)
     for path in write_compare(result, target):
         typer.echo(str(path))
     steps = result.vehicle_steps * len(specs)

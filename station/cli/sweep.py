@@ -17,11 +17,6 @@ CLUSTER_HELP = "Dask scheduler address (tcp://HOST:8786); default: an in-process
 WORKERS_HELP = "Worker processes of the LocalCluster (default: the CPU count); 0 runs in this process without Dask."
 
 
-def check_workers(workers: int | None) -> None:
-    if workers is not None and workers < 0:
-        raise bad_input(f"--workers {workers}: expected 0 (in this process) or a positive number of worker processes")
-
-
 @app.command("sweep")
 def sweep_command(
     study: Annotated[Path, typer.Argument(help="Study file (TOML; see configs/studies/).")],
@@ -32,12 +27,15 @@ def sweep_command(
 ) -> None:
     """Run a study (controllers x gains x vehicles x currents x missions) as vectorised batches of
     vehicles on Dask; rerunning skips finished tasks."""
-    from station.sweep.engine import open_executor
+    from station.sweep.engine import check_workers, open_executor
     from station.sweep.runner import run_study
     from station.sweep.study import load_study
     from station.sweep.tasks import build_tasks
 
-    check_workers(workers)
+    try:
+        check_workers(workers)
+    except ValueError as exc:
+        raise bad_input(str(exc)) from None
     if out.exists() and not out.is_dir():
         raise bad_input(f"--out {out}: exists and is not a folder")
     try:

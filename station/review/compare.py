@@ -33,6 +33,8 @@ from station.review.evaluate import (
     tracking_error,
 )
 from vehicle.params import VehicleParams
+from station.sweep.batches import run_batch_on
+from station.sweep.engine import Executor
 
 Progress = Callable[[str, int, int], None]
 QUANTILES = (5.0, 50.0, 95.0)
@@ -127,12 +129,14 @@ def compare(
     *,
     progress: Progress | None = None,
     sim_vehicle: VehicleParams | None = None,
+    executor: Executor | None = None,
 ) -> CompareResult:
     """Fly ``mission`` with every controller of ``specs`` on the same vehicle(s).
 
     ``vehicle`` is the station's file (nominal model, gains, allocation, thruster map);
     ``sim_vehicle`` (default: ``vehicle``) is what the plant flies, nominal or perturbed
-    around it for the Monte Carlo (``--sim-vehicle``, station.plant)."""
+    around it for the Monte Carlo (``--sim-vehicle``, station.plant). With an ``executor``
+    (station.sweep.engine) the vehicles fly in chunks as tasks on it, with the same result."""
     flown = vehicle if sim_vehicle is None else sim_vehicle
     if settings.runs == 1:
         cases = [nominal_case(flown, current_m_s=settings.current_m_s, seed=settings.seed)]
@@ -145,7 +149,11 @@ def compare(
     for spec in specs:
         start = time.perf_counter()
         tick = None if progress is None else (lambda done, total, label=spec.label: progress(label, done, total))
-        result = run_batch(mission, spec.config, cases, settings.batch, nominal=vehicle, duration_s=settings.duration_s, progress=tick)
+        duration = settings.duration_s
+        if executor is None:
+            result = run_batch(mission, spec.config, cases, settings.batch, nominal=vehicle, duration_s=duration, progress=tick)
+        else:
+            result = run_batch_on(executor, mission, spec.config, cases, settings.batch, nominal=vehicle, duration_s=duration)
         wall = time.perf_counter() - start
         t_s, reference = result.t_s, result.reference.position
         ev = evaluate(result.signals(), settings.metrics)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -43,7 +44,7 @@ def fly_chunk(chunk: Chunk) -> BatchResult:
 def join_results(parts: Sequence[BatchResult]) -> BatchResult:
     """Chunks (in vehicle order) joined into one BatchResult along the vehicle axis."""
     first = parts[0]
-    joined = {}
+    joined: dict[str, Any] = {}
     for f in dataclasses.fields(first):
         values = [getattr(p, f.name) for p in parts]
         if f.name in _PER_TICK_AND_VEHICLE:

@@ -100,11 +100,18 @@ def _dask_missing() -> RuntimeError:
     )
 
 
+def check_workers(workers: int | None) -> None:
+    """ValueError naming ``--workers`` unless it is None, 0 or a positive count."""
+    if workers is not None and workers < 0:
+        raise ValueError(f"--workers {workers}: expected 0 (in this process) or a positive number of worker processes")
+
+
 @contextmanager
 def open_executor(cluster: str | None = None, workers: int | None = None, *, retries: int = 2) -> Iterator[Executor]:
     """``cluster`` a scheduler address (``tcp://HOST:8786``): use it. Otherwise ``workers``
     (default: the CPU count) worker processes of an in-process LocalCluster on 127.0.0.1;
     ``workers = 0``: this process, no Dask."""
+    check_workers(workers)
     if cluster is None and workers == 0:
         yield InProcessExecutor()
         return

@@ -12,7 +12,6 @@ depend on how the study is cut or on which worker runs it.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -24,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from sim.params import VehicleParams
+from sim.perturb import scale_vehicle
 from station.config.controller import ControllerConfig, controller_from_data, load_controller
 from station.config.mission import MissionConfig, load_mission
 from station.config.vehicle import load_vehicle
@@ -76,20 +76,6 @@ class Task:
 
 def _digest(data: Mapping[str, Any]) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
-
-
-def scaled_vehicle(
-    params: VehicleParams, *, damping_scale: float = 1.0, mass_scale: float = 1.0, added_mass_scale: float = 1.0
-) -> VehicleParams:
-    """A copy of ``params`` with its linear and quadratic damping, rigid-body mass (inertia
-    only: weight and buoyancy kept) and added masses multiplied by the given factors."""
-    return dataclasses.replace(
-        params,
-        mass_kg=params.mass_kg * mass_scale,
-        added_mass=tuple(a * added_mass_scale for a in params.added_mass),
-        linear_damping=tuple(d * damping_scale for d in params.linear_damping),
-        quadratic_damping=tuple(d * damping_scale for d in params.quadratic_damping),
-    )
 
 
 def _with_gains(config: ControllerConfig, gains: Sequence[tuple[str, float]], source: str) -> ControllerConfig:
@@ -183,11 +169,11 @@ def build_tasks(study: StudyConfig) -> list[Task]:
 def ensemble(task: Task) -> list[VehicleCase]:
     """The point's whole ensemble (cheap: parameters only); the task flies a slice of it."""
     f = dict(task.point.factors)
-    base = scaled_vehicle(
+    base = scale_vehicle(
         task.sim_vehicle,
-        damping_scale=f.get("damping_scale", 1.0),
-        mass_scale=f.get("mass_scale", 1.0),
-        added_mass_scale=f.get("added_mass_scale", 1.0),
+        damping=f.get("damping_scale", 1.0),
+        mass=f.get("mass_scale", 1.0),
+        added_mass=f.get("added_mass_scale", 1.0),
     )
     return monte_carlo_cases(
         base, task.ensemble_size, perturb=f.get("perturb", 0.0), current_m_s=f.get("current_m_s", 0.0), seed=task.ensemble_seed

@@ -201,3 +201,45 @@ def test_study_validation_names_the_key(tmp_path: Path, change: tuple[str, str],
     path.write_text(text.replace(*change, 1))
     with pytest.raises(ConfigError, match=message):
         load_study(path)
+
+
+def test_a_batch_cut_into_chunks_equals_the_single_batch() -> None:
+    from station.config.controller import load_controller
+    from station.config.mission import load_mission
+    from station.config.vehicle import load_vehicle
+    from station.paths import shipped
+    from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
+    from station.sweep.batches import run_batch_on
+    from station.sweep.engine import InProcessExecutor
+
+    params = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
+    cases = monte_carlo_cases(params, 5, perturb=0.3, current_m_s=0.2, seed=4)
+    mission, controller, batch = load_mission("depth_step"), load_controller("fsmc"), BatchSettings()
+    whole = run_batch(mission, controller, cases, batch, nominal=params, duration_s=4.0)
+    parts = run_batch_on(InProcessExecutor(), mission, controller, cases, batch, nominal=params, duration_s=4.0, chunk=2)
+    assert parts.position.shape == whole.position.shape == (whole.t_s.size, 5, 4)
+    for name in ("position", "estimate", "s", "k", "force", "commands", "saturated", "failsafe_events"):
+        np.testing.assert_array_equal(getattr(parts, name), getattr(whole, name), err_msg=name)
+    with pytest.raises(ValueError, match="chunk = 0"):
+        run_batch_on(InProcessExecutor(), mission, controller, cases, batch, nominal=params, chunk=0)
+
+
+def test_compare_monte_carlo_on_two_local_workers_matches_in_process(tmp_path: Path) -> None:
+    import json
+
+    args = ["compare", "--mission", "depth_step", "--controllers", "fsmc,smc", "--runs", "4", "--duration", "4", "--no-progress"]
+    here = _cli(*args, "--out", str(tmp_path / "here"), cwd=tmp_path)
+    assert here.returncode == 0, here.stderr
+    there = _cli(*args, "--out", str(tmp_path / "dask"), "--workers", "2", cwd=tmp_path)
+    assert there.returncode == 0, there.stderr
+    assert "LocalCluster, 2 worker processes" in there.stderr
+
+    def load(folder: str) -> dict[str, object]:
+        doc = json.loads((tmp_path / folder / "compare.json").read_text())
+        for summary in doc["controllers"].values():
+            summary.pop("wall_s")
+        return doc
+
+    assert load("here") == load("dask")
+    bad = _cli(*args, "--out", str(tmp_path / "bad"), "--workers", "-2", cwd=tmp_path)
+    assert bad.returncode == 2 and "--workers -2" in bad.stderr
