@@ -15,7 +15,7 @@ from station.cli.app import app
 from station.cli.common import EXIT_BAD_INPUT
 from station.config.base import ConfigError, read_toml
 
-KINDS = ("vehicles", "controllers", "missions", "station")
+KINDS = ("vehicles", "controllers", "missions", "station", "studies")
 
 
 def kind_of(path: Path) -> str:
@@ -25,6 +25,8 @@ def kind_of(path: Path) -> str:
     data = read_toml(path)
     if "thrusters" in data or "mass_kg" in data:
         return "vehicles"
+    if "missions" in data and "controllers" in data:
+        return "studies"
     if "kind" in data:
         return "controllers"
     if "steps" in data or "duration_s" in data:
@@ -49,6 +51,11 @@ def check_file(path: Path) -> str:
 
         m = load_mission(path)
         return f"mission {m.name}: {len(m.steps)} steps, {m.duration_s:g} s"
+    if kind == "studies":
+        from station.sweep.study import load_study
+
+        study = load_study(path)
+        return f"study {study.name}: {len(study.controllers)} controllers, {len(study.missions)} missions"
     from station.config.station import load_station
 
     s = load_station(path)
