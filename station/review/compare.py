@@ -32,9 +32,9 @@ from station.review.evaluate import (
     evaluate,
     tracking_error,
 )
-from vehicle.params import VehicleParams
 from station.sweep.batches import run_batch_on
 from station.sweep.engine import Executor
+from vehicle.params import VehicleParams
 
 Progress = Callable[[str, int, int], None]
 QUANTILES = (5.0, 50.0, 95.0)

@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.params import VehicleParams
 from station.config.controller import ControllerConfig
 from station.config.mission import MissionConfig
 from station.review.batch import BatchResult, BatchSettings, VehicleCase, run_batch
 from station.sweep.engine import Executor
+from vehicle.params import VehicleParams
 
 DEFAULT_CHUNK = 100  # vehicles per task: large enough that numpy's per-call cost is amortised
 

@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 
-from sim.params import VehicleParams
 from sim.perturb import scale_vehicle
 from station.config.controller import ControllerConfig, controller_from_data, load_controller
 from station.config.mission import MissionConfig, load_mission
@@ -31,6 +30,7 @@ from station.paths import shipped
 from station.review.batch import BatchSettings, VehicleCase, monte_carlo_cases, run_batch
 from station.review.evaluate import evaluate
 from station.sweep.study import FACTOR_NAMES, StudyConfig
+from vehicle.params import VehicleParams
 
 AXES = ("surge", "sway", "heave", "yaw")
 
