@@ -12,11 +12,12 @@ import numpy as np
 from drivers.messages import Health, Measurement, ThrusterCommands
 from station.control.types import AXES, AxisOutput, AxisReference
 from station.estimator import EstimatedState
-from station.logging.foxglove_messages import quaternion_from_rpy
+from station.logging.foxglove_messages import level_rotation, quaternion_from_rpy, vehicle_model
 from station.reference import AXIS_NAMES
 from station.safety import SafetyState, Transition
 
 WRENCH_NAMES = ("X", "Y", "Z", "K", "M", "N")
+MODEL_PERIOD_NS = 1_000_000_000  # the vehicle model is re-sent every second (a viewer seeking mid-log finds one)
 EVENT_LEVELS = {"debug", "info", "warning", "error", "fatal"}
 
 
@@ -45,6 +46,7 @@ class TickLogger:
         self.controller_name = controller_name
         self.t0_ns = t0_ns
         self.lossless = lossless
+        self._next_model_ns: int | None = None
         self._ch = {
             topic: run_log.add_channel(topic, schema)
             for topic, schema in TOPICS.items()
@@ -171,3 +173,7 @@ class TickLogger:
                 state.north_m, state.east_m, state.depth_m, m.roll_rad, m.pitch_rad, state.heading_rad
             )
             self.log.log_tf(t, translation, rotation)
+            self.log.log_tf(t, translation, level_rotation(state.heading_rad), "world", "base_level")
+        if self._next_model_ns is None or t >= self._next_model_ns:
+            log(ch["/vehicle/model"], t, vehicle_model(t))
+            self._next_model_ns = t + MODEL_PERIOD_NS

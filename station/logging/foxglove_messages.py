@@ -1,12 +1,18 @@
-"""The two standard Foxglove messages the run log writes, as JSON dicts.
+"""The standard Foxglove messages the run log writes, as JSON dicts.
 
-``/tf`` carries ``foxglove.FrameTransform`` (pose of ``base_link`` in ``world``) and
-``/events`` carries ``foxglove.Log``; both follow the official JSON schemas vendored in
-``foxglove_schemas/``. Times are ``{sec, nsec}`` taken from the message's log time (ns).
+``/tf`` carries ``foxglove.FrameTransform``, ``/events`` ``foxglove.Log`` and
+``/vehicle/model`` ``foxglove.SceneUpdate``; all follow the official JSON schemas vendored
+in ``foxglove_schemas/``. Times are ``{sec, nsec}`` taken from the message's log time (ns).
 
-Frames: the station logs the vehicle pose with ``world`` = the NED earth frame (x north,
-y east, z down, metres) and ``base_link`` = the FRD body frame. Foxglove's 3D panel draws
-its fixed frame z-up, so depth appears as height above the grid there.
+Frames (Foxglove's 3D panel takes a frame's +z as up, so every frame it displays is z-up):
+
+- ``world``: the earth frame turned half a turn about north: x north, y west, z up,
+  origin on the surface (z = -depth). The 3D panel's surface grid lies in its z = 0 plane.
+- ``base_link``: the FRD body frame (x forward, y starboard, z down), child of ``world``.
+  The vehicle model (a box the size of the hull and an arrow pointing forward) is drawn
+  in it.
+- ``base_level``: child of ``world`` at the vehicle's position, turned by the heading
+  only (x along the heading, z up): the levelled frame the 3D camera follows.
 """
 
 from __future__ import annotations
@@ -92,3 +98,55 @@ def quaternion_from_rpy(
         cr * cp * sy - sr * sp * cy,
         cr * cp * cy + sr * sp * sy,
     )
+
+
+# BlueROV2 frame, length x width x height (m): the box drawn as the vehicle in the 3D panel.
+VEHICLE_BOX_M = (0.457, 0.575, 0.254)
+MODEL_ENTITY = "vehicle"
+
+
+def level_rotation(heading_rad: float) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of ``base_level`` in ``world``: a turn about world +z (up)
+    by minus the heading (heading is clockwise seen from above, i.e. about NED +z down)."""
+    half = -0.5 * float(heading_rad)
+    return (0.0, 0.0, math.sin(half), math.cos(half))
+
+
+def vehicle_model(
+    log_time_ns: int, frame_id: str = "base_link", size_m: Sequence[float] = VEHICLE_BOX_M
+) -> dict[str, Any]:
+    """A foxglove.SceneUpdate drawing the vehicle in ``frame_id``: a box of ``size_m`` (x, y,
+    z metres) centred on the frame origin and an arrow along +x (forward), frame-locked, no
+    lifetime (it stays until replaced by the next update of the same entity id)."""
+    sx, sy, sz = (float(v) for v in size_m)
+    identity = {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
+    return {
+        "deletions": [],
+        "entities": [
+            {
+                "timestamp": timestamp(log_time_ns),
+                "frame_id": frame_id,
+                "id": MODEL_ENTITY,
+                "lifetime": {"sec": 0, "nsec": 0},
+                "frame_locked": True,
+                "metadata": [{"key": "model", "value": "hull box + forward arrow"}],
+                "arrows": [
+                    {
+                        "pose": identity,
+                        "shaft_length": 0.6 * sx,
+                        "shaft_diameter": 0.04,
+                        "head_length": 0.15,
+                        "head_diameter": 0.1,
+                        "color": {"r": 1.0, "g": 0.55, "b": 0.0, "a": 1.0},
+                    }
+                ],
+                "cubes": [{"pose": identity, "size": {"x": sx, "y": sy, "z": sz}, "color": {"r": 0.1, "g": 0.35, "b": 0.85, "a": 0.8}}],
+                "spheres": [],
+                "cylinders": [],
+                "lines": [],
+                "triangles": [],
+                "texts": [],
+                "models": [],
+            }
+        ],
+    }

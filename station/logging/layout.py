@@ -1,18 +1,26 @@
-"""The shipped Foxglove dashboard for a run log, generated from one description.
+"""The shipped Foxglove dashboards for a run log, generated from one description.
 
-Two files come out of :data:`DASHBOARD`:
+One file per viewer generation comes out of :data:`DASHBOARD`, each in the layout JSON
+that the viewer's Layouts menu "Import from file..." takes (``configById``,
+``globalVariables``, ``userNodes``, ``playbackConfig``, ``layout`` mosaic tree):
 
-- ``configs/foxglove/rov-station-layout.json``: the classic layout JSON (``configById``,
-  ``globalVariables``, ``userNodes``, ``playbackConfig``, ``layout`` mosaic tree), which is
-  what the Foxglove app's Layouts menu "Import from file..." takes. This is the one for
-  reviewers: open the .mcap in Foxglove, import this file.
-- ``configs/foxglove/rov-station-layout.v1.json``: the same dashboard in the newer
-  documented format of ``foxglove.layouts`` (``{"version": 1, "content": ...}``), for the
-  SDK's embedded/notebook viewer and for app versions that take that format.
+- ``configs/foxglove/rov-station-layout.foxglove-1x-lichtblick.json``: Foxglove Studio 1.x
+  (1.48 is checked in a real browser by ``tests/viewer``) and Lichtblick. Panel titles in
+  ``foxglovePanelTitle`` and ``lichtblickPanelTitle``.
+- ``configs/foxglove/rov-station-layout.foxglove-app.json``: the current Foxglove app (2.x,
+  web and desktop): the same dashboard with what that app's own exports carry (an ``id``
+  per plot series), titled by ``foxglovePanelTitle``.
 
-Regenerate both with ``python -m station.logging.layout`` (a test checks that the shipped
-files are what this module produces, and that every message path names a topic of
-``TOPICS`` and a plottable field of its schema).
+(The SDK's ``foxglove.layouts`` format, ``{"version": 1, "content": ...}``, is not shipped:
+neither Studio 1.48 nor Lichtblick imports it.)
+
+3D panel: the display frame follows ``base_level`` (the vehicle's position and heading,
+z up), the grid is drawn in ``world`` at z = 0 (the surface), and ``/vehicle/model`` shows
+the hull box at ``base_link``, below the grid by the depth.
+
+Regenerate with ``python -m station.logging.layout`` (a test checks that the shipped files
+are what this module produces, and that every message path names a topic of the viewer-safe
+schemas and a plottable field of it).
 """
 
 from __future__ import annotations
@@ -24,9 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import foxglove.layouts as fl
-
-from station.logging.schemas import AXES, EVENTS_TOPIC, WRENCH
+from station.logging.schemas import AXES, EVENTS_TOPIC, MODEL_TOPIC, WRENCH
 from station.paths import config_dir
 
 N_THRUSTERS = 8  # BlueROV2 Heavy; a smaller vehicle simply leaves the extra series empty
@@ -165,7 +171,7 @@ def dashboard(n_thrusters: int = N_THRUSTERS) -> Node:
     side = Split(
         "column",
         (
-            (Scene("vehicle", "Vehicle (world -> base_link)", "base_link"), 3),
+            (Scene("vehicle", "Vehicle 3D (surface grid, camera on base_level)", "base_level"), 3),
             (
                 Plot(
                     "safety",
@@ -195,125 +201,145 @@ def message_paths(node: Node) -> Iterator[str]:
             yield from message_paths(child)
 
 
-# ---- classic format -------------------------------------------------------------------
-def classic_layout(node: Node) -> dict[str, Any]:
-    """The classic (app export/import) layout JSON of ``node``."""
+# ---- generations ------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class Generation:
+    """What one family of viewers reads from a layout file."""
+
+    file_name: str
+    viewers: str
+    title_keys: tuple[str, ...]  # config keys the panel header title is read from
+    series_ids: bool  # plot series carry an "id" (the current app's exports do)
+
+
+GENERATIONS: dict[str, Generation] = {
+    "foxglove-1x-lichtblick": Generation(
+        "rov-station-layout.foxglove-1x-lichtblick.json",
+        "Foxglove Studio 1.x and Lichtblick",
+        ("foxglovePanelTitle", "lichtblickPanelTitle"),
+        series_ids=False,
+    ),
+    "foxglove-app": Generation(
+        "rov-station-layout.foxglove-app.json",
+        "the current Foxglove app (2.x, web and desktop)",
+        ("foxglovePanelTitle",),
+        series_ids=True,
+    ),
+}
+
+GRID_FRAME = "world"  # the surface: world z = 0
+
+
+def classic_layout(node: Node, generation: Generation) -> dict[str, Any]:
+    """The layout JSON (app export/import format) of ``node`` for ``generation``."""
     config_by_id: dict[str, Any] = {}
     return {
         "configById": config_by_id,
         "globalVariables": {},
         "userNodes": {},
         "playbackConfig": {"speed": 1.0},
-        "layout": _mosaic(node, config_by_id),
+        "layout": _mosaic(node, config_by_id, generation),
     }
 
 
-def _mosaic(node: Node, configs: dict[str, Any]) -> Any:
+def _titles(title: str, generation: Generation) -> dict[str, str]:
+    return {key: title for key in generation.title_keys}
+
+
+def _mosaic(node: Node, configs: dict[str, Any], gen: Generation) -> Any:
     if isinstance(node, Split):
-        return _binary(node.direction, list(node.items), configs)
+        return _binary(node.direction, list(node.items), configs, gen)
     if isinstance(node, Tabs):
         key = f"Tab!{node.id}"
         configs[key] = {
             "activeTabIdx": 0,
-            "tabs": [{"title": title, "layout": _mosaic(child, configs)} for title, child in node.tabs],
+            "tabs": [{"title": title, "layout": _mosaic(child, configs, gen)} for title, child in node.tabs],
         }
         return key
     if isinstance(node, Plot):
         key = f"Plot!{node.id}"
+        paths = []
+        for i, s in enumerate(node.series):
+            entry: dict[str, Any] = {"value": s.path, "enabled": True, "timestampMethod": "receiveTime", "label": s.label}
+            if gen.series_ids:
+                entry["id"] = f"{node.id}-{i}"
+            paths.append(entry)
         configs[key] = {
-            "title": node.title,
-            "paths": [
-                {"value": s.path, "enabled": True, "timestampMethod": "receiveTime", "label": s.label}
-                for s in node.series
-            ],
+            **_titles(node.title, gen),
+            "paths": paths,
             "showLegend": True,
+            "legendDisplay": "floating",
             "xAxisVal": "timestamp",
             "isSynced": True,
         }
         return key
     if isinstance(node, Events):
         key = f"RosOut!{node.id}"
-        configs[key] = {"searchTerms": [], "minLogLevel": 1, "topicToRender": node.topic}
+        configs[key] = {**_titles(node.title, gen), "searchTerms": [], "minLogLevel": 1, "topicToRender": node.topic}
         return key
     key = f"3D!{node.id}"
     configs[key] = {
+        **_titles(node.title, gen),
         "followTf": node.follow_frame,
-        "followMode": "follow-position",
+        "followMode": "follow-pose",
         "cameraState": {
-            "distance": 12.0,
+            "distance": 6.0,
             "perspective": True,
-            "phi": 60.0,
-            "thetaOffset": 45.0,
+            "phi": 70.0,
+            "thetaOffset": -30.0,
             "targetOffset": [0, 0, 0],
             "target": [0, 0, 0],
             "targetOrientation": [0, 0, 0, 1],
             "fovy": 45.0,
-            "near": 0.1,
+            "near": 0.05,
             "far": 5000.0,
         },
-        "scene": {},
+        "scene": {"enableStats": False},
         "transforms": {},
-        "topics": {},
-        "layers": {},
+        "topics": {MODEL_TOPIC: {"visible": True}},
+        "layers": {
+            "surface-grid": {
+                "layerId": "foxglove.Grid",
+                "instanceId": "surface-grid",
+                "label": "Surface (world z = 0)",
+                "visible": True,
+                "frameLocked": True,
+                "frameId": GRID_FRAME,
+                "size": 20,
+                "divisions": 20,
+                "lineWidth": 1,
+                "color": "#248eff",
+                "position": [0, 0, 0],
+                "rotation": [0, 0, 0],
+                "order": 1,
+            }
+        },
     }
     return key
 
 
-def _binary(direction: str, items: list[tuple[Node, float]], configs: dict[str, Any]) -> Any:
+def _binary(direction: str, items: list[tuple[Node, float]], configs: dict[str, Any], gen: Generation) -> Any:
     """react-mosaic trees are binary: split the first item off, recurse on the rest."""
     (first, share), rest = items[0], items[1:]
     if not rest:
-        return _mosaic(first, configs)
+        return _mosaic(first, configs, gen)
     total = share + sum(p for _, p in rest)
     return {
-        "first": _mosaic(first, configs),
-        "second": _binary(direction, rest, configs),
+        "first": _mosaic(first, configs, gen),
+        "second": _binary(direction, rest, configs, gen),
         "direction": direction,
         "splitPercentage": round(100.0 * share / total, 3),
     }
 
 
-# ---- foxglove.layouts (version 1) format -----------------------------------------------
-def v1_layout(node: Node) -> fl.Layout:
-    """The same dashboard as a ``foxglove.layouts.Layout``."""
-    return fl.Layout(content=_content(node))
-
-
-def _content(node: Node) -> Any:
-    if isinstance(node, Split):
-        return fl.SplitContainer(
-            direction=node.direction,  # type: ignore[arg-type]
-            items=[fl.SplitItem(proportion=p, content=_content(child)) for child, p in node.items],
-        )
-    if isinstance(node, Tabs):
-        return fl.TabContainer(tabs=[fl.TabItem(title=t, content=_content(child)) for t, child in node.tabs])
-    if isinstance(node, Plot):
-        series = [
-            fl.PlotSeries(value=s.path, label=s.label, enabled=True, timestamp_method="receiveTime")
-            for s in node.series
-        ]
-        config = fl.PlotConfig(paths=series, show_legend=True, x_axis_val="timestamp", is_synced=True)
-        return fl.PlotPanel(title=node.title, config=config)
-    if isinstance(node, Events):
-        return fl.LogPanel(
-            title=node.title,
-            config=fl.LogConfig(search_terms=[], min_log_level=1, topic_to_render=node.topic),
-        )
-    return fl.ThreeDeePanel(
-        title=node.title, config=fl.ThreeDeeConfig(follow_tf=node.follow_frame, follow_mode="follow-position")
-    )
-
-
 # ---- files -----------------------------------------------------------------------------
 def render(node: Node = DASHBOARD) -> dict[str, str]:
-    """File name -> text of both layout files."""
-    classic = json.dumps(classic_layout(node), indent=2) + "\n"
-    v1 = json.dumps(json.loads(v1_layout(node).to_json()), indent=2) + "\n"
-    return {"rov-station-layout.json": classic, "rov-station-layout.v1.json": v1}
+    """File name -> text of every generation's layout file."""
+    return {g.file_name: json.dumps(classic_layout(node, g), indent=2) + "\n" for g in GENERATIONS.values()}
 
 
 def write_layouts(folder: Path | None = None) -> list[Path]:
-    """Write both files into ``folder`` (default ``configs/foxglove``); returns their paths."""
+    """Write every file into ``folder`` (default ``configs/foxglove``); returns their paths."""
     folder = folder or config_dir() / "foxglove"
     folder.mkdir(parents=True, exist_ok=True)
     written = []

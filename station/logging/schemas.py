@@ -5,8 +5,9 @@ Each topic's message is a flat-ish dict of SI values with the unit in the field 
 field is typed and required, and no other field is allowed. A float that may be unknown
 (a sensor not yet heard, an age of a signal never seen, a NaN anywhere in the tick) is
 typed ``["number", "null"]``: the writer turns NaN and infinity into ``null``. Loop timing
-is always known and typed ``number``. ``/tf`` and ``/events`` use the official Foxglove
-schemas (vendored in ``foxglove_schemas/``, MIT).
+is always known and typed ``number``. ``/tf``, ``/events`` and ``/vehicle/model`` use the
+official Foxglove schemas (foxglove.FrameTransform, foxglove.Log, foxglove.SceneUpdate;
+vendored in ``foxglove_schemas/``, MIT).
 
 ``TOPICS`` maps topic -> strict schema; :func:`validate` checks a message against its topic.
 What goes into an MCAP file or over a live WebSocket is the viewer-safe form of the same
@@ -32,6 +33,7 @@ from station.logging.viewer_schema import viewer_schema
 DRAFT = "https://json-schema.org/draft/2020-12/schema"
 TF_TOPIC = "/tf"
 EVENTS_TOPIC = "/events"
+MODEL_TOPIC = "/vehicle/model"
 
 NUMBER_OR_NULL: dict[str, Any] = {"type": ["number", "null"]}
 NUMBER: dict[str, Any] = {"type": "number"}
@@ -229,6 +231,7 @@ def _vendored(name: str) -> dict[str, Any]:
 
 FRAME_TRANSFORM_SCHEMA = _vendored("FrameTransform.json")
 LOG_SCHEMA = _vendored("Log.json")
+SCENE_UPDATE_SCHEMA = _vendored("SceneUpdate.json")
 
 TOPICS: dict[str, dict[str, Any]] = {
     "/vehicle/measurement": MEASUREMENT,
@@ -240,6 +243,7 @@ TOPICS: dict[str, dict[str, Any]] = {
     "/thrusters": THRUSTERS,
     "/loop": LOOP,
     "/safety": SAFETY,
+    MODEL_TOPIC: SCENE_UPDATE_SCHEMA,
     EVENTS_TOPIC: LOG_SCHEMA,
     TF_TOPIC: FRAME_TRANSFORM_SCHEMA,
 }

@@ -9,6 +9,8 @@ from typing import Any
 
 import pytest
 
+from station.logging.foxglove_messages import vehicle_model
+
 NAN = math.nan
 
 
@@ -104,6 +106,7 @@ def messages(i: int = 0) -> dict[str, dict[str, Any]]:
             "period_s": 0.02,
             "dropped_log_messages": 0,
         },
+        "/vehicle/model": vehicle_model(1_000_000_000 + i),
         "/safety": {
             "state": "MISSION",
             "state_code": 3,

@@ -18,7 +18,13 @@ from station.logging.schemas import TOPICS, errors, validate
 
 Messages = Callable[[int], dict[str, dict[str, Any]]]
 
-OWN_TOPICS = [t for t in TOPICS if t not in ("/tf", "/events")]
+OWN_TOPICS = [t for t in TOPICS if TOPICS[t]["title"].startswith("rov_station.")]
+FOXGLOVE_TOPICS = {"/tf": "foxglove.FrameTransform", "/events": "foxglove.Log", "/vehicle/model": "foxglove.SceneUpdate"}
+
+
+def test_own_and_official_topics_are_all_the_topics() -> None:
+    assert set(OWN_TOPICS) | set(FOXGLOVE_TOPICS) == set(TOPICS)
+    assert {t: TOPICS[t]["title"] for t in FOXGLOVE_TOPICS} == FOXGLOVE_TOPICS
 
 
 @pytest.mark.parametrize("topic", list(TOPICS))
@@ -44,7 +50,7 @@ def test_own_schemas_are_titled_rov_station_and_type_every_field(topic: str) -> 
     check(schema, topic)
 
 
-@pytest.mark.parametrize("topic", OWN_TOPICS)
+@pytest.mark.parametrize("topic", [*OWN_TOPICS, "/vehicle/model"])
 def test_loop_messages_validate_after_encoding(topic: str, sample: Messages) -> None:
     msg = json.loads(encode_json(sample(3)[topic]))
     assert errors(topic, msg) == []
