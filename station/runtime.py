@@ -46,8 +46,11 @@ class Station:
     log_path: Path | None
     lockstep: bool
 
+    log_removed: bool = False  # the log of a station that never ticked is deleted at close
+
     def close(self) -> None:
-        """Neutral, disarm, close the driver and the log. Safe to call more than once."""
+        """Neutral, disarm, close the driver and the log. Safe to call more than once.
+        A log with no tick in it (stopped before the first tick) is removed."""
         try:
             self.loop.shutdown()
         finally:
@@ -56,6 +59,9 @@ class Station:
             finally:
                 if self.log is not None:
                     self.log.close()
+                    if self.loop.stats.ticks == 0 and self.log_path is not None and not self.log_removed:
+                        self.log_path.unlink(missing_ok=True)
+                        self.log_removed = True
 
 
 def thruster_chain(
@@ -139,14 +145,21 @@ def build_station(
         )
     )
 
+    # The link first, the log after: a run whose inputs are bad or whose vehicle cannot be
+    # reached leaves no log file behind (a log exists only for a station that can tick).
+    driver.open()
     run_log = None
     tick_logger = None
     if log_path is not None and cfg.log.enabled:
         from station.logging.writer import RunLog
 
-        run_log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
-                         overwrite=True)
-        run_log.start()
+        try:
+            run_log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
+                             overwrite=True)
+            run_log.start()
+        except BaseException:
+            driver.close()
+            raise
         t0_ns = time.time_ns()
         tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns,
                                  lossless=lockstep)
@@ -166,12 +179,6 @@ def build_station(
         controller_name=resolved.controller.kind,
         level_gains=cfg.level.gains(),
     )
-    try:
-        driver.open()
-    except BaseException:
-        if run_log is not None:
-            run_log.close()
-        raise
     return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
 
 

@@ -12,6 +12,7 @@ station fails safe. Neutral frames go out on open, disarm, close and process exi
 from __future__ import annotations
 
 import atexit
+import errno
 import math
 import time
 import weakref
@@ -113,7 +114,15 @@ class SocketCanDriver(DriverBase):
         try:
             self._bus = can.Bus(**kwargs)
         except (can.CanError, OSError, ValueError) as exc:
-            raise DriverError(f"socketcan driver: cannot open {where}: {exc}") from None
+            code = getattr(exc, "errno", None)
+            if code == errno.EAFNOSUPPORT:
+                reason = ("this kernel has no SocketCAN support (Errno 97); on the topside use "
+                          "interface = \"socketcand\" to reach a bus served over TCP")
+            elif code == errno.ENODEV:
+                reason = f"no CAN interface {s.channel!r} on this machine (ip link show; bring it up first)"
+            else:
+                reason = str(exc)
+            raise DriverError(f"socketcan driver: cannot open {where}: {reason}") from None
         if s.candump is not None:
             self._tap = CandumpTap(s.candump, s.channel)
         self._store = FrameStore(self._codec, self._now, tap=self._tap)

@@ -108,10 +108,14 @@ def serve(
         return can.Bus(interface=interface, channel=wire)
 
     bus = new_bus()
-    plant = SimVehicle(params, seed=seed, initial_eta=initial_eta)
-    vehicle = CanVehicle(plant, bus, settings)
-    vehicle.on_event = on_event
-    server = SocketcandServer(new_bus, host=host, port=port, channel=channel)
+    try:
+        plant = SimVehicle(params, seed=seed, initial_eta=initial_eta)
+        vehicle = CanVehicle(plant, bus, settings)
+        vehicle.on_event = on_event
+        server = SocketcandServer(new_bus, host=host, port=port, channel=channel)
+    except BaseException:  # a busy port, a bad DBC: nothing may be left open
+        bus.shutdown()
+        raise
     runner = RealtimeRunner(vehicle, period_s).start()
     server.start()
     return ServedVehicle(vehicle, runner, server, bus)

@@ -15,6 +15,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain click help: no "<bool>" type column beside flags, one-line usage errors
 )
 
 # Each module registers its commands on `app` when imported (one job per module).

@@ -14,6 +14,7 @@ import typer
 from station.cli.app import app
 from station.cli.common import EXIT_BAD_INPUT
 from station.config.base import ConfigError, read_toml
+from station.paths import config_dir
 
 KINDS = ("vehicles", "controllers", "missions", "station", "studies")
 
@@ -32,6 +33,24 @@ def kind_of(path: Path) -> str:
     if "steps" in data or "duration_s" in data:
         return "missions"
     return "station"
+
+
+def resolve_name(text: str) -> Path:
+    """A path as given, or a shipped name (``sim``, ``bluerov2_heavy``, ``fsmc``, ``depth_step``)
+    looked up in every kind's folder, as the other commands take them. Raises ConfigError."""
+    path = Path(text)
+    if path.is_file() or path.suffix or len(path.parts) > 1:
+        return path
+    found = [config_dir() / kind / f"{text}.toml" for kind in KINDS if (config_dir() / kind / f"{text}.toml").is_file()]
+    if len(found) == 1:
+        return found[0]
+    if not found and path.exists():
+        return path  # a folder: read_toml says so
+    if found:
+        raise ConfigError(path, [("", text, "more than one shipped file has this name: "
+                                  + ", ".join(str(p) for p in found) + "; give the path")])
+    names = sorted(p.stem for kind in KINDS for p in (config_dir() / kind).glob("*.toml"))
+    raise ConfigError(path, [("", text, f"no such file and no shipped config of that name; shipped: {', '.join(names)}")])
 
 
 def check_file(path: Path) -> str:
@@ -64,12 +83,15 @@ def check_file(path: Path) -> str:
 
 @app.command("check-config")
 def check_config_command(
-    files: Annotated[list[Path], typer.Argument(help="TOML files: vehicles, controllers, missions, station.")],
+    files: Annotated[
+        list[str], typer.Argument(help="TOML files or shipped names: vehicles, controllers, missions, station.")
+    ],
 ) -> None:
     """Validate configuration files; print each problem with file, key, value and what was expected."""
     failed = False
-    for path in files:
+    for name in files:
         try:
+            path = resolve_name(name)
             typer.echo(f"ok: {path}: {check_file(path)}")
         except ConfigError as exc:
             failed = True

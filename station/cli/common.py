@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
+import os
 import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 import typer
 
@@ -28,22 +31,69 @@ def config_error(exc: ConfigError) -> typer.Exit:
     return bad_input(exc.first_line)
 
 
+class Interrupted:
+    """Which signal stopped a command (None: it ran to its end)."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number, as a shell reports a process killed by it (SIGINT 130,
+        SIGTERM 143); 0 when no signal came."""
+        return 0 if self.signum is None else 128 + self.signum
+
+    @property
+    def name(self) -> str:
+        return "" if self.signum is None else signal.Signals(self.signum).name
+
+
 @contextmanager
-def stop_on_signals(stop: Callable[[], None]) -> Iterator[None]:
+def stop_on_signals(stop: Callable[[], None]) -> Iterator[Interrupted]:
     """SIGINT and SIGTERM call ``stop`` (the loop then leaves neutral and closes the log)
-    instead of killing the process mid-tick."""
+    instead of killing the process mid-tick. Yields which signal arrived, for the exit code."""
     previous = {}
+    interrupted = Interrupted()
 
     def handler(signum: int, frame: object) -> None:
+        if interrupted.signum is None:
+            interrupted.signum = signum
         stop()
 
     for sig in (signal.SIGINT, signal.SIGTERM):
         previous[sig] = signal.signal(sig, handler)
     try:
-        yield
+        yield interrupted
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+
+
+def check_out_file(path: Path, option: str = "--out", suffix: str = ".mcap") -> None:
+    """An output file the command will write: not a folder, its folder writable. Raises the
+    bad-input exit naming the option and the path."""
+    if path.is_dir():
+        raise bad_input(f"{option} {path}: is a folder; expected the path of a {suffix} file to write")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise bad_input(f"{option} {path}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise bad_input(f"{option} {path}: cannot write in {parent} (permission denied)")
+
+
+def check_out_folder(path: Path, option: str = "--out") -> None:
+    """An output folder: a folder or nothing yet, never an existing file."""
+    if path.exists() and not path.is_dir():
+        raise bad_input(f"{option} {path}: is a file; expected a folder to write into (it is made if missing)")
+    check_out_file(path / "x", option=option)
+
+
+def positive_seconds(option: str, value: float | None) -> None:
+    """Refuse a duration that is not a finite number > 0 (None: not given)."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise bad_input(f"{option} {value:g}: expected a positive number of seconds")
 
 
 def stderr_is_tty() -> bool:

@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from station.cli.app import app
-from station.cli.common import bad_input, config_error, stderr_is_tty
+from station.cli.common import bad_input, check_out_folder, config_error, positive_seconds, stderr_is_tty
 from station.config.base import ConfigError
 from station.config.mission import load_mission
 from station.config.vehicle import load_vehicle
@@ -50,7 +50,10 @@ def report_command(
     cutoff: Annotated[float, typer.Option(help="Chattering cutoff frequency, Hz.")] = 2.0,
 ) -> None:
     """Metrics (summary.json, summary.md) and plots of one run log."""
+    if log.is_dir():
+        raise bad_input(f"{log}: is a folder; expected a run log (.mcap) written by rov-station sim or run")
     target = out if out is not None else log.with_name(f"{log.stem}-report")
+    check_out_folder(target)
     try:
         bounds = parse_window(window) if window is not None else (None, None)
         paths = report(log, target, window=bounds, chatter_cutoff_hz=cutoff)
@@ -72,7 +75,7 @@ def compare_command(
     current: Annotated[
         float, typer.Option(help="Current, m/s (Monte Carlo: magnitude up to this, random direction).")
     ] = 0.0,
-    seed: Annotated[int, typer.Option(help="Seed of vehicles, currents and sensor noise.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of vehicles, currents and sensor noise.")] = 0,
     out: Annotated[Path | None, typer.Option(help="Output folder (default runs/compare-<mission>).")] = None,
     plant: Annotated[str | None, typer.Option(help="6dof | 4dof (default: the station file's).")] = None,
     station: Annotated[str, typer.Option(help="Station file for rate, limits and allocation.")] = "sim",
@@ -118,7 +121,9 @@ def compare_command(
         raise config_error(exc) from None
     except ValueError as exc:
         raise bad_input(str(exc)) from None
+    positive_seconds("--duration", duration)
     target = out if out is not None else Path("runs") / f"compare-{mission_cfg.name}"
+    check_out_folder(target)
     console = Console(stderr=True)
     with Progress(
         TextColumn("{task.description}"),

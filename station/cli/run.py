@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, bad_input, config_error, stop_on_signals
+from station.cli.common import EXIT_FAILURE, bad_input, check_out_file, config_error, positive_seconds, stop_on_signals
 from station.config.base import ConfigError
 from station.config.station import load_station
 from station.loop import TickResult
@@ -41,16 +41,16 @@ def run_command(
         resolved = load_station(config, mission=mission)
     except ConfigError as exc:
         raise config_error(exc) from None
-    if duration is not None and not duration > 0:
-        raise bad_input(f"--duration {duration}: expected a positive number of seconds")
+    positive_seconds("--duration", duration)
     log_path = out or Path(resolved.config.log.dir) / f"run-{time.strftime('%Y%m%d-%H%M%S')}.mcap"
+    check_out_file(log_path, "--out" if out is not None else f"{resolved.path}: log.dir")
     try:
         station = build_station(resolved, lockstep=False, log_path=log_path)
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     except Exception as exc:  # the driver could not open its link
-        console.print(f"[red]could not start: {exc}[/red]")
-        raise typer.Exit(EXIT_FAILURE) from exc
+        typer.echo(f"rov-station: error: could not start: {exc}", err=True)
+        raise typer.Exit(EXIT_FAILURE) from None
     loop = station.loop
     stop = threading.Event()
     if arm:
@@ -69,7 +69,7 @@ def run_command(
             last_state[0] = result.safety_state
 
     try:
-        with stop_on_signals(loop.stop):
+        with stop_on_signals(loop.stop) as interrupted:
             loop.run(duration, on_tick=on_tick)
     except Exception as exc:
         console.print(f"[red]loop failed: {exc}[/red]")
@@ -78,5 +78,9 @@ def run_command(
     finally:
         stop.set()
     station.close()
-    console.print(f"stopped: {loop.stats.ticks} ticks, {loop.stats.overruns} overruns; log {log_path}")
+    where = f"no log (no tick ran; {log_path} removed)" if station.log_removed else f"log {log_path}"
+    by = f" by {interrupted.name}" if interrupted.signum is not None else ""
+    console.print(f"stopped{by}: {loop.stats.ticks} ticks, {loop.stats.overruns} overruns; {where}")
+    if interrupted.signum is not None:
+        raise typer.Exit(interrupted.exit_code)
 

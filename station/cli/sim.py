@@ -14,7 +14,15 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, bad_input, config_error, stop_on_signals
+from station.cli.common import (
+    EXIT_FAILURE,
+    Interrupted,
+    bad_input,
+    check_out_file,
+    config_error,
+    positive_seconds,
+    stop_on_signals,
+)
 from station.config.base import ConfigError
 from station.config.station import load_station
 from station.control.types import AXES
@@ -50,8 +58,9 @@ class RunSummary:
         return [(axis, float(final[i]), float(rms[i]), AXIS_UNITS[i]) for i, axis in enumerate(AXES)]
 
 
-def run_mission(station: Station, duration_s: float, show_progress: bool) -> RunSummary:
-    """Arm, start the mission, run ``duration_s`` of loop time; always ends neutral."""
+def run_mission(station: Station, duration_s: float, show_progress: bool) -> tuple[RunSummary, Interrupted]:
+    """Arm, start the mission, run ``duration_s`` of loop time; always ends neutral. Also
+    returns which signal stopped it early (the bar then stays where the run stopped)."""
     loop = station.loop
     summary = RunSummary()
     mission = station.resolved.mission
@@ -59,7 +68,7 @@ def run_mission(station: Station, duration_s: float, show_progress: bool) -> Run
     if mission is not None:
         loop.start_mission(mission)
     n_ticks = int(round(duration_s / loop.period_s))
-    with stop_on_signals(loop.stop):
+    with stop_on_signals(loop.stop) as interrupted:
         if show_progress:
             with Progress(
                 TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[t]:>7.1f} s"),
@@ -73,10 +82,11 @@ def run_mission(station: Station, duration_s: float, show_progress: bool) -> Run
                         progress.update(task, completed=result.tick + 1, t=result.t_s)
 
                 loop.run(duration_s, on_tick=on_tick)
-                progress.update(task, completed=n_ticks, t=duration_s)
+                done = loop.stats.ticks
+                progress.update(task, completed=done, t=done * loop.period_s)
         else:
             loop.run(duration_s, on_tick=summary.add)
-    return summary
+    return summary, interrupted
 
 
 def print_summary(console: Console, station: Station, summary: RunSummary, wall_s: float, duration_s: float) -> None:
@@ -95,7 +105,9 @@ def print_summary(console: Console, station: Station, summary: RunSummary, wall_
         f"{duration_s / wall_s:.0f}x real time"
     )
     console.print(f"safety: {loop.supervisor.state.name} ({loop.supervisor.cause})")
-    if station.log is not None:
+    if station.log_removed:
+        console.print(f"log: none (no tick ran; {station.log_path} removed)")
+    elif station.log is not None:
         console.print(f"log: {station.log_path}  ({station.log.written} messages, {station.log.dropped} dropped)")
 
 
@@ -107,7 +119,7 @@ def sim_command(
     duration: Annotated[float | None, typer.Option(help="Seconds of mission time (default: the mission's).")] = None,
     rate: Annotated[float | None, typer.Option(help="Loop rate, Hz (1..1000).")] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Run on the wall clock instead of lockstep.")] = False,
-    seed: Annotated[int, typer.Option(help="Seed of the simulated sensors and current.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated sensors and current.")] = 0,
     out: Annotated[Path | None, typer.Option(help="MCAP log to write (default runs/<mission>-<time>.mcap).")] = None,
     config: Annotated[str, typer.Option(help="Station file (driver must be sim).")] = "sim",
     plant: Annotated[str | None, typer.Option(help="6dof | 4dof (the paper's decoupled model).")] = None,
@@ -139,8 +151,7 @@ def sim_command(
         raise config_error(exc) from None
     if resolved.driver_name != "sim":
         raise bad_input(f"{config}: driver = {resolved.driver_name!r}: `sim` needs a station file with the sim driver")
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise bad_input(f"--duration {duration}: expected a positive number of seconds")
+    positive_seconds("--duration", duration)
     assert resolved.mission is not None  # --mission always names one, and load_station resolved it
     duration_s = duration if duration is not None else resolved.mission.duration_s
     start = resolved.mission.start
@@ -164,6 +175,7 @@ def sim_command(
     except ValueError as exc:
         raise bad_input(str(exc)) from None
     log_path = out if out is not None else default_log_path(resolved.mission_path or "sim")
+    check_out_file(log_path)
     try:
         station = build_station(
             resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown
@@ -172,7 +184,7 @@ def sim_command(
         raise bad_input(str(exc)) from None
     wall0 = time.perf_counter()
     try:
-        summary = run_mission(station, duration_s, show_progress=progress)
+        summary, interrupted = run_mission(station, duration_s, show_progress=progress)
     except Exception as exc:
         console.print(f"[red]run failed: {exc}[/red]")
         station.close()
@@ -180,3 +192,7 @@ def sim_command(
     station.close()
     wall = time.perf_counter() - wall0
     print_summary(console, station, summary, wall, station.loop.stats.ticks * station.loop.period_s)
+    if interrupted.signum is not None:
+        done_s = station.loop.stats.ticks * station.loop.period_s
+        console.print(f"stopped by {interrupted.name} at {done_s:.1f} s of {duration_s:g} s")
+        raise typer.Exit(interrupted.exit_code)

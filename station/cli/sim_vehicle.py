@@ -20,7 +20,7 @@ from typing import Annotated
 import typer
 
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, bad_input, config_error, stop_on_signals
+from station.cli.common import EXIT_FAILURE, bad_input, config_error, positive_seconds, stop_on_signals
 from station.config.base import ConfigError
 from station.config.vehicle import load_vehicle
 from station.paths import shipped
@@ -31,6 +31,7 @@ sim_vehicle_app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain click help: no "<bool>" type column beside flags, one-line usage errors
 )
 
 
@@ -50,7 +51,7 @@ def mavlink_vehicle(
     ] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Lock sim time to the wall clock (catch up when late).")] = False,
     speed: Annotated[float, typer.Option("--speed", help="Sim seconds per wall second.")] = 1.0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulator's random streams.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the simulator's random streams.")] = 0,
     frame_config: Annotated[
         int | None, typer.Option("--frame-config", help="FRAME_CONFIG: 1 VECTORED (6), 2 VECTORED_6DOF (8).")
     ] = None,
@@ -102,6 +103,7 @@ def mavlink_vehicle(
         raise bad_input(f"--connect {connect}: expected udpout:HOST:PORT")
     if not (math.isfinite(speed) and speed > 0):
         raise bad_input(f"--speed {speed}: expected sim seconds per wall second > 0")
+    positive_seconds("--duration", duration)
     if realtime and speed != 1.0:
         raise bad_input(f"--realtime with --speed {speed}: real time is speed 1")
     try:

@@ -13,6 +13,7 @@ rehearsing the station's failsafes. SIGINT/SIGTERM: thrusters neutral, server cl
 
 from __future__ import annotations
 
+import errno
 import math
 import signal
 import threading
@@ -22,7 +23,7 @@ from typing import Annotated
 
 import typer
 
-from station.cli.common import EXIT_FAILURE, bad_input, config_error, stop_on_signals
+from station.cli.common import EXIT_FAILURE, bad_input, config_error, positive_seconds, stop_on_signals
 from station.cli.sim_vehicle import sim_vehicle_app
 from station.config.base import ConfigError
 from station.config.vehicle import load_vehicle
@@ -49,6 +50,21 @@ def parse_bus(text: str) -> tuple[str, str | None]:
     return interface, channel
 
 
+def start_problem(exc: BaseException, host: str, port: int, bus: str) -> str:
+    """What stopped the vehicle from starting, with the address or bus it concerns."""
+    code = getattr(exc, "errno", None)
+    if code == errno.EADDRINUSE:
+        return (f"socketcand port {host}:{port} is already in use (another sim-vehicle or socketcand?); "
+                f"stop it or choose another --serve HOST:PORT (port 0: any free port)")
+    if code == errno.EADDRNOTAVAIL:
+        return f"--serve {host}:{port}: this machine has no such address"
+    if code == errno.EAFNOSUPPORT:
+        return f"--bus {bus}: this kernel has no SocketCAN support (Errno 97); use --bus virtual"
+    if code == errno.ENODEV:
+        return f"--bus {bus}: no such CAN interface (create it: ip link add dev vcan0 type vcan; ip link set up vcan0)"
+    return f"{bus}, socketcand {host}:{port}: {exc}"
+
+
 @sim_vehicle_app.command("can")
 def can_vehicle(
     vehicle: Annotated[str, typer.Option("--vehicle", help="Vehicle file or shipped name.")],
@@ -63,7 +79,7 @@ def can_vehicle(
     heartbeat_timeout: Annotated[
         float, typer.Option("--heartbeat-timeout", help="No station heartbeat this long: disarm (s).")
     ] = 1.0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulator's random streams.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the simulator's random streams.")] = 0,
     start_depth: Annotated[float, typer.Option("--start-depth", help="Initial depth (m).")] = 0.0,
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
@@ -74,6 +90,7 @@ def can_vehicle(
     from sim.can_vehicle import CanVehicleSettings
     from sim.can_vehicle import serve as serve_vehicle
     from sim.can_vehicle.protocol import DEFAULT_DBC
+    from sim.can_vehicle.protocol import load as load_dbc
 
     try:
         address = parse_serve(serve)
@@ -87,11 +104,16 @@ def can_vehicle(
     for name, value in (("--command-timeout", command_timeout), ("--heartbeat-timeout", heartbeat_timeout)):
         if not (math.isfinite(value) and value > 0):
             raise bad_input(f"{name} {value}: expected a positive number of seconds")
-    if duration is not None and not duration > 0:
-        raise bad_input(f"--duration {duration}: expected a positive number of seconds")
+    positive_seconds("--duration", duration)
     dbc_path = dbc or DEFAULT_DBC
     if not dbc_path.is_file():
         raise bad_input(f"--dbc {dbc_path}: expected a DBC file")
+    try:
+        load_dbc(dbc_path)
+    except Exception as exc:  # cantools raises several types, and UnicodeDecodeError on a binary file
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        reason = reason if reason.isprintable() and len(reason) <= 120 else type(exc).__name__
+        raise bad_input(f"--dbc {dbc_path}: not a DBC file cantools can read ({reason})") from None
     try:
         params = load_vehicle(shipped("vehicles", vehicle)).to_params()
     except ConfigError as exc:
@@ -106,7 +128,7 @@ def can_vehicle(
             on_event=lambda text: typer.echo(f"sim-vehicle can: {text}"),
         )
     except (OSError, can.CanError, ValueError) as exc:
-        typer.echo(f"rov-station: error: sim-vehicle can: cannot start: {exc}", err=True)
+        typer.echo(f"rov-station: error: sim-vehicle can: cannot start: {start_problem(exc, host, port, bus)}", err=True)
         raise typer.Exit(EXIT_FAILURE) from None
     if address is None:
         served.server.stop()

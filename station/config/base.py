@@ -24,17 +24,29 @@ class ConfigError(ValueError):
     """A configuration file is wrong. ``str()`` is one line per problem, each naming
     file, key, value and what was expected."""
 
-    def __init__(self, path: Path | str, problems: list[tuple[str, Any, str]]) -> None:
+    def __init__(
+        self, path: Path | str, problems: list[tuple[str, Any, str]], options: dict[str, str] | None = None
+    ) -> None:
         self.path = Path(path)
         self.problems = problems  # (dotted key, offending value, what was expected)
+        # top-level keys whose value was typed on the command line -> the option that set it
+        self.options = dict(options or {})
         super().__init__(self._format())
 
     def _format(self) -> str:
         lines = []
         for key, value, expected in self.problems:
             shown = _short_repr(value)
-            lines.append(f"{self.path}: {key or '<file>'} = {shown}: {expected}")
+            option = self.options.get(key.split(".")[0].split("[")[0]) if key else None
+            if option is not None:  # the value came from the command line, not from the file
+                lines.append(f"command line: {option} {shown} (station key {key}): {expected}")
+            else:
+                lines.append(f"{self.path}: {key or '<file>'} = {shown}: {expected}")
         return "\n".join(lines)
+
+    def from_options(self, options: dict[str, str]) -> ConfigError:
+        """The same problems, those on ``options``' keys blamed on the command line."""
+        return ConfigError(self.path, self.problems, {**self.options, **options})
 
     @property
     def first_line(self) -> str:
@@ -106,7 +118,8 @@ def errors_from_validation(data: Any, exc: ValidationError) -> list[tuple[str, A
             elif isinstance(node, list) and isinstance(part, int) and part < len(node):
                 clean.append(part)
                 node = node[part]
-            elif err["type"] in ("missing", "extra_forbidden") and part == loc[-1]:
+            elif part == loc[-1] and (err["type"] in ("missing", "extra_forbidden") or len(loc) == 1):
+                # a required key, an unknown one, or a top-level default that fails its validator
                 clean.append(part)
         key = _location(tuple(clean))
         if err["type"] == "extra_forbidden":
@@ -138,7 +151,14 @@ def read_toml(path: Path | str) -> dict[str, Any]:
     except IsADirectoryError:
         raise ConfigError(path, [("", str(path), "expected a TOML file, found a directory")]) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(path, [("", "<TOML>", f"expected valid TOML: {exc}")]) from None
+        raise ConfigError(path, [("", _Shown("<TOML>"), f"expected valid TOML: {exc}")]) from None
+    except UnicodeDecodeError as exc:  # a binary file (an MCAP log, an image, ...) given as a config
+        raise ConfigError(path, [("", _Shown(f"<byte 0x{exc.object[exc.start]:02x} at offset {exc.start}>"),
+                                  "expected a TOML text file (UTF-8); this looks like a binary file")]) from None
+    except PermissionError:
+        raise ConfigError(path, [("", str(path), "cannot read the file: permission denied")]) from None
+    except OSError as exc:
+        raise ConfigError(path, [("", str(path), f"cannot read the file: {exc.strerror or exc}")]) from None
     problems: list[tuple[str, Any, str]] = []
     _reject_non_finite(data, "", problems)
     if problems:

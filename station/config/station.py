@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, field_validator
 
 from station.config.base import ConfigError, ConfigModel, errors_from_validation, read_toml, validate_data
 from station.config.shaping import ShapingSection
@@ -17,6 +17,8 @@ from station.estimator import EstimatorSettings
 from station.paths import config_dir, shipped
 
 HERE_KEYS = ("vehicle", "controller", "mission")
+# the command-line option that sets each top-level key (for errors that name what was typed)
+OPTION_NAMES = {"vehicle": "--vehicle", "controller": "--controller", "mission": "--mission", "rate_hz": "--rate"}
 
 
 class SafetySection(ConfigModel):
@@ -68,13 +70,22 @@ class StationConfig(ConfigModel):
     vehicle: str = "bluerov2_heavy"
     controller: str = "fsmc"
     mission: str | None = None
-    driver: dict[str, Any] = Field(default_factory=lambda: {"name": "sim"})
+    # required: an empty file must not quietly mean "the simulator" (name = sim | mavlink | socketcan)
+    driver: dict[str, Any] = Field(default_factory=dict)
     reference: ShapingSection = ShapingSection()
     safety: SafetySection = SafetySection()
     estimator: EstimatorSection = EstimatorSection()
     allocation: AllocationSection = AllocationSection()
     level: LevelSection = LevelSection()
     log: LogSection = LogSection()
+
+    @field_validator("driver")
+    @classmethod
+    def _names_its_driver(cls, value: dict[str, Any]) -> dict[str, Any]:
+        if not value:
+            raise ValueError("expected a [driver] table with name = \"sim\", \"mavlink\" or \"socketcan\" "
+                             "(a station file names the vehicle link it drives)")
+        return value
 
     def estimator_settings(self) -> EstimatorSettings:
         """The estimator's limits: staleness from [safety], filters from [estimator]."""
@@ -198,10 +209,17 @@ def load_station(path: str | Path, **overrides: Any) -> ResolvedStation:
     """Read a station file, apply top-level ``overrides`` (CLI options), resolve it all."""
     path = Path(shipped("station", path))
     data = read_toml(path)
+    typed: dict[str, str] = {}
     for key, value in overrides.items():
         if value is None:
             continue
-        if key in HERE_KEYS and Path(str(value)).exists():
+        if key in HERE_KEYS and (Path(str(value)).exists() or _looks_like_path(str(value))):
             value = str(Path(str(value)).resolve())  # a path typed on the command line: from the cwd
         data[key] = value
-    return resolve_station(validate_data(StationConfig, data, path), path)
+        typed[key] = OPTION_NAMES.get(key, f"--{key.replace('_', '-')}")
+    try:
+        return resolve_station(validate_data(StationConfig, data, path), path)
+    except ConfigError as exc:
+        if typed and exc.path == path:  # a value typed on the command line is not the file's fault
+            raise exc.from_options(typed) from None
+        raise

@@ -182,7 +182,7 @@ def read_run(path: Path | str, topics: Iterable[str] | None = None) -> RunData:
         except Exception as exc:
             raise RunLogError(
                 f"{path}: not a complete MCAP file ({type(exc).__name__}: {exc});"
-                " a killed run can be rescued with station.logging.reader.recover"
+                f" a killed run can be rescued with `rov-station recover {path} {path.with_name(path.stem + '-recovered.mcap')}`"
             ) from None
     return RunData(path, messages, channels, metadata, attachments, undecodable)
 

@@ -217,7 +217,8 @@ def markdown(doc: dict[str, Any]) -> str:
     lines = [
         f"# Run report: {Path(doc['log']).name}",
         "",
-        f"controller {doc['controller'] or '-'}, vehicle {run.get('vehicle', '-')}, mission {run.get('mission', '-')},"
+        f"controller {doc['controller'] or '-'}, vehicle {run.get('vehicle') or '-'},"
+        f" mission {run.get('mission') or 'none (operator commands)'},"
         f" {doc['ticks']} ticks at {run.get('rate_hz', '-')} Hz."
         f" Window {doc['window_s'][0]:.3f}..{doc['window_s'][1]:.3f} s;"
         " actual = the station's estimate. Definitions: docs/metrics.md.",

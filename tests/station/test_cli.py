@@ -1,14 +1,11 @@
 """The command line as a user types it: real subprocesses of the installed entry point."""
 
-import os
 import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
-
-import pytest
 
 from station.logging.reader import read_run
 from station.paths import config_dir
@@ -114,7 +111,7 @@ def test_sigint_during_a_realtime_run_leaves_a_complete_log_ending_neutral(tmp_p
     assert log.exists(), "the run never started writing its log"
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == 0, stderr
+    assert proc.returncode == 130, stderr  # 128 + SIGINT, as a shell reports it; the log is complete all the same
     run = read_run(log)  # a complete file: summary and footer present
     thrusters = run.messages["/thrusters"]
     assert thrusters, "no thruster messages"
@@ -148,8 +145,8 @@ def test_run_realtime_with_the_configured_driver_and_sigterm(tmp_path):
     assert "-> MISSION" in first, first
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == 0, stderr
-    assert "stopped:" in stderr
+    assert proc.returncode == 143, stderr  # 128 + SIGTERM
+    assert "stopped by SIGTERM:" in stderr
     run = read_run(log)
     assert run.metadata["run"]["clock"] == "realtime"
     states = [m["state"] for _, m in run.messages["/safety"]]

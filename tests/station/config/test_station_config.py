@@ -32,8 +32,10 @@ def test_paths_in_a_station_file_are_relative_to_it(tmp_path):
     ('[driver]\nname = "sim"\nseed = "x"\n', "driver.seed"),
     ('[driver]\nname = "sim"\nwarp = 1\n', "driver.warp"),
     ('[safety]\nfailsafe_action = "panic"\n', "safety.failsafe_action"),
-    ('[allocation]\nweights = [1.0, 2.0]\n', "allocation.weights"),
-    ('controller = "lqr"\n', "lqr"),
+    ('[driver]\nname = "sim"\n[allocation]\nweights = [1.0, 2.0]\n', "allocation.weights"),
+    ('controller = "lqr"\n[driver]\nname = "sim"\n', "lqr"),
+    ('', "driver"),
+    ('# only a comment\n', "driver"),
 ])
 def test_bad_station_files_name_the_key(tmp_path, text, key):
     station = tmp_path / "bad.toml"
