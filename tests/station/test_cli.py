@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from station.logging.reader import read_run
 from station.paths import config_dir
 
