@@ -30,6 +30,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.review",
     "station.cli.motor_test",
     "station.cli.sweep",
+    "station.cli.identify",
 )
 
 

@@ -1,0 +1,120 @@
+"""Logs + prior vehicle file -> identified vehicle, validated by replay.
+
+:func:`identify` reads the logs (MCAP run logs, or MAVLink telemetry logs ``.tlog``), puts
+them on the analysis grid, fits (:mod:`station.identify.fit`), builds the identified file
+G from the prior F, and replays every log with G and with F (:mod:`station.identify.replay`).
+G is *better* when its normalised RMS replay error, averaged over the axes it changed, is
+lower than F's; the caller refuses to write G otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from station.config.vehicle import VehicleConfig
+from station.identify.data import IdentDataError, IdentLog, from_mcap
+from station.identify.fit import AxisPrior, FitSettings, Identification, identify_logs
+from station.identify.prepare import AXES, DOF, Prepared, prepare
+from station.identify.replay import Replay, nrmse, replay
+from station.identify.vehicle_file import Change, apply, changes
+
+
+def priors_of(cfg: VehicleConfig) -> dict[str, AxisPrior]:
+    p = cfg.to_params()
+    out = {}
+    for axis, i in DOF.items():
+        rigid = p.mass_kg if i < 3 else p.inertia_kg_m2[2]
+        net = p.weight_n - p.buoyancy_n if axis == "heave" else 0.0
+        out[axis] = AxisPrior(rigid, p.added_mass[i], p.linear_damping[i], p.quadratic_damping[i], net)
+    return out
+
+
+def load_log(path: Path | str, prior: VehicleConfig) -> IdentLog:
+    """An MCAP run log or a MAVLink telemetry log (by suffix). Raises IdentDataError."""
+    path = Path(path)
+    if not path.exists():
+        raise IdentDataError(f"{path}: file does not exist")
+    if path.suffix.lower() == ".tlog":
+        from station.identify.tlog import from_tlog
+
+        log = from_tlog(path, [t.name for t in prior.thrusters])
+    else:
+        log = from_mcap(path)
+    if log.n_thrusters != len(prior.thrusters):
+        raise IdentDataError(
+            f"{path}: the log has {log.n_thrusters} thrusters ({', '.join(log.thruster_names)}), the vehicle file "
+            f"{len(prior.thrusters)} ({', '.join(t.name for t in prior.thrusters)}): expected the same vehicle"
+        )
+    return log
+
+
+@dataclass(frozen=True)
+class Result:
+    prior: VehicleConfig
+    identified: VehicleConfig
+    ident: Identification
+    changes: list[Change]
+    preps: list[Prepared]
+    replay_prior: list[Replay]
+    replay_identified: list[Replay]
+    nrmse_prior: dict[str, float]
+    nrmse_identified: dict[str, float]
+
+    @property
+    def changed_axes(self) -> list[str]:
+        return [a for a, f in self.ident.axes.items() if f.excited]
+
+    @property
+    def mean_nrmse(self) -> tuple[float, float]:
+        """(identified, prior) mean normalised RMS error over the changed axes."""
+        axes = [a for a in self.changed_axes if math.isfinite(self.nrmse_prior[a])]
+        if not axes:
+            return math.nan, math.nan
+        return (float(np.mean([self.nrmse_identified[a] for a in axes])),
+                float(np.mean([self.nrmse_prior[a] for a in axes])))
+
+    @property
+    def better(self) -> bool:
+        g, f = self.mean_nrmse
+        return bool(self.changes) and math.isfinite(g) and g < f
+
+    def verdict(self) -> str:
+        if not self.changed_axes:
+            return "no axis was excited enough: nothing identified"
+        g, f = self.mean_nrmse
+        if not math.isfinite(g):
+            return "the replay compared nothing (no usable measured velocity)"
+        word = "better" if g < f else "not better"
+        return (f"replay: identified file {g:.3f} against prior {f:.3f} mean normalised RMS error over "
+                f"{', '.join(self.changed_axes)}: {word}")
+
+
+def identify(
+    paths: Sequence[Path | str], prior: VehicleConfig, settings: FitSettings = FitSettings()
+) -> Result:
+    """Fit, build the identified file, replay both files. Raises IdentDataError for a log
+    that cannot be used."""
+    if not paths:
+        raise IdentDataError("no log given: expected at least one .mcap or .tlog file")
+    params = prior.to_params()
+    logs = [load_log(p, prior) for p in paths]
+    preps = [prepare(log, settings.grid, params.hull_height_m) for log in logs]
+    tcs = {t.time_constant_s for t in prior.thrusters}
+    prior_tc = float(np.mean(sorted(tcs)))
+    ident = identify_logs(preps, params, priors_of(prior), settings, prior_tc_s=prior_tc)
+    found = changes(prior, ident)
+    g = apply(prior, found)
+    g_params = g.to_params()
+    current = ident.current_ne_m_s
+    rep_f = [replay(p, params, current) for p in preps]
+    rep_g = [replay(p, g_params, current) for p in preps]
+    return Result(
+        prior, g, ident, found, preps, rep_f, rep_g,
+        {a: nrmse(preps, rep_f, a) for a in AXES},
+        {a: nrmse(preps, rep_g, a) for a in AXES},
+    )

@@ -1,0 +1,42 @@
+"""Logs flown in the simulator by a vehicle the fitter is not told about (issue 12).
+
+The hidden vehicle: the shipped bluerov2_heavy with damping x0.6, added mass x1.3 and
+weight minus buoyancy of the other sign (1 N buoyant instead of 1 N heavy). The station
+flies configs/missions/identify.toml with the PID controller (it does not cancel the
+file's drag, so it stays stable on a vehicle unlike the file; see docs/identify.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from sim.params import VehicleParams
+from station.config.vehicle import load_vehicle
+from station.identify.record import record_sim_log
+
+
+def hidden_vehicle() -> VehicleParams:
+    p = load_vehicle("bluerov2_heavy").to_params()
+    return dataclasses.replace(
+        p,
+        added_mass=tuple(a * 1.3 for a in p.added_mass),
+        linear_damping=tuple(d * 0.6 for d in p.linear_damping),
+        quadratic_damping=tuple(d * 0.6 for d in p.quadratic_damping),
+        buoyancy_n=p.weight_n + (p.weight_n - p.buoyancy_n),
+    )
+
+
+@pytest.fixture(scope="session")
+def hidden_logs(tmp_path_factory: pytest.TempPathFactory) -> dict[float, Path]:
+    """current speed (m/s) -> log of the identification mission."""
+    out = {}
+    base = tmp_path_factory.mktemp("identify")
+    for speed in (0.0, 0.1):
+        path = base / f"hidden_{speed:g}.mcap"
+        record_sim_log(path, true_vehicle=hidden_vehicle(), controller="pid",
+                       current_ned_m_s=(0.6 * speed, 0.8 * speed, 0.0), seed=3)
+        out[speed] = path
+    return out
