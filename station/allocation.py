@@ -18,6 +18,17 @@ negative command (see ``station.thruster_map.ThrusterMap.thrust_limits``).
 With ``priority`` (groups of DOF names, highest first, e.g. (("z", "n"), ("x", "y"))), the
 first group is allocated and scaled alone, then each next group, scaled as one, fills the
 thrust margin the earlier groups left. Allocated DOF named in no group join the first group.
+
+Null-space bias (``null_bias_n`` > 0): a vehicle with more thrusters than allocated rows (the
+Heavy: 8 thrusters, 6 rows) has thrust patterns that produce no wrench at all. Holding
+station, every thrust is near zero and the T200 dead band makes a demand that dithers about
+zero flip the ESC between the dead-band edges several times a second. Adding a null-space
+pattern of +-``null_bias_n`` newtons on every thruster that takes part in one moves each
+thruster's working point off zero, so a dither smaller than the bias never crosses neutral,
+and changes no wrench. The pattern is the reduced row echelon basis of the null space (on the
+Heavy: one horizontal and one vertical pattern, with entries +-1), each scaled to a largest
+entry of 1, summed, and times ``null_bias_n``; it is scaled down (to nothing if need be)
+where a thruster has not the room for it, so it never takes thrust from the wrench.
 """
 
 from __future__ import annotations
@@ -30,6 +41,9 @@ import numpy as np
 from vehicle.params import DOF_NAMES
 
 _LIMIT_RTOL = 1e-9
+# the station's default (station.runtime.thruster_chain); chosen by measurement, see
+# docs/results.md (dead band)
+NULL_BIAS_N = 2.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +74,37 @@ def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.n
     return np.minimum(np.maximum(room.min(axis=-1), 0.0), 1.0)
 
 
+def null_pattern(matrix: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """A thrust pattern (n,) that ``matrix`` (rows, n) maps to zero, with entries in [-1, 1]:
+    the null space's reduced row echelon basis, each vector scaled to a largest |entry| of 1
+    and signed so that its entries sum >= 0, summed. Zeros when the null space is empty."""
+    _, sv, vt = np.linalg.svd(matrix)
+    rank = int(np.sum(sv > tol * max(1.0, float(sv.max(initial=0.0)))))
+    basis = vt[rank:].copy()  # (k, n), rows span the null space
+    if basis.shape[0] == 0:
+        return np.zeros(matrix.shape[1])
+    # reduced row echelon form: patterns with disjoint supports where the geometry allows
+    row = 0
+    for col in range(basis.shape[1]):
+        if row == basis.shape[0]:
+            break
+        pivot = row + int(np.argmax(np.abs(basis[row:, col])))
+        if abs(basis[pivot, col]) < 1e-9:
+            continue
+        basis[[row, pivot]] = basis[[pivot, row]]
+        basis[row] /= basis[row, col]
+        for other in range(basis.shape[0]):
+            if other != row:
+                basis[other] -= basis[other, col] * basis[row]
+        row += 1
+    basis[np.abs(basis) < 1e-12] = 0.0
+    pattern = np.zeros(matrix.shape[1])
+    for vector in basis:
+        vector = vector / np.abs(vector).max()
+        pattern += vector if vector.sum() >= 0.0 else -vector
+    return np.clip(pattern, -1.0, 1.0)
+
+
 class Allocator:
     """Weighted pseudo-inverse allocation with direction-keeping saturation, vectorised.
 
@@ -78,6 +123,7 @@ class Allocator:
         weights: Sequence[float] | np.ndarray | None = None,
         dof_mask: Sequence[bool] | np.ndarray | None = None,
         priority: Sequence[Sequence[str]] | None = None,
+        null_bias_n: float = 0.0,
     ) -> None:
         matrix = np.array(B, dtype=float)
         if matrix.ndim != 2 or matrix.shape[0] != 6 or matrix.shape[1] < 1:
@@ -117,7 +163,12 @@ class Allocator:
         # a thruster counts as saturated within a relative 1e-9 of a nonzero limit
         self._hi_at = np.where(hi > 0.0, hi * (1.0 - _LIMIT_RTOL), np.inf)
         self._lo_at = np.where(lo < 0.0, lo * (1.0 - _LIMIT_RTOL), -np.inf)
-        for array in (self.B, self.f_min_n, self.f_max_n, self.weights, self.dof_mask, self.pseudo_inverse):
+        if not (np.isfinite(null_bias_n) and null_bias_n >= 0.0):
+            raise ValueError(f"null_bias_n = {null_bias_n!r}: expected a finite bias >= 0 N")
+        self.null_bias_n = float(null_bias_n)
+        self.bias = null_bias_n * null_pattern(matrix[self.rows])  # (n,), zero without a null space
+        self._has_bias = bool(np.any(self.bias != 0.0))
+        for array in (self.B, self.f_min_n, self.f_max_n, self.weights, self.dof_mask, self.pseudo_inverse, self.bias):
             array.flags.writeable = False
 
     @staticmethod
@@ -184,5 +235,8 @@ class Allocator:
             scale = np.ones(demand.shape[:-1])  # feasible as asked: the common case
         else:
             thrust, scale = self._saturate(demand)
+        if self._has_bias:
+            room = _feasible_scale(thrust, np.broadcast_to(self.bias, thrust.shape), lo, hi)
+            thrust = thrust + room[..., np.newaxis] * self.bias
         saturated = (thrust >= self._hi_at) | (thrust <= self._lo_at)
         return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=scale)

@@ -322,6 +322,7 @@ class ControlLoop:
                     if sup.state == SafetyState.DISARMED:
                         self.shaper.hold_at(state.position)
                         self.controller.reset()  # bumpless: integrals start at zero on arming
+                        self.thruster_map.reset()  # dead-band branches picked afresh
                     sup.arm(t_s)
                 elif req.kind == "disarm":
                     sup.disarm(t_s)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from drivers import create_driver
-from station.allocation import Allocator
+from station.allocation import NULL_BIAS_N, Allocator
 from station.clock import LockstepClock, RealClock
 from station.config.station import ResolvedStation
 from station.control import make_controller, nominal_model
@@ -24,7 +24,7 @@ from station.plant import check_flyable
 from station.reference import ReferenceShaper
 from station.safety import FailsafeAction, SafetySettings, Supervisor
 from station.telemetry import TickLogger
-from station.thruster_map import ThrusterMap
+from station.thruster_map import DEADBAND_HYSTERESIS_N, ThrusterMap
 from vehicle.params import VehicleParams
 
 # The 4-DOF law commands surge, sway and heave forces and a yaw moment; the leveller adds
@@ -65,11 +65,21 @@ class Station:
 
 
 def thruster_chain(
-    params: VehicleParams, *, weights: list[float] | None = None, priority: bool = True
+    params: VehicleParams,
+    *,
+    weights: list[float] | None = None,
+    priority: bool = True,
+    hysteresis_n: float = DEADBAND_HYSTERESIS_N,
+    null_bias_n: float = NULL_BIAS_N,
 ) -> tuple[ThrusterMap, Allocator]:
     """The thruster map and the allocator of a vehicle, as the station uses them: all six
-    rows allocated, heave/yaw/levelling first when saturated, limits from the thrust curve."""
-    thruster_map = ThrusterMap(params.thrust_curve, [t.reversed for t in params.thrusters])
+    rows allocated, heave/yaw/levelling first when saturated, limits from the thrust curve,
+    a null-space bias of ``null_bias_n`` N per thruster (station.allocation) and dead-band
+    hysteresis of ``hysteresis_n`` N (station.thruster_map): together they keep the thrusters
+    from flipping across the dead band while holding."""
+    thruster_map = ThrusterMap(
+        params.thrust_curve, [t.reversed for t in params.thrusters], hysteresis_n=hysteresis_n
+    )
     f_min, f_max = thruster_map.thrust_limits()
     allocator = Allocator(
         params.allocation_array(),
@@ -78,6 +88,7 @@ def thruster_chain(
         weights=weights,
         dof_mask=ALLOCATED_DOF,
         priority=PRIORITY if priority else None,
+        null_bias_n=null_bias_n,
     )
     return thruster_map, allocator
 

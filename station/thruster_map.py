@@ -10,6 +10,17 @@ monotone branches with ``np.interp``:
 - thrust < 0 -> likewise from the lower deadband edge to full reverse;
 - beyond the curve's range -> the end command (+-1).
 
+Dead-band hysteresis (``hysteresis_n`` > 0, the station's default, DEADBAND_HYSTERESIS_N):
+the plain inverse maps any tiny thrust to a dead-band edge, so a demand that dithers around
+zero while holding (sensor noise through the law) flips the ESC between the two edges
+(1472 <-> 1528 us on the T200) several times a second. With hysteresis each thruster
+remembers the branch (forward or reverse) it is on and leaves it only when the demand goes
+beyond ``hysteresis_n`` newtons the other way; a demand on the wrong side of zero but inside
+the band is sent as the current branch's dead-band edge, which produces no thrust (the same
+zero the dead band would give) and no flip; a demand of exactly 0 N is still neutral. :meth:`ThrusterMap.normalised` is then stateful
+(one state per thruster and batch row, reset by :meth:`ThrusterMap.reset` or a change of
+shape); with ``hysteresis_n = 0`` it is the stateless inverse above.
+
 A thruster with ``reversed=True`` spins the other way for a positive command, so the thrust
 along its direction is T(-c) (the ``vehicle.params`` convention: the flag applies to the command
 before the curve). Its command is therefore the curve's inverse with the sign flipped, and
@@ -28,6 +39,14 @@ PWM_NEUTRAL_US = 1500
 PWM_RANGE_US = 400
 PWM_MIN_US = 1100
 PWM_MAX_US = 1900
+# Chosen by measurement (docs/results.md, dead band): holding depth in a 0.1 m/s current without
+# the allocator's null-space bias, 0 / 0.5 / 1 / 1.5 / 2 N gave 15 / 4.3 / 1.3 / 0.2 / 0 neutral
+# flips per second at worst, but a band of 1.5 N is a 1.5 N dead zone per thruster (a pool_box
+# turn overshot by 40 degrees). The bias (station.allocation, 2 N) does the work on vehicles
+# with a null space (0.03 flips/s alone); this small band is the backstop for thrusters
+# outside one (the 6-thruster BlueROV2's vertical pair).
+DEADBAND_HYSTERESIS_N = 0.5
+_TINY_N = 1e-9
 
 
 def _branch(thrust: np.ndarray, command: np.ndarray, edge_command: float) -> tuple[np.ndarray, np.ndarray]:
@@ -45,7 +64,17 @@ def _branch(thrust: np.ndarray, command: np.ndarray, edge_command: float) -> tup
 class ThrusterMap:
     """Inverse thrust curve and PWM map for ``len(reversed)`` identical thrusters."""
 
-    def __init__(self, curve: ThrustCurve, reversed: Sequence[bool]) -> None:  # noqa: A002 - the params name
+    def __init__(
+        self,
+        curve: ThrustCurve,
+        reversed: Sequence[bool],  # noqa: A002 - the params name
+        *,
+        hysteresis_n: float = 0.0,
+    ) -> None:
+        if not (np.isfinite(hysteresis_n) and hysteresis_n >= 0.0):
+            raise ValueError(f"hysteresis_n = {hysteresis_n!r}: expected a finite band >= 0 N")
+        self.hysteresis_n = float(hysteresis_n)
+        self._branch: np.ndarray | None = None  # +1 forward, -1 reverse, 0 not chosen yet
         command = np.asarray(curve.command, dtype=float)
         thrust = np.asarray(curve.thrust_n, dtype=float)
         if command.ndim != 1 or command.shape != thrust.shape or command.size < 2:
@@ -94,12 +123,34 @@ class ThrusterMap:
         return np.where(f == 0.0, 0.0, np.interp(f, self._inverse_thrust, self._inverse_command))
 
     def normalised(self, thrust_n: np.ndarray) -> np.ndarray:
-        """Normalised commands (..., n) for thrusts along each thruster's direction (..., n)."""
+        """Normalised commands (..., n) for thrusts along each thruster's direction (..., n).
+
+        With hysteresis this advances each thruster's branch (see the module docstring)."""
         f = np.asarray(thrust_n, dtype=float)
         if f.shape[-1:] != (self.n_thrusters,):
             raise ValueError(f"thrust_n: expected shape (..., {self.n_thrusters}), got {f.shape}")
+        if self.hysteresis_n > 0.0:
+            f = self._hysteresis(f)
         command = np.interp(f, self._inverse_thrust, self._inverse_command)
         return np.where(f == 0.0, 0.0, self.sign * command)  # exactly 0 (not -0) at zero thrust
+
+    def _hysteresis(self, f: np.ndarray) -> np.ndarray:
+        """The thrust to invert: ``f`` itself on its branch; +-0 (the branch's dead-band edge)
+        where ``f`` is on the other side of zero but within the band."""
+        branch = self._branch
+        if branch is None or branch.shape != f.shape:
+            branch = np.zeros(f.shape)
+        h = self.hysteresis_n
+        chosen = np.where(branch == 0.0, np.sign(f), branch)  # the first demand picks the branch
+        branch = np.where(f > h, 1.0, np.where(f < -h, -1.0, chosen))
+        self._branch = branch
+        held = np.where(branch > 0.0, np.maximum(f, _TINY_N), np.minimum(f, -_TINY_N))
+        # exactly zero stays neutral (a tripped row, an unused thruster); the branch is kept
+        return np.where((branch == 0.0) | (f == 0.0), 0.0, held)
+
+    def reset(self) -> None:
+        """Forget the branches (hysteresis): the next demand picks them afresh."""
+        self._branch = None
 
     @staticmethod
     def pwm_us(normalised: np.ndarray) -> np.ndarray:

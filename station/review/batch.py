@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.batch import BatchPlant, perturbed
+from station.allocation import NULL_BIAS_N
 from station.config.controller import ControllerConfig
 from station.config.mission import MissionConfig
 from station.config.station import load_station_config
@@ -36,6 +37,7 @@ from station.reference import ShapingLimits, reference_trajectory
 from station.review.evaluate import RunSignals
 from station.review.sensing import BatchSensing
 from station.runtime import thruster_chain
+from station.thruster_map import DEADBAND_HYSTERESIS_N
 from vehicle.params import VehicleParams
 
 Progress = Callable[[int, int], None]
@@ -45,8 +47,9 @@ Progress = Callable[[int, int], None]
 class BatchSettings:
     """How the batch is stepped: control rate (Hz), plant model and physics step (s),
     reference limits (used when the mission has no ``[shaping]``), allocation options, the
-    roll/pitch leveller (None: off), the estimator's settings, and whether the sensors are
-    noisy (False: true values at each sensor's rate and latency, no dropouts)."""
+    roll/pitch leveller (None: off), the estimator's settings, whether the sensors are
+    noisy (False: true values at each sensor's rate and latency, no dropouts), and the
+    allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -57,6 +60,8 @@ class BatchSettings:
     level: LevelGains | None = LevelGains()
     estimator: EstimatorSettings = EstimatorSettings()
     sensor_noise: bool = True
+    deadband_hysteresis_n: float = DEADBAND_HYSTERESIS_N
+    null_bias_n: float = NULL_BIAS_N
 
     @classmethod
     def from_station(cls, station: str = "sim", *, plant: str | None = None) -> BatchSettings:
@@ -140,6 +145,7 @@ class BatchResult:
     saturated: np.ndarray
     failsafe_events: np.ndarray
     thruster_names: tuple[str, ...]
+    attitude: np.ndarray | None = None  # (T, N, 2) true roll and pitch (rad)
 
     @property
     def size(self) -> int:
@@ -155,6 +161,7 @@ class BatchResult:
             self.commands,
             self.saturated,
             self.failsafe_events,
+            self.attitude,
         )
 
 
@@ -247,6 +254,8 @@ def run_batch(
         nominal,
         weights=None if settings.allocation_weights is None else list(settings.allocation_weights),
         priority=settings.allocation_priority,
+        hysteresis_n=settings.deadband_hysteresis_n,
+        null_bias_n=settings.null_bias_n,
     )
     sensing = BatchSensing(
         cases[0].params.sensors,  # the flown vehicle's sensors; the estimator's rules are the station's
@@ -261,6 +270,7 @@ def run_batch(
     n_thr = nominal.n_thrusters
     rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
     commands_rec = np.empty((steps, n, n_thr), np.float32)
+    attitude_rec = np.empty((steps, n, 2), np.float32)
     saturated_rec = np.empty((steps, n, n_thr), dtype=bool)
     tripped = np.zeros(n, dtype=bool)
     tau = np.zeros((n, 6))
@@ -284,9 +294,12 @@ def run_batch(
                 tau[:, 4] = np.where(tripped, 0.0, m_level)
             alloc = allocator.allocate(tau)
             commands = thruster_map.normalised(alloc.thrust_n)
+            if tripped.any():  # a tripped row is neutral (no null-space bias either)
+                commands = np.where(tripped[:, None], 0.0, commands)
             plant.set_commands(commands)
 
             rec["position"][k] = np.stack((eta[:, 0], eta[:, 1], eta[:, 2], eta[:, 5]), axis=-1)
+            attitude_rec[k] = eta[:, 3:5]
             rec["estimate"][k] = estimate
             rec["s"][k] = out.s
             rec["k"][k] = out.k
@@ -303,5 +316,6 @@ def run_batch(
         saturated=saturated_rec,
         failsafe_events=tripped.astype(float),
         thruster_names=tuple(t.name for t in nominal.thrusters),
+        attitude=attitude_rec,
         **rec,
     )

@@ -29,9 +29,18 @@ AXIS_METRICS: dict[str, tuple[str, str]] = {
     "effort": ("N^2 s | N^2 m^2 s", "integral of F^2"),
     "force_tv_per_s": ("N/s | N m/s", "total variation of F per second"),
     "max_abs_error": ("m | rad", "largest |e| in the window"),
+    "limit_cycle_p2p": ("m | rad", "peak-to-peak of e over the steady-state window"),
+}
+# roll and pitch (rad), judged against level: the 4-DOF law assumes they stay small
+ATTITUDE_METRICS: dict[str, tuple[str, str]] = {
+    "max_abs": ("rad", "largest |angle| in the window"),
+    "rms": ("rad", "RMS of the angle in the window"),
+    "limit_cycle_p2p": ("rad", "peak-to-peak over the steady-state window"),
 }
 THRUSTER_METRICS: dict[str, tuple[str, str]] = {
     "command_tv_per_s": ("1/s", "total variation of the normalised command per second"),
+    "command_tv_free_per_s": ("1/s", "the same, of the command with the dead band taken out"),
+    "neutral_crossings_per_s": ("1/s", "flips of the command across neutral per second"),
     "command_hf_share": ("1", "share of command power above the cutoff"),
     "saturation_s": ("s", "time this thruster was saturated"),
 }
@@ -42,6 +51,10 @@ RUN_METRICS: dict[str, tuple[str, str]] = {
     "diverged": ("1", "non-finite state or final error beyond the divergence limit"),
     "chatter_tv_per_s": ("1/s", "mean over thrusters of command_tv_per_s"),
     "chatter_hf_share": ("1", "mean over thrusters of command_hf_share"),
+    "chatter_deadband_tv_per_s": ("1/s", "part of chatter_tv_per_s that is jumps across the dead band"),
+    "chatter_free_tv_per_s": ("1/s", "the rest: mean over thrusters of command_tv_free_per_s"),
+    "neutral_crossings_max_per_s": ("1/s", "largest neutral_crossings_per_s over the thrusters"),
+    "limit_cycle": ("1", "peak-to-peak beyond the limit-cycle bound on any axis"),
 }
 
 
@@ -52,6 +65,10 @@ class MetricSettings:
     min_step: smallest setpoint change per axis (m, m, m, rad) that counts as a step; axes
     below it are holds and get no rise/settling/overshoot.
     divergence_limit: final mean |e| per axis (m, m, m, rad) beyond which a run diverged.
+    limit_cycle_limit: peak-to-peak of e over the steady-state window per axis (m, m, m, rad)
+    beyond which a run is counted as limit-cycling (issue 11: 5 cm, 2 degrees).
+    deadband_command: half-width of the thrusters' dead band in normalised command (T200:
+    1472..1528 us, 0.07), for the split of the chattering metric.
     """
 
     start_s: float | None = None
@@ -62,6 +79,8 @@ class MetricSettings:
     chatter_cutoff_hz: float = 2.0
     min_step: tuple[float, float, float, float] = (0.05, 0.05, 0.05, math.radians(2.0))
     divergence_limit: tuple[float, float, float, float] = (2.0, 2.0, 2.0, math.radians(45.0))
+    limit_cycle_limit: tuple[float, float, float, float] = (0.05, 0.05, 0.05, math.radians(2.0))
+    deadband_command: float = 0.07
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -73,6 +92,8 @@ class MetricSettings:
             "chatter_cutoff_hz": self.chatter_cutoff_hz,
             "min_step": list(self.min_step),
             "divergence_limit": list(self.divergence_limit),
+            "limit_cycle_limit": list(self.limit_cycle_limit),
+            "deadband_command": self.deadband_command,
         }
 
 
@@ -85,6 +106,7 @@ class RunSignals:
     earth-frame position the metrics judge. force: (T, *batch, 4) F per axis (N, N m).
     commands: (T, *batch, n) normalised thruster commands in [-1, 1]. saturated:
     (T, *batch, n) per-thruster saturation flags. failsafe_events: (*batch,) counts.
+    attitude: (T, *batch, 2) roll and pitch (rad), or None when not recorded.
     """
 
     t_s: np.ndarray
@@ -94,11 +116,13 @@ class RunSignals:
     commands: np.ndarray
     saturated: np.ndarray
     failsafe_events: np.ndarray = field(default_factory=lambda: np.zeros(()))
+    attitude: np.ndarray | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class Evaluation:
-    """Metric name -> array: axes (*batch, 4), thrusters (*batch, n), run (*batch,).
+    """Metric name -> array: axes (*batch, 4), thrusters (*batch, n), run (*batch,),
+    attitude (*batch, 2) over (roll, pitch) (empty when the run has no attitude record).
 
     step_amplitude: (4,) setpoint change per axis in the window (0 for holds);
     step_time_s: (4,) when each step began (NaN for holds); window: (start_s, end_s).
@@ -110,6 +134,7 @@ class Evaluation:
     step_amplitude: np.ndarray
     step_time_s: np.ndarray
     window: tuple[float, float]
+    attitude: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def wrap_pi(angle: np.ndarray) -> np.ndarray:
@@ -189,6 +214,7 @@ def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -
                 np.asarray(signals.commands)[:, a : a + CHUNK_RUNS],
                 np.asarray(signals.saturated)[:, a : a + CHUNK_RUNS],
                 failsafe[a : a + CHUNK_RUNS],
+                None if signals.attitude is None else np.asarray(signals.attitude)[:, a : a + CHUNK_RUNS],
             ),
             settings,
         )
@@ -199,7 +225,9 @@ def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -
     def join(name: str) -> dict[str, np.ndarray]:
         return {k: np.concatenate([getattr(p, name)[k] for p in parts]) for k in getattr(first, name)}
 
-    return Evaluation(join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window)
+    return Evaluation(
+        join("axes"), join("thrusters"), join("run"), first.step_amplitude, first.step_time_s, first.window, join("attitude")
+    )
 
 
 def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:
@@ -222,6 +250,7 @@ def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:
         "effort": m.control_effort(t_s, np.nan_to_num(force)),
         "force_tv_per_s": m.total_variation_rate(t_s, np.nan_to_num(force)),
         "max_abs_error": np.abs(e).max(axis=0),
+        "limit_cycle_p2p": m.peak_to_peak(t_s, finite_e, settings.steady_window_s),
     }
     step, amplitude, step_time = _step_metrics(t_s, ref, e, settings)
     axes.update(step)
@@ -230,6 +259,8 @@ def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:
     cmd_f = np.nan_to_num(cmd)
     thrusters = {
         "command_tv_per_s": m.total_variation_rate(t_s, cmd_f),
+        "command_tv_free_per_s": m.total_variation_rate(t_s, m.dead_zone(cmd_f, settings.deadband_command)),
+        "neutral_crossings_per_s": m.neutral_crossing_rate(t_s, cmd_f),
         "command_hf_share": m.high_frequency_share(t_s, cmd_f, settings.chatter_cutoff_hz),
         "saturation_s": m.time_true(t_s, sat),
     }
@@ -243,5 +274,17 @@ def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:
         "diverged": (nonfinite | beyond).astype(float),
         "chatter_tv_per_s": thrusters["command_tv_per_s"].mean(axis=-1),
         "chatter_hf_share": thrusters["command_hf_share"].mean(axis=-1),
+        "chatter_deadband_tv_per_s": (thrusters["command_tv_per_s"] - thrusters["command_tv_free_per_s"]).mean(axis=-1),
+        "chatter_free_tv_per_s": thrusters["command_tv_free_per_s"].mean(axis=-1),
+        "neutral_crossings_max_per_s": thrusters["neutral_crossings_per_s"].max(axis=-1),
+        "limit_cycle": (axes["limit_cycle_p2p"] > np.asarray(settings.limit_cycle_limit)).any(axis=-1).astype(float),
     }
-    return Evaluation(axes, thrusters, run, amplitude, step_time, (float(t_s[0]), float(t_s[-1])))
+    attitude: dict[str, np.ndarray] = {}
+    if signals.attitude is not None:
+        att = np.nan_to_num(np.asarray(signals.attitude, dtype=float)[mask])
+        attitude = {
+            "max_abs": np.abs(att).max(axis=0),
+            "rms": np.sqrt(np.mean(att * att, axis=0)),
+            "limit_cycle_p2p": m.peak_to_peak(t_s, att, settings.steady_window_s),
+        }
+    return Evaluation(axes, thrusters, run, amplitude, step_time, (float(t_s[0]), float(t_s[-1])), attitude)

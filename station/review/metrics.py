@@ -104,6 +104,38 @@ def total_variation_rate(t_s: np.ndarray, c: np.ndarray) -> np.ndarray:
     return np.abs(np.diff(c, axis=0)).sum(axis=0) / (t_s[-1] - t_s[0])
 
 
+def dead_zone(c: np.ndarray, edge: float) -> np.ndarray:
+    """The thrust-producing part of a normalised command: c - edge sgn(c) beyond the dead
+    band |c| <= edge, 0 inside it (same shape, unit of c)."""
+    c = np.asarray(c, dtype=float)
+    return np.sign(c) * np.maximum(np.abs(c) - edge, 0.0)
+
+
+def neutral_crossing_rate(t_s: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Flips of a command across neutral per second: consecutive non-zero samples (zeros are
+    skipped, so forward -> 0 -> reverse counts once) of opposite sign, over the duration."""
+    c = np.asarray(c, dtype=float)
+    t_s = _check_time(t_s, c)
+    sign = np.sign(c)
+    # carry the last non-zero sign forward through zeros (vectorised forward fill)
+    index = np.where(sign != 0, np.arange(sign.shape[0]).reshape((-1,) + (1,) * (sign.ndim - 1)), 0)
+    index = np.maximum.accumulate(index, axis=0)
+    held = np.take_along_axis(sign, index, axis=0)
+    flips = (held[1:] * held[:-1] < 0).sum(axis=0)
+    return np.asarray(flips / (t_s[-1] - t_s[0]))
+
+
+def peak_to_peak(t_s: np.ndarray, e: np.ndarray, window_s: float) -> np.ndarray:
+    """max(e) - min(e) over the last ``window_s`` seconds: the amplitude of a limit cycle
+    (or of the noise) once the run should have settled (unit of e)."""
+    if not window_s > 0:
+        raise ValueError(f"window = {window_s!r} s: expected a positive number")
+    e = np.asarray(e, dtype=float)
+    t_s = _check_time(t_s, e)
+    tail = e[t_s >= t_s[-1] - window_s]
+    return np.asarray(tail.max(axis=0) - tail.min(axis=0))
+
+
 def sample_rate_hz(t_s: np.ndarray) -> float:
     """Sample rate of a (nearly) uniform time base: 1 / median step."""
     t_s = np.asarray(t_s, dtype=float)

@@ -157,3 +157,46 @@ def test_nan_propagates_without_an_exception() -> None:
         np.array([np.nan, 0, 10.0, 0, 0, 0])
     )
     assert np.isnan(allocation.thrust_n[:4]).all()
+
+
+# -- null-space bias --------------------------------------------------------------------------
+
+
+def _heavy_allocator(bias: float):  # type: ignore[no-untyped-def]
+    from station.config.vehicle import load_vehicle
+    from station.runtime import thruster_chain
+
+    params = load_vehicle("bluerov2_heavy").to_params()
+    return thruster_chain(params, null_bias_n=bias)[1]
+
+
+def test_null_pattern_makes_no_wrench_and_moves_every_heavy_thruster() -> None:
+    from station.allocation import null_pattern
+
+    alloc = _heavy_allocator(0.0)
+    pattern = null_pattern(alloc.B)
+    assert np.abs(alloc.B @ pattern).max() < 1e-9
+    assert np.abs(pattern) == pytest.approx(np.ones(8))
+    square = np.eye(6)
+    assert np.all(null_pattern(square) == 0.0)  # no null space, no pattern
+
+
+def test_bias_keeps_the_wrench_and_moves_small_thrusts_off_zero() -> None:
+    plain, biased = _heavy_allocator(0.0), _heavy_allocator(2.0)
+    rng = np.random.default_rng(1)
+    tau = np.array([0.5, 0.5, 0.5, 0.05, 0.05, 0.05]) * rng.uniform(-1.0, 1.0, (200, 6))  # holding: a dither
+    a, b = plain.allocate(tau), biased.allocate(tau)
+    np.testing.assert_allclose(b.achieved, a.achieved, atol=1e-9)
+    assert np.all(np.abs(b.thrust_n) > 1.0)  # never near the dead band
+    assert np.mean(np.sign(a.thrust_n[1:]) != np.sign(a.thrust_n[:-1])) > 0.3
+    assert np.all(np.sign(b.thrust_n[1:]) == np.sign(b.thrust_n[:-1]))
+
+
+def test_bias_gives_way_near_the_limits() -> None:
+    biased = _heavy_allocator(2.0)
+    tau = np.array([400.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # far beyond the surge thrust: saturated
+    out = biased.allocate(tau)
+    assert np.all(out.thrust_n <= biased.f_max_n + 1e-9) and np.all(out.thrust_n >= biased.f_min_n - 1e-9)
+    np.testing.assert_allclose(out.achieved[1:], 0.0, atol=1e-6)  # direction kept
+    with pytest.raises(ValueError, match="null_bias_n"):
+        _heavy_allocator(-1.0)

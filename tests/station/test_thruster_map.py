@@ -104,3 +104,53 @@ def test_a_curve_without_deadband() -> None:
     assert tmap.normalised(np.array([30.0])) == pytest.approx([0.5])
     assert tmap.deadband == pytest.approx((-0.25, -0.25))
     assert tmap.normalised(np.array([0.0])).tolist() == [0.0]
+
+
+# -- dead-band hysteresis -------------------------------------------------------------------
+
+
+def _flips(commands: np.ndarray) -> int:
+    signs = np.sign(commands[commands != 0.0])
+    return int(np.sum(signs[1:] * signs[:-1] < 0))
+
+
+def test_without_hysteresis_a_dithering_demand_flips_every_sample() -> None:
+    tmap = ThrusterMap(CURVE, [False])
+    dither = 0.3 * np.where(np.arange(50) % 2 == 0, 1.0, -1.0)
+    commands = np.array([tmap.normalised(np.array([f]))[0] for f in dither])
+    assert _flips(commands) == 49
+    # each a jump of more than the 56 us dead band (1472 <-> 1528 us and beyond)
+    assert np.all((np.abs(commands) * 400 >= 28) & (np.abs(commands) * 400 <= 32))
+
+
+def test_hysteresis_holds_the_branch_inside_the_band_and_crosses_beyond_it() -> None:
+    tmap = ThrusterMap(CURVE, [False], hysteresis_n=1.5)
+    rng = np.random.default_rng(0)
+    dither = 0.8 * rng.standard_normal(500).clip(-1.8, 1.8)  # within +-1.5 N almost always
+    demand = np.concatenate(([1.0], dither.clip(-1.4, 1.4), [-3.0], (-dither).clip(-1.4, 1.4)))
+    commands = np.array([tmap.normalised(np.array([f]))[0] for f in demand])
+    assert _flips(commands) == 1  # only at the -3 N demand
+    first, second = commands[1:501], commands[502:]
+    assert np.all(first > 0.0) and np.all(second < 0.0)
+    # on its branch the map is the plain inverse; the other side of zero is the edge (no thrust)
+    plain = ThrusterMap(CURVE, [False])
+    on_branch = demand[1:501] > 0
+    assert first[on_branch] == pytest.approx(plain.normalised(demand[1:501][on_branch, None])[:, 0])
+    assert first[~on_branch] == pytest.approx(28 / 400)
+    assert tmap.normalised(np.array([0.0]))[0] == 0.0  # exactly zero is neutral
+
+
+def test_hysteresis_per_thruster_and_batch_row_with_reversed_thrusters_and_reset() -> None:
+    tmap = ThrusterMap(CURVE, [False, True], hysteresis_n=1.0)
+    first = tmap.normalised(np.array([[2.0, 2.0], [-2.0, -2.0]]))
+    assert np.sign(first).tolist() == [[1.0, -1.0], [-1.0, 1.0]]
+    held = tmap.normalised(np.array([[-0.5, -0.5], [0.5, 0.5]]))  # inside the band: branches kept
+    assert np.sign(held).tolist() == [[1.0, -1.0], [-1.0, 1.0]]
+    tmap.reset()
+    fresh = tmap.normalised(np.array([[-0.5, -0.5], [0.5, 0.5]]))  # picked afresh by the sign
+    assert np.sign(fresh).tolist() == [[-1.0, 1.0], [1.0, -1.0]]
+
+
+def test_bad_hysteresis_is_refused() -> None:
+    with pytest.raises(ValueError, match="hysteresis_n"):
+        ThrusterMap(CURVE, [False], hysteresis_n=-1.0)

@@ -122,3 +122,25 @@ def test_chunked_evaluation_equals_one_piece(monkeypatch: pytest.MonkeyPatch) ->
     for group in ("axes", "thrusters", "run"):
         for key, value in getattr(whole, group).items():
             np.testing.assert_array_equal(getattr(chunked, group)[key], value, err_msg=f"{group}.{key}")
+
+
+def test_limit_cycles_deadband_split_and_attitude() -> None:
+    sig = synthetic()
+    t = sig.t_s
+    pos = sig.position.copy()
+    pos[:, 1] = 0.04 * np.sin(2 * math.pi * 0.5 * t)  # 8 cm peak-to-peak on sway: a limit cycle
+    cmd = np.zeros((t.size, 2))
+    cmd[:, 0] = np.where(np.arange(t.size) % 2 == 0, 0.07, -0.07)  # dead-band edge flips only
+    cmd[:, 1] = 0.2 * np.sin(2 * math.pi * 1.0 * t)
+    attitude = np.zeros((t.size, 2))
+    attitude[:, 1] = 0.05
+    ev = evaluate(RunSignals(t, sig.reference, pos, sig.force, cmd, sig.saturated, attitude=attitude))
+    assert ev.axes["limit_cycle_p2p"][1] == pytest.approx(0.08, rel=0.01)
+    assert ev.run["limit_cycle"] == 1.0
+    assert ev.thrusters["command_tv_free_per_s"][0] == pytest.approx(0.0)
+    assert ev.thrusters["command_tv_per_s"][0] == pytest.approx(0.14 * RATE_HZ, rel=0.01)
+    assert ev.thrusters["neutral_crossings_per_s"][0] == pytest.approx(RATE_HZ, rel=0.01)
+    assert ev.run["chatter_deadband_tv_per_s"] + ev.run["chatter_free_tv_per_s"] == pytest.approx(ev.run["chatter_tv_per_s"])
+    assert ev.attitude["max_abs"] == pytest.approx([0.0, 0.05])
+    calm = evaluate(RunSignals(t, sig.reference, sig.position, sig.force, cmd, sig.saturated))
+    assert calm.run["limit_cycle"] == 0.0 and calm.attitude == {}

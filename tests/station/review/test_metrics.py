@@ -161,3 +161,25 @@ def test_high_frequency_share_matches_scipy_periodogram(n: int) -> None:
     freq, pxx = periodogram(c, fs=fs, detrend="constant", axis=0)
     expected = pxx[freq > 2.0].sum(axis=0) / pxx[freq > 0].sum(axis=0)
     np.testing.assert_allclose(m.high_frequency_share(t, c, 2.0), expected, rtol=1e-10)
+
+
+def test_dead_zone_takes_the_dead_band_out() -> None:
+    c = np.array([-0.5, -0.07, -0.03, 0.0, 0.05, 0.07, 0.2])
+    assert m.dead_zone(c, 0.07) == pytest.approx([-0.43, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13])
+
+
+def test_neutral_crossing_rate_skips_zeros() -> None:
+    t = np.arange(11.0)  # 10 s
+    c = np.array([0.1, 0.0, -0.1, -0.2, 0.0, 0.0, 0.3, 0.3, -0.1, 0.1, 0.0])
+    # +, (0), -, -, (0), (0), +, +, -, +: four flips in 10 s
+    assert float(m.neutral_crossing_rate(t, c)) == pytest.approx(0.4)
+    both = np.stack([c, np.abs(c)], axis=-1)
+    assert m.neutral_crossing_rate(t, both) == pytest.approx([0.4, 0.0])
+
+
+def test_peak_to_peak_over_the_last_window() -> None:
+    t = np.arange(0.0, 20.0, 0.01)
+    e = np.where(t < 10.0, 5.0 * t, 3.0 + 0.02 * np.sin(2 * math.pi * t))
+    assert float(m.peak_to_peak(t, e, 5.0)) == pytest.approx(0.04, rel=1e-3)
+    with pytest.raises(ValueError, match="window"):
+        m.peak_to_peak(t, e, 0.0)
