@@ -140,8 +140,10 @@ def test_the_vehicle_vocabulary_imports_nothing_of_ours() -> None:
 
 
 def test_the_simulator_uses_only_the_drivers_codecs() -> None:
-    """A simulated vehicle speaks the drivers' protocol; it never reaches into a driver."""
-    assert violations(("sim",), ("drivers",), allowed=("drivers.mavlink.wire",)) == []
+    """A simulated vehicle speaks the drivers' protocol over the drivers' transports; it never
+    reaches into a driver."""
+    allowed = ("drivers.mavlink.wire", "drivers.mavlink.transport")
+    assert violations(("sim",), ("drivers",), allowed=allowed) == []
 
 
 def test_no_import_circle() -> None:

@@ -102,7 +102,7 @@ class MavlinkDriver(DriverBase):
         self.link.start()
         self.service.start()
         try:
-            if self.link.endpoint.mode == "udpout":
+            if not self.link.endpoint.listens:
                 self.service.send_heartbeat()  # a listening vehicle learns our address from it
             if not self.link.store.wait_for(lambda st: not math.isnan(st.heartbeat_time_s), s.connect_timeout_s):
                 raise DriverError(

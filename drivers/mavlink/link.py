@@ -1,18 +1,20 @@
-"""The UDP link to the vehicle: socket, receive thread and the receive path.
+"""The link to the vehicle: transport (UDP, TCP or serial), receive thread and the receive path.
 
 :meth:`MavlinkLink.receive_datagram` is the whole receive path (decode, filter, count, store,
-answer TIMESYNC); the receive thread calls it for every datagram, and tests call it directly
-with recorded or random bytes. Bytes from the socket are untrusted: anything unusable is
-counted and dropped, never raised.
+answer TIMESYNC); the receive thread calls it for every datagram, or, on a byte stream (TCP,
+serial), for every run of whole frames the stream's :class:`~drivers.mavlink.wire.StreamFramer`
+cut, and tests call it directly with recorded or random bytes. Bytes from the wire are
+untrusted: anything unusable is counted and dropped, never raised.
 
-Address rules: with ``udpin`` the vehicle's address is learned only from a datagram holding a
-valid frame from the vehicle's system id (so a stray datagram cannot redirect the commands);
-with ``udpout`` only datagrams from the configured vehicle address are read at all.
+Address rules: with ``udpin`` (and ``tcpin``, per connection) the vehicle's address is learned
+only from bytes holding a valid frame from the vehicle's system id (so a stray datagram or
+connection cannot redirect the commands); with ``udpout`` only datagrams from the configured
+vehicle address are read at all; ``tcp`` and ``serial`` have one other end. A TCP client
+reconnects and a serial port is reopened on their own (:mod:`drivers.mavlink.transport`).
 """
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 from collections import Counter
@@ -20,11 +22,11 @@ from collections.abc import Callable
 
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.store import TelemetryStore
-from drivers.mavlink.wire import Message, SequenceTracker, WireCodec, parse_endpoint
+from drivers.mavlink.transport import Address, make_transport
+from drivers.mavlink.wire import Message, SequenceTracker, StreamFramer, WireCodec, parse_endpoint
 from drivers.messages import DriverError
 
 RECV_POLL_S = 0.1
-MAX_DATAGRAM = 65535
 TIMESYNC_PENDING = 32
 
 
@@ -49,8 +51,10 @@ class MavlinkLink:
         self.sequence = SequenceTracker()
         self.counters: Counter[str] = Counter()
         self._counter_lock = threading.Lock()
-        self._sock: socket.socket | None = None
-        self.peer: tuple[str, int] | None = None
+        self.transport = make_transport(self.endpoint, self._count)
+        self._bound = False
+        self._framers: dict[Address | None, StreamFramer] = {}
+        self.peer: Address | None = None
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._timesync_sent: dict[int, None] = {}
@@ -59,23 +63,18 @@ class MavlinkLink:
 
     # -- lifecycle -----------------------------------------------------------------------
     def bind(self) -> tuple[str, int]:
-        """Create and bind the socket (idempotent); returns the local address."""
-        if self._sock is None:
-            ep = self.endpoint
-            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            try:
-                if ep.mode == "udpin":
-                    sock.bind((ep.host, ep.port))
-                else:
-                    self.peer = (socket.gethostbyname(ep.host), ep.port)
-                    sock.bind(("127.0.0.1" if self.peer[0].startswith("127.") else "0.0.0.0", 0))
-            except OSError as exc:
-                sock.close()
-                raise DriverError(f"mavlink connection {ep}: cannot bind ({exc.strerror or exc})") from None
-            sock.settimeout(RECV_POLL_S)
-            self._sock = sock
-        host, port = self._sock.getsockname()[:2]
-        return host, port
+        """Create and bind the socket or open the port (idempotent); returns the local address
+        (a TCP client not connected yet: ``("", 0)``; serial: the device and baud)."""
+        ep = self.endpoint
+        try:
+            local = self.transport.open()
+        except OSError as exc:
+            what = "cannot open" if ep.mode == "serial" else "cannot bind"
+            raise DriverError(f"mavlink connection {ep}: {what} ({exc.strerror or exc})") from None
+        if not self._bound and not ep.listens:
+            self.peer = self.transport.fixed_peer or (ep.host, ep.port)
+        self._bound = True
+        return local
 
     def start(self) -> None:
         """Bind if needed and start the receive thread."""
@@ -90,24 +89,33 @@ class MavlinkLink:
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
-        if self._sock is not None:
-            self._sock.close()
-            self._sock = None
+        self.transport.close()
+        self._bound = False
 
     def _receive_loop(self) -> None:
-        sock = self._sock
-        assert sock is not None
+        stream = self.endpoint.stream
         while not self._stop.is_set():
-            try:
-                data, addr = sock.recvfrom(MAX_DATAGRAM)
-            except TimeoutError:
-                continue
-            except OSError:
-                if self._stop.is_set():
-                    return
-                self._count("rx_socket_errors")
-                continue
-            self.receive_datagram(data, (addr[0], addr[1]), self._now())
+            for data, source in self.transport.poll(RECV_POLL_S):
+                if stream:
+                    data = self._frames(data, source)
+                    if not data:
+                        continue
+                self.receive_datagram(data, source, self._now())
+
+    def _frames(self, data: bytes, source: Address | None) -> bytes:
+        """A stream's bytes up to the last whole frame; b"" at a closed connection."""
+        if not data:  # closed: its partial frame is lost, and a listening end forgets it
+            framer = self._framers.pop(source, None)
+            if framer is not None and framer.reset():
+                self._count("rx_truncated")
+            if self.endpoint.listens and source == self.peer:
+                self.peer = None
+            return b""
+        framer = self._framers.setdefault(source, StreamFramer())
+        frames = framer.feed(data)
+        for reason, count in framer.take_errors().items():
+            self._count(f"rx_{reason}", count)
+        return frames
 
     # -- the receive path ----------------------------------------------------------------
     def receive_datagram(self, data: bytes, addr: tuple[str, int] | None, now_s: float) -> int:
@@ -132,7 +140,7 @@ class MavlinkLink:
                 self._timesync(msg)
         if accepted:
             self._count("rx_frames", accepted)
-            if self.endpoint.mode == "udpin" and addr is not None and addr != self.peer:
+            if self.endpoint.listens and addr is not None and addr != self.peer:
                 if self.peer is not None:
                     self._count("vehicle_address_changes")
                 self.peer = addr
@@ -150,16 +158,14 @@ class MavlinkLink:
 
     # -- sending -------------------------------------------------------------------------
     def send(self, message: Message) -> bool:
-        """Send one message to the vehicle; False (counted) when there is no address yet."""
-        sock, peer = self._sock, self.peer
-        if sock is None or peer is None:
+        """Send one message to the vehicle; False (counted) when there is no address or
+        connection yet, or the operating system refused it."""
+        peer = self.peer
+        if not self._bound or peer is None:
             self._count("tx_no_peer")
             return False
         frame = self.codec.encode(message)
-        try:
-            sock.sendto(frame, peer)
-        except OSError:
-            self._count("tx_socket_errors")
+        if not self.transport.send(frame, peer):
             return False
         self._count("tx_frames")
         return True

@@ -1,8 +1,11 @@
-"""MAVLink 2 framing for datagram links, shared by the simulated vehicle and the MAVLink driver.
+"""MAVLink 2 framing and codec of the MAVLink driver (the simulated vehicles use it from here).
 
 One UDP datagram carries one or more whole frames. Each datagram is split and decoded on its
 own (pymavlink's stream parser keeps state between reads, so one truncated datagram would eat
-the start of the next). Every frame that cannot be used is counted by reason and dropped:
+the start of the next). A byte stream (TCP, serial) is first cut at frame boundaries by a
+:class:`StreamFramer`, which keeps an incomplete last frame for the next read, and the whole
+frames go through the same decoder, so the accounting is the same on every link. Every frame
+that cannot be used is counted by reason and dropped:
 
 - ``bad_prefix``: bytes that do not start a frame (skipped up to the next start marker);
 - ``truncated``: a frame cut short by the end of the datagram;
@@ -241,26 +244,131 @@ class SequenceTracker:
         return gap
 
 
+class StreamFramer:
+    """Cuts a byte stream (TCP, serial) into whole frames for :meth:`WireCodec.decode`.
+
+    :meth:`feed` returns the whole frames that arrived, back to back, and keeps an incomplete
+    last frame (at most one frame long, so the buffer is bounded) for the next call. Bytes
+    that cannot start a frame are dropped here and counted as the datagram decoder counts
+    them (``bad_prefix`` once per run of junk, also when a run spans reads; ``bad_header``);
+    :meth:`take_errors` hands the counts over. The cut follows the decoder's own rules, so
+    the decoder sees exactly the frames a datagram of them would hold. A corrupted length
+    byte misplaces the next cut and costs the frame after it too, as in the MAVLink
+    reference parser.
+    """
+
+    def __init__(self) -> None:
+        self._pending = b""
+        self._in_junk = False  # the last read ended inside a run of junk
+        self._errors: dict[str, int] = {}
+
+    @property
+    def pending(self) -> int:
+        """Bytes held back: the start of a frame not complete yet."""
+        return len(self._pending)
+
+    def feed(self, data: bytes) -> bytes:
+        buf = self._pending + bytes(data) if self._pending else bytes(data)
+        n = len(buf)
+        out: list[bytes] = []
+        i = 0
+        while i < n:
+            if buf[i] not in (MAGIC_V1, MAGIC_V2):
+                if not (i == 0 and self._in_junk):
+                    self._error("bad_prefix")
+                i = _next_marker(buf, i + 1)
+                self._in_junk = i >= n
+                continue
+            self._in_junk = False
+            total = _frame_length(buf, i)
+            if total is None:
+                break
+            if total < 0:
+                self._error("bad_header")
+                i = _next_marker(buf, i + 1)
+                self._in_junk = i >= n
+                continue
+            if i + total > n:
+                break
+            out.append(buf[i : i + total])
+            i += total
+        self._pending = buf[i:]
+        return b"".join(out)
+
+    def _error(self, reason: str) -> None:
+        self._errors[reason] = self._errors.get(reason, 0) + 1
+
+    def take_errors(self) -> dict[str, int]:
+        """The unusable bytes counted since the last call, by reason."""
+        errors, self._errors = self._errors, {}
+        return errors
+
+    def reset(self) -> int:
+        """Forget a partial frame (the connection closed); returns how many bytes it had."""
+        dropped, self._pending, self._in_junk = len(self._pending), b"", False
+        return dropped
+
+
+UDP_MODES = ("udpin", "udpout")
+STREAM_MODES = ("tcp", "tcpin", "serial")
+MODES = UDP_MODES + STREAM_MODES
+DEFAULT_BAUD = 115200
+FORMS = "udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or serial:DEVICE[:BAUD]"
+
+
 @dataclass(frozen=True, slots=True)
 class EndpointSpec:
-    mode: str  # "udpin" | "udpout"
+    """Where a MAVLink link goes. ``udpin``/``tcpin`` listen on HOST:PORT (port 0: ephemeral),
+    ``udpout``/``tcp`` go to HOST:PORT; for ``serial`` ``host`` is the device and ``port``
+    the baud rate (see :attr:`device`, :attr:`baud`)."""
+
+    mode: str  # "udpin" | "udpout" | "tcp" | "tcpin" | "serial"
     host: str
     port: int
+
+    @property
+    def stream(self) -> bool:
+        """Bytes arrive as a stream (TCP, serial), not as datagrams."""
+        return self.mode in STREAM_MODES
+
+    @property
+    def listens(self) -> bool:
+        """This end waits for the other to come; it learns the peer from valid frames."""
+        return self.mode in ("udpin", "tcpin")
+
+    @property
+    def device(self) -> str:
+        return self.host
+
+    @property
+    def baud(self) -> int:
+        return self.port
 
     def __str__(self) -> str:
         return f"{self.mode}:{self.host}:{self.port}"
 
 
 def parse_endpoint(text: str) -> EndpointSpec:
-    """Parse ``udpin:HOST:PORT`` or ``udpout:HOST:PORT``; ValueError naming what was expected."""
-    parts = text.split(":")
-    if len(parts) != 3 or parts[0] not in ("udpin", "udpout") or not parts[1]:
-        raise ValueError(f"endpoint {text!r}: expected udpin:HOST:PORT or udpout:HOST:PORT")
+    """Parse a link description (see FORMS); ValueError naming what was expected."""
+    mode, _, rest = text.partition(":")
+    if mode not in MODES or not rest:
+        raise ValueError(f"endpoint {text!r}: expected {FORMS}")
+    if mode == "serial":
+        device, _, baud_text = rest.rpartition(":")
+        if not device or not baud_text.isdigit():  # no baud given: the whole rest is the device
+            device, baud_text = rest, str(DEFAULT_BAUD)
+        baud = int(baud_text)
+        if not 50 <= baud <= 4_000_000:
+            raise ValueError(f"endpoint {text!r}: baud {baud} out of range 50..4000000")
+        return EndpointSpec(mode, device, baud)
+    host, sep, port_text = rest.rpartition(":")
+    if not sep or not host:
+        raise ValueError(f"endpoint {text!r}: expected {mode}:HOST:PORT")
     try:
-        port = int(parts[2])
+        port = int(port_text)
     except ValueError:
-        raise ValueError(f"endpoint {text!r}: port {parts[2]!r} is not a number") from None
-    low = 0 if parts[0] == "udpin" else 1
+        raise ValueError(f"endpoint {text!r}: port {port_text!r} is not a number") from None
+    low = 0 if mode in ("udpin", "tcpin") else 1
     if not low <= port <= 65535:
         raise ValueError(f"endpoint {text!r}: port {port} out of range {low}..65535")
-    return EndpointSpec(parts[0], parts[1], port)
+    return EndpointSpec(mode, host, port)

@@ -1,6 +1,7 @@
-"""Put an :class:`~sim.ardusub.vehicle.ArduSubVehicle` on a UDP socket at wall-clock pace.
+"""Put an :class:`~sim.ardusub.vehicle.ArduSubVehicle` on a link at wall-clock pace.
 
-Endpoints, as in pymavlink and BlueOS:
+The bytes go through the driver's own transports (:mod:`drivers.mavlink.transport`: UDP,
+TCP client or server, serial) and stream framing. Endpoints, as in pymavlink and BlueOS:
 
 - ``udpout:HOST:PORT`` (BlueOS "GCS Client Link"): the vehicle sends to HOST:PORT and accepts
   datagrams only from that address.
@@ -10,6 +11,10 @@ Endpoints, as in pymavlink and BlueOS:
   ground station's system id. Unlike pymavlink's ``udpin`` (which answers the last sender of
   anything), a stray or malicious datagram cannot redirect the telemetry. Without signing a
   well-formed frame claiming system id 255 still can: sign the link where that matters.
+- ``tcpin:HOST:PORT`` (ArduSub SITL's 5760): the vehicle listens for TCP connections; the
+  ground station's connection is learned the same way as with ``udpin``.
+- ``tcp:HOST:PORT``: the vehicle connects to a listening ground station (and reconnects).
+- ``serial:DEVICE[:BAUD]``: a serial port or one end of a pseudo-terminal pair (tests).
 
 Time: ``speed`` is sim seconds per wall second (1 = real time). Each autopilot loop runs when
 its wall-clock moment comes. With ``realtime`` a late vehicle runs its missed loops back to back
@@ -20,74 +25,78 @@ instead: sim time slips behind the wall clock (counted as ``slips``) rather than
 
 from __future__ import annotations
 
-import select
-import socket
 import threading
 import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from drivers.mavlink.wire import EndpointSpec
+from drivers.mavlink.transport import Address, make_transport
+from drivers.mavlink.wire import EndpointSpec, StreamFramer
 from sim.ardusub.vehicle import ArduSubVehicle
 
 MAX_BACKLOG_S = 0.25
-MAX_DATAGRAM = 65535
 
 
 class VehicleSocket:
-    """The vehicle's UDP socket with the ground-station address rules above."""
+    """The vehicle's end of the link with the ground-station address rules above; raises
+    OSError when it cannot bind or open."""
 
     def __init__(self, spec: EndpointSpec) -> None:
         self.spec = spec
         self.counters: Counter[str] = Counter()
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        if spec.mode == "udpin":
-            self.sock.bind((spec.host, spec.port))
-            self.peer: tuple[str, int] | None = None
-        else:
-            self.sock.bind(("127.0.0.1" if spec.host in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
-            self.peer = (socket.gethostbyname(spec.host), spec.port)
-        self.sock.setblocking(False)
+        self.transport = make_transport(spec, self._count)
+        self._local = self.transport.open()
+        self.peer: Address | None = None if spec.listens else (self.transport.fixed_peer or (spec.host, spec.port))
+        self._framers: dict[Address | None, StreamFramer] = {}
+
+    def _count(self, name: str) -> None:
+        self.counters[name] += 1
 
     @property
     def local_address(self) -> tuple[str, int]:
-        host, port = self.sock.getsockname()[:2]
-        return host, port
+        return self._local
 
-    def pump(self, vehicle: ArduSubVehicle) -> int:
-        """Hand every waiting datagram to the vehicle; returns how many were read."""
+    def pump(self, vehicle: ArduSubVehicle, timeout_s: float = 0.0) -> int:
+        """Hand everything that arrived (waiting up to ``timeout_s``) to the vehicle; returns
+        how many reads there were."""
         n = 0
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(MAX_DATAGRAM)
-            except (BlockingIOError, InterruptedError):
-                return n
-            except OSError:  # e.g. ICMP port unreachable reported on a later recv
-                self.counters["rx_socket_errors"] += 1
-                continue
+        for data, source in self.transport.poll(timeout_s):
             n += 1
             self.counters["rx_datagrams"] += 1
-            if self.spec.mode == "udpout" and addr[:2] != self.peer:
+            if self.spec.stream:
+                if not data:  # a connection closed: its partial frame is lost
+                    framer = self._framers.pop(source, None)
+                    if framer is not None and framer.reset():
+                        self.counters["rx_truncated"] += 1
+                    if self.spec.listens and source == self.peer:
+                        self.peer = None
+                    continue
+                framer = self._framers.setdefault(source, StreamFramer())
+                data = framer.feed(data)
+                for reason, count in framer.take_errors().items():
+                    self.counters[f"rx_{reason}"] += count
+                if not data:
+                    continue
+            if self.spec.mode == "udpout" and source != self.peer:
                 self.counters["rx_foreign_datagrams"] += 1
                 continue
-            if vehicle.receive(data) and self.spec.mode == "udpin" and addr[:2] != self.peer:
+            if vehicle.receive(data) and self.spec.listens and source != self.peer:
                 if self.peer is not None:
                     self.counters["gcs_address_changes"] += 1
-                self.peer = (addr[0], addr[1])
+                self.peer = source
+        return n
 
     def send(self, frames: list[bytes]) -> None:
-        if self.peer is None:
+        peer = self.peer
+        if peer is None:
             self.counters["tx_no_peer"] += len(frames)
             return
         for frame in frames:
-            try:
-                self.sock.sendto(frame, self.peer)
-            except OSError:
-                self.counters["tx_socket_errors"] += 1
+            self.transport.send(frame, peer)
 
     def close(self) -> None:
-        self.sock.close()
+        self.transport.close()
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,15 +127,12 @@ def run_vehicle(
     start_sim = vehicle.time_s
     next_wall = start_wall
     loops = slips = 0
-    fd = vsock.sock.fileno()
     while not stop.is_set():
         if duration_s is not None and vehicle.time_s - start_sim >= duration_s:
             break
         now = monotonic()
         if now < next_wall:
-            ready, _, _ = select.select([fd], [], [], min(next_wall - now, 0.05))
-            if ready:
-                vsock.pump(vehicle)
+            if vsock.pump(vehicle, min(next_wall - now, 0.05)):
                 vsock.send(vehicle.take_outgoing())  # answers (ACK, TIMESYNC) go out at once
             continue
         vsock.pump(vehicle)

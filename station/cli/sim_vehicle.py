@@ -44,10 +44,13 @@ def _group() -> None:
 def mavlink_vehicle(
     vehicle: Annotated[str, typer.Option("--vehicle", help="Vehicle file or shipped name.")],
     connect: Annotated[
-        str | None, typer.Option("--connect", help="Send to the station: udpout:HOST:PORT (BlueOS GCS Client Link).")
+        str | None,
+        typer.Option("--connect", help="Go to the station: udpout:HOST:PORT (BlueOS GCS Client Link), tcp:HOST:PORT "
+                     "or serial:DEVICE[:BAUD]."),
     ] = None,
     listen: Annotated[
-        str | None, typer.Option("--listen", help="Listen for the station: udpin:HOST:PORT (port 0: ephemeral).")
+        str | None,
+        typer.Option("--listen", help="Listen for the station: udpin:HOST:PORT or tcpin:HOST:PORT (port 0: ephemeral)."),
     ] = None,
     realtime: Annotated[bool, typer.Option("--realtime", help="Lock sim time to the wall clock (catch up when late).")] = False,
     speed: Annotated[float, typer.Option("--speed", help="Sim seconds per wall second.")] = 1.0,
@@ -80,7 +83,7 @@ def mavlink_vehicle(
     plant: Annotated[str, typer.Option("--plant", help="6dof or 4dof.")] = "6dof",
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many sim seconds.")] = None,
 ) -> None:
-    """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP."""
+    """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP, TCP or a serial port."""
     from drivers.mavlink.signing import load_signing_key
     from drivers.mavlink.wire import parse_endpoint
     from drivers.messages import DriverError
@@ -97,10 +100,10 @@ def mavlink_vehicle(
         spec = parse_endpoint(listen or connect or "udpout:127.0.0.1:14550")
     except ValueError as exc:
         raise bad_input(str(exc)) from None
-    if listen and spec.mode != "udpin":
-        raise bad_input(f"--listen {listen}: expected udpin:HOST:PORT")
-    if connect and spec.mode != "udpout":
-        raise bad_input(f"--connect {connect}: expected udpout:HOST:PORT")
+    if listen and not spec.listens:
+        raise bad_input(f"--listen {listen}: expected udpin:HOST:PORT or tcpin:HOST:PORT")
+    if connect and spec.listens:
+        raise bad_input(f"--connect {connect}: expected udpout:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD]")
     if not (math.isfinite(speed) and speed > 0):
         raise bad_input(f"--speed {speed}: expected sim seconds per wall second > 0")
     positive_seconds("--duration", duration)
@@ -137,9 +140,10 @@ def mavlink_vehicle(
     except (ValueError, DriverError) as exc:
         raise bad_input(str(exc)) from None
     except OSError as exc:
-        raise bad_input(f"{spec}: cannot bind ({exc.strerror or exc})") from None
+        what = "cannot open" if spec.mode == "serial" else "cannot bind"
+        raise bad_input(f"{spec}: {what} ({exc.strerror or exc})") from None
     host, port = vsock.local_address
-    where = f"udpin:{host}:{port}" if spec.mode == "udpin" else f"udpout:{spec.host}:{spec.port}"
+    where = f"{spec.mode}:{host}:{port}" if spec.listens else str(spec)
     outputs = "RCIN passthrough" if passthrough else f"motors, MOT_n_DIRECTION {list(autopilot.motor_directions)}"
     typer.echo(
         f"sim-vehicle mavlink: ArduSub system {settings.system_id} {FRAME_NAMES[frame]} ({params.name}, {outputs}) "

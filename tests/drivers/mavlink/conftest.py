@@ -47,13 +47,15 @@ class VehicleProcess:
         if not line:
             self.kill()
             raise RuntimeError(f"sim-vehicle did not start: {self.proc.communicate(timeout=5)[1]}")
-        found = re.search(r"on (udpin|udpout):([\d.]+):(\d+)", line)
+        found = re.search(r"on (udpin|udpout|tcpin|tcp):([\d.]+):(\d+)", line)
         assert found, line
+        self.mode = found.group(1)
         self.port = int(found.group(3))
 
     @property
     def address(self) -> str:
-        return f"udpout:127.0.0.1:{self.port}"
+        """What the driver's connection is to reach this vehicle."""
+        return f"{'tcp' if self.mode == 'tcpin' else 'udpout'}:127.0.0.1:{self.port}"
 
     def stop(self, timeout_s: float = 10.0) -> str:
         if self.proc.poll() is None:
@@ -71,8 +73,8 @@ def vehicle_process() -> Iterator[Callable[..., VehicleProcess]]:
     port, or sending to ``connect`` (udpout:HOST:PORT); killed at teardown."""
     started: list[VehicleProcess] = []
 
-    def start(*args: str, connect: str | None = None) -> VehicleProcess:
-        where = ("--connect", connect) if connect else ("--listen", "udpin:127.0.0.1:0")
+    def start(*args: str, connect: str | None = None, listen: str = "udpin:127.0.0.1:0") -> VehicleProcess:
+        where = ("--connect", connect) if connect else ("--listen", listen)
         vp = VehicleProcess(*where, *args)
         started.append(vp)
         return vp
@@ -84,8 +86,9 @@ def vehicle_process() -> Iterator[Callable[..., VehicleProcess]]:
 
 
 class VehicleThread:
-    """The simulated vehicle on a real UDP socket, in a thread of this process (starts at once;
-    the subprocess fixture is for the tests that need a separate process)."""
+    """The simulated vehicle on a real socket (UDP or TCP) or serial port, in a thread of this
+    process (starts at once; the subprocess fixture is for the tests that need a separate
+    process)."""
 
     def __init__(self, params: VehicleParams, settings=None, *, signing_key: bytes | None = None,
                  endpoint: str = "udpin:127.0.0.1:0") -> None:
@@ -111,7 +114,9 @@ class VehicleThread:
 
     @property
     def address(self) -> str:
-        return f"udpout:127.0.0.1:{self.port}"
+        """What the driver's connection is to reach this vehicle (when it listens)."""
+        mode = self.socket.spec.mode
+        return f"{'tcp' if mode == 'tcpin' else 'udpout'}:127.0.0.1:{self.port}"
 
     def stop(self) -> None:
         self._stop.set()

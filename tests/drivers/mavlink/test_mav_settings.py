@@ -26,7 +26,8 @@ def test_defaults_match_a_blueos_ground_station() -> None:
 @pytest.mark.parametrize(
     "data, key, message",
     [
-        ({"connection": "tcp:1.2.3.4:5760"}, "connection", "expected udpin:HOST:PORT"),
+        ({"connection": "tcpx:1.2.3.4:5760"}, "connection", "expected udpin:HOST:PORT"),
+        ({"connection": "tcp:1.2.3.4:0"}, "connection", "out of range"),
         ({"output": "passthrough"}, "", "expected the RC channel of each thruster"),
         ({"thruster_channels": [1, 1, 2]}, "thruster_channels", "its own channel"),
         ({"thruster_channels": [0, 19]}, "thruster_channels", "RC channels 1..18"),

@@ -108,7 +108,10 @@ def test_endpoints_parse_or_say_what_was_expected() -> None:
     assert (spec.mode, spec.host, spec.port) == ("udpin", "0.0.0.0", 14550)
     assert str(parse_endpoint("udpout:127.0.0.1:14551")) == "udpout:127.0.0.1:14551"
     for bad, message in [
-        ("tcp:127.0.0.1:5760", "expected udpin:HOST:PORT"),
+        ("ftp:127.0.0.1:5760", "expected udpin:HOST:PORT"),
+        ("tcp:127.0.0.1:0", "out of range"),
+        ("tcpin::5760", "expected tcpin:HOST:PORT"),
+        ("serial:/dev/ttyACM0:9", "out of range"),
         ("udpin:127.0.0.1:x", "is not a number"),
         ("udpout:127.0.0.1:0", "out of range"),
         ("udpin:127.0.0.1", "expected udpin"),

@@ -98,7 +98,9 @@ def test_duration_runs_faster_than_real_time_and_exits(vehicle_process) -> None:
     [
         (["--connect", "udpout:127.0.0.1:1", "--listen", "udpin:127.0.0.1:0"], "not both"),
         (["--listen", "udpout:127.0.0.1:9"], "--listen udpout:127.0.0.1:9: expected udpin"),
-        (["--connect", "tcp:127.0.0.1:9"], "expected udpin:HOST:PORT or udpout:HOST:PORT"),
+        (["--connect", "tcpin:127.0.0.1:9"], "--connect tcpin:127.0.0.1:9: expected udpout:HOST:PORT, tcp:HOST:PORT"),
+        (["--connect", "ftp:127.0.0.1:9"], "expected udpin:HOST:PORT, udpout:HOST:PORT"),
+        (["--connect", "serial:/nonexistent/tty"], "cannot open"),
         (["--realtime", "--speed", "3"], "real time is speed 1"),
         (["--speed", "0"], "--speed 0.0: expected"),
         (["--frame-config", "1"], "FRAME_CONFIG 1 has 6 motors but the vehicle has 8"),
