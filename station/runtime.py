@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from drivers import create_driver
+from drivers.faults import with_faults
 from station.allocation import NULL_BIAS_N, Allocator
 from station.clock import LockstepClock, RealClock
 from station.config.station import ResolvedStation
@@ -134,7 +135,7 @@ def build_station(
 
     clock = LockstepClock() if lockstep else RealClock()
     flown = params if sim_vehicle is None else sim_vehicle
-    driver = create_driver(resolved.driver_name, settings, vehicle=flown, now=clock.now)
+    driver = with_faults(create_driver(resolved.driver_name, settings, vehicle=flown, now=clock.now), cfg.faults)
     if isinstance(clock, LockstepClock):
         clock.bind(driver.advance_to)  # type: ignore[attr-defined]  # lockstep is refused above for all but the sim driver
 

@@ -19,6 +19,7 @@ from rich.console import Console
 from station.cli.app import app
 from station.cli.common import EXIT_FAILURE, bad_input, check_out_file, config_error, positive_seconds, stop_on_signals
 from station.config.base import ConfigError
+from station.config.faults import load_faults
 from station.config.station import load_station
 from station.loop import TickResult
 from station.operator import HELP
@@ -29,6 +30,9 @@ from station.runtime import build_station
 @app.command("run")
 def run_command(
     config: Annotated[str, typer.Option("--config", help="Station file (configs/station/*.toml).")],
+    faults: Annotated[
+        Path | None, typer.Option("--faults", help="Inject the [faults] of this file (docs/safety.md).")
+    ] = None,
     mission: Annotated[str | None, typer.Option(help="Start this mission once armed.")] = None,
     arm: Annotated[bool, typer.Option("--arm", help="Arm at start (otherwise type 'arm').")] = False,
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
@@ -38,7 +42,8 @@ def run_command(
     """Run the station in real time against the vehicle its config names."""
     console = Console(stderr=True)
     try:
-        resolved = load_station(config, mission=mission)
+        fault_plan = load_faults(faults) if faults is not None else None
+        resolved = load_station(config, mission=mission, faults=fault_plan)
     except ConfigError as exc:
         raise config_error(exc) from None
     positive_seconds("--duration", duration)

@@ -24,6 +24,7 @@ from station.cli.common import (
     stop_on_signals,
 )
 from station.config.base import ConfigError
+from station.config.faults import load_faults
 from station.config.station import load_station
 from station.control.types import AXES
 from station.loop import TickResult
@@ -122,6 +123,9 @@ def sim_command(
     seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated sensors and current.")] = 0,
     out: Annotated[Path | None, typer.Option(help="MCAP log to write (default runs/<mission>-<time>.mcap).")] = None,
     config: Annotated[str, typer.Option(help="Station file (driver must be sim).")] = "sim",
+    faults: Annotated[
+        Path | None, typer.Option("--faults", help="Inject the [faults] of this file (docs/safety.md).")
+    ] = None,
     plant: Annotated[str | None, typer.Option(help="6dof | 4dof (the paper's decoupled model).")] = None,
     sim_vehicle: Annotated[
         str | None,
@@ -146,7 +150,9 @@ def sim_command(
     """Run a mission against the simulated vehicle and write its MCAP log."""
     console = Console()
     try:
-        resolved = load_station(config, vehicle=vehicle, controller=controller, mission=mission, rate_hz=rate)
+        fault_plan = load_faults(faults) if faults is not None else None
+        resolved = load_station(config, vehicle=vehicle, controller=controller, mission=mission, rate_hz=rate,
+                                faults=fault_plan)
     except ConfigError as exc:
         raise config_error(exc) from None
     if resolved.driver_name != "sim":

@@ -10,6 +10,7 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, field_validator
 
+from drivers.fault_plan import FaultPlan
 from station.config.base import ConfigError, ConfigModel, errors_from_validation, read_toml, validate_data
 from station.config.shaping import ShapingSection
 from station.control.level import LevelGains
@@ -18,7 +19,8 @@ from station.paths import config_dir, shipped
 
 HERE_KEYS = ("vehicle", "controller", "mission")
 # the command-line option that sets each top-level key (for errors that name what was typed)
-OPTION_NAMES = {"vehicle": "--vehicle", "controller": "--controller", "mission": "--mission", "rate_hz": "--rate"}
+OPTION_NAMES = {"vehicle": "--vehicle", "controller": "--controller", "mission": "--mission", "rate_hz": "--rate",
+                "faults": "--faults"}
 
 
 class SafetySection(ConfigModel):
@@ -78,6 +80,7 @@ class StationConfig(ConfigModel):
     allocation: AllocationSection = AllocationSection()
     level: LevelSection = LevelSection()
     log: LogSection = LogSection()
+    faults: FaultPlan | None = None  # injected between the station and the driver (drivers/faults.py)
 
     @field_validator("driver")
     @classmethod
