@@ -28,8 +28,20 @@ from station.control.factory import Controller
 from station.control.level import LevelGains, level_moments
 from station.control.types import AxisOutput, AxisReference, AxisState
 from station.estimator import EstimatedState, Estimator
+from station.operator.commands import (
+    ControlArbiter,
+    Feed,
+    FeedItem,
+    Outcome,
+    Request,
+    Ticket,
+    accepted,
+    check_targets,
+    describe_targets,
+    refused,
+)
 from station.reference import MissionPlayer, ReferenceShaper
-from station.safety import FailsafeAction, SafetyError, SafetyState, Supervisor
+from station.safety import ACTIVE_STATES, FailsafeAction, SafetyError, SafetyState, Supervisor
 from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
@@ -37,15 +49,6 @@ HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway for
 URGENT_REQUESTS = frozenset({"estop", "disarm", "stop"})  # never wait behind a pending arm
 ARM_JOIN_TIMEOUT_S = 10.0  # longest wait at shutdown for an arm or disarm still in flight
 STATS_WINDOW = 200_000  # ticks of timing kept in memory (over an hour at 50 Hz)
-
-
-@dataclass(frozen=True, slots=True)
-class Request:
-    """An operator request, applied at the start of the next tick."""
-
-    kind: str  # arm | disarm | hold | setpoint | mission | estop | reset_estop | clear_failsafe | stop
-    targets: tuple[float | None, float | None, float | None, float | None] = (None, None, None, None)
-    mission: MissionConfig | None = None
 
 
 @dataclass
@@ -105,8 +108,17 @@ class ControlLoop:
         self.controller_name = controller_name
         self.level_gains = level_gains
         self.n_thrusters = driver.n_thrusters
-        self._requests: queue.SimpleQueue[Request] = queue.SimpleQueue()
-        self._pending: list[Request] = []  # taken from the queue, waiting for a pre-arm check
+        self._requests: queue.SimpleQueue[Ticket] = queue.SimpleQueue()
+        self._pending: list[Ticket] = []  # taken from the queue, waiting for a pre-arm check
+        self._awaiting_ack: list[tuple[Ticket, bool]] = []  # arm (True) / disarm (False) sent to the driver
+        self.arbiter = ControlArbiter()
+        self.feed = Feed()  # outcomes, transitions, causes, events: for the console, panel, live
+        self._tick_causes: list[str] = []  # failsafe causes seen this tick (checks and faults)
+        self._last_causes: tuple[str, ...] = ()  # ... and those of the previous tick
+        self.last_result: TickResult | None = None  # for the status panel (read from other threads)
+        self.last_health: Health | None = None
+        self.last_measurement: Measurement | None = None
+        self._known_faults: frozenset[str] = frozenset()  # the driver's faults at the last tick
         self._arm_wait_since: float | None = None
         self.arm_timeout_s = 5.0
         self._mission: MissionPlayer | None = None
@@ -117,6 +129,7 @@ class ControlLoop:
         # a driver arm() or disarm() in flight on a worker thread (real time), and its error
         self._driver_request: tuple[threading.Thread, bool] | None = None
         self._driver_error: BaseException | None = None
+        self._disarm_unconfirmed: BaseException | None = None  # the last driver disarm() failed
         self._last_overrun = False
         self._last_command = ThrusterCommands.neutral(self.n_thrusters)
         self.stats = LoopStats()
@@ -125,17 +138,28 @@ class ControlLoop:
         self._neutral = ThrusterCommands.neutral(self.n_thrusters)
 
     # -- operator side (any thread) ------------------------------------------------------
-    def request(self, req: Request) -> None:
-        self._requests.put(req)
+    def submit(self, req: Request) -> Ticket:
+        """Queue ``req`` for the next tick; the returned ticket gets its outcome."""
+        ticket = Ticket(req)
+        self._requests.put(ticket)
+        return ticket
 
-    def arm(self) -> None:
-        self.request(Request("arm"))
+    def request(self, req: Request) -> Ticket:
+        return self.submit(req)
 
-    def start_mission(self, mission: MissionConfig) -> None:
-        self.request(Request("mission", mission=mission))
+    def arm(self, source: str = "script") -> Ticket:
+        return self.submit(Request("arm", source=source))
+
+    def start_mission(self, mission: MissionConfig, source: str = "script") -> Ticket:
+        return self.submit(Request("mission", mission=mission, source=source))
 
     def stop(self) -> None:
         self.stop_requested.set()
+
+    @property
+    def vehicle_armed(self) -> bool:
+        """The driver's armed state as the station last settled it (the vehicle's ACK)."""
+        return self._driver_armed
 
     @property
     def mission_finished(self) -> bool:
@@ -151,6 +175,7 @@ class ControlLoop:
         lateness = max(0.0, start - planned) if self.clock.realtime else 0.0
         wall0 = time.perf_counter()
         sup = self.supervisor
+        self._last_causes, self._tick_causes = tuple(self._tick_causes), []
 
         # read
         health: Health | None = None
@@ -165,9 +190,13 @@ class ControlLoop:
         self._apply_requests(start, state)
         if health is not None:
             # Overrun of the previous tick: this tick's compute is not known yet.
-            sup.check(start, state, health, overrun=self._last_overrun)
-        elif sup.state not in (SafetyState.FAILSAFE, SafetyState.ESTOP, SafetyState.DISARMED):
-            sup.trip(start, "driver_error: no health")
+            self._tick_causes.extend(sup.check(start, state, health, overrun=self._last_overrun))
+        else:
+            self._tick_causes.append("driver_error: no health")
+            if sup.state not in (SafetyState.FAILSAFE, SafetyState.ESTOP, SafetyState.DISARMED):
+                sup.trip(start, "driver_error: no health")
+        self.last_health = health
+        self.last_measurement = measurement
 
         # reference
         reference, source = self._reference(start, state)
@@ -223,6 +252,7 @@ class ControlLoop:
             commands = ThrusterCommands.neutral(self.n_thrusters, start)
         if not sup.armed:
             self._sync_driver_arming(start)
+        self._settle_acks(start)
         self._last_command = commands
         compute = time.perf_counter() - wall0
         overrun = compute > self.period_s or lateness > self.period_s
@@ -231,6 +261,7 @@ class ControlLoop:
             self.stats.overruns += 1
 
         # log
+        self._publish_events(start)
         if self.logger is not None:
             self._log(start, planned, compute, lateness, overrun, measurement, state, health,
                       reference, source, output, tau, achieved, scale, thrust, commands, saturated)
@@ -239,6 +270,7 @@ class ControlLoop:
         self.stats.lateness_s.append(lateness)
         result = TickResult(self._tick, start, state, reference, output, commands, sup.state,
                             compute, lateness, overrun)
+        self.last_result = result
         self._tick += 1
         if self.clock.realtime and lateness > self.period_s:
             # Missed whole periods: re-anchor instead of bursting to catch up.
@@ -279,80 +311,182 @@ class ControlLoop:
         self._driver_armed = False
         self._last_command = neutral
         self.supervisor.disarm(t, cause)
-        self._log_transitions()
+        for ticket in [t_ for t_, _ in self._awaiting_ack] + self._pending:
+            self._answer(t, ticket, refused(f"station {cause}"))
+        self._awaiting_ack, self._pending = [], []
+        self._publish_events(t)
         if self.logger is not None:
             self._log_final_neutral(t, neutral)
 
     # -- internals -----------------------------------------------------------------------
     def _fault(self, t_s: float, cause: str) -> None:
+        self._tick_causes.append(cause)
         self.supervisor.trip(t_s, cause)
-        if self.logger is not None:
-            self.logger.event(t_s, "error", cause)
+        self._event(t_s, "error", cause)
 
+    def _event(self, t_s: float, level: str, text: str, kind: str = "event", source: str = "") -> None:
+        """An event for the log (/events) and the operator's feed."""
+        if self.logger is not None:
+            self.logger.event(t_s, level, text)
+        self.feed.publish(FeedItem(t_s, kind, level, text, source))
+
+    # -- command intake (station/operator/commands.py; rules in docs/operator.md) ---------
     def _apply_requests(self, t_s: float, state: EstimatedState) -> None:
+        """Apply the queued requests in order and answer each one."""
+        self._take_requests(t_s)
         sup = self.supervisor
-        while True:  # everything queued, in order, into the pending list
-            try:
-                self._pending.append(self._requests.get_nowait())
-            except queue.Empty:
-                break
         while self._pending:
-            req = self._pending[0]
+            ticket = self._pending[0]
+            req = ticket.request
             if req.kind == "arm" and sup.state == SafetyState.DISARMED and not self._prearm_ok(state):
                 # Pre-arm check: wait for fresh depth and heading (sensors may still be
                 # starting), and refuse once the wait is over; later requests wait behind it,
                 # except an e-stop, disarm or stop, which cancels the waiting arm at once.
-                if any(r.kind in URGENT_REQUESTS for r in self._pending[1:]):
+                urgent = next((t.request for t in self._pending[1:] if t.request.kind in URGENT_REQUESTS), None)
+                if urgent is not None:
                     self._pending.pop(0)
                     self._arm_wait_since = None
+                    self._answer(t_s, ticket, refused(f"cancelled by {urgent.label} from {urgent.source}"))
                     continue
                 if self._arm_wait_since is None:
                     self._arm_wait_since = t_s
                 if t_s - self._arm_wait_since < self.arm_timeout_s:
                     break
-                self._pending.clear()
                 self._arm_wait_since = None
-                if self.logger is not None:
-                    self.logger.event(t_s, "error", "refused arm: depth or heading not received (pre-arm check)")
+                reason = "depth or heading not received (pre-arm check)"
+                self._answer(t_s, self._pending.pop(0), refused(reason))
+                for later in self._pending:
+                    self._answer(t_s, later, refused(f"dropped: queued behind an arm that was refused ({reason})"))
+                self._pending.clear()
                 break
             self._pending.pop(0)
             self._arm_wait_since = None
             try:
-                if req.kind == "arm":
-                    if sup.state == SafetyState.DISARMED:
-                        self.shaper.hold_at(state.position)
-                        self.controller.reset()  # bumpless: integrals start at zero on arming
-                        self.thruster_map.reset()  # dead-band branches picked afresh
-                    sup.arm(t_s)
-                elif req.kind == "disarm":
-                    sup.disarm(t_s)
-                    self._mission = None
-                elif req.kind == "hold":
-                    sup.hold(t_s)
-                    self._mission = None
-                    self.shaper.hold_at(state.position)
-                elif req.kind == "setpoint":
-                    if sup.state == SafetyState.MISSION:
-                        self._mission = None
-                        sup.hold(t_s, "setpoint")
-                    self.shaper.set_target(*req.targets)
-                elif req.kind == "mission" and req.mission is not None:
-                    sup.start_mission(t_s)
-                    self._mission = MissionPlayer(req.mission, self.shaper)
-                    self._mission_start_s = t_s
-                elif req.kind == "estop":
-                    sup.estop(t_s)
-                    self._mission = None
-                elif req.kind == "reset_estop":
-                    sup.reset_estop(t_s)
-                elif req.kind == "clear_failsafe":
-                    sup.clear_failsafe(t_s)
-                    self.shaper.hold_at(state.position)
-                elif req.kind == "stop":
-                    self.stop_requested.set()
+                outcome = self._apply(t_s, state, ticket)
             except SafetyError as exc:
-                if self.logger is not None:
-                    self.logger.event(t_s, "warning", f"refused {req.kind}: {exc}")
+                outcome = refused(str(exc))
+            if outcome is not None:  # None: waiting for the vehicle's acknowledgement
+                self._answer(t_s, ticket, outcome)
+
+    def _take_requests(self, t_s: float) -> None:
+        """Queue -> pending, in order; a source that may not command now (ControlArbiter)
+        is answered at once. An e-stop is never refused and never waits (it cancels an arm
+        held by the pre-arm check)."""
+        taken: list[Ticket] = []
+        while True:
+            try:
+                taken.append(self._requests.get_nowait())
+            except queue.Empty:
+                break
+        for ticket in taken:
+            reason = self.arbiter.decide(ticket.request.source, ticket.request.kind)
+            for change in self.arbiter.drain():
+                self._event(t_s, "info", change, kind="control", source=ticket.request.source)
+            if reason is not None:
+                self._answer(t_s, ticket, refused(reason))
+            else:
+                self._pending.append(ticket)
+
+    def _apply(self, t_s: float, state: EstimatedState, ticket: Ticket) -> Outcome | None:
+        """One request, applied; its outcome (None while waiting for the vehicle).
+        Raises SafetyError for what the state does not allow."""
+        sup, req = self.supervisor, ticket.request
+        kind, who = req.kind, req.source
+        if kind == "arm":
+            if sup.state in ACTIVE_STATES:
+                return accepted(f"already armed ({sup.state.name})")
+            if sup.state == SafetyState.DISARMED:
+                self.shaper.hold_at(state.position)
+                self.controller.reset()  # bumpless: integrals start at zero on arming
+                self.thruster_map.reset()  # dead-band branches picked afresh
+            sup.arm(t_s, who)
+            self._awaiting_ack.append((ticket, True))
+            return None
+        if kind == "disarm":
+            if sup.state == SafetyState.ESTOP:
+                return accepted("emergency stop latched: thrust already neutral, vehicle disarmed")
+            self._mission = None
+            if sup.state != SafetyState.DISARMED:
+                sup.disarm(t_s, who)
+            if self._disarm_unconfirmed is not None and self._driver_request is None:
+                self._driver_armed = True  # unknown since a disarm failed: send it again
+            self._awaiting_ack.append((ticket, False))
+            return None
+        if kind == "hold":
+            sup.hold(t_s, who)
+            self._mission = None
+            self.shaper.hold_at(state.position)
+            return accepted("HOLD at the present position")
+        if kind == "setpoint":
+            reason = check_targets(req.targets)
+            if reason is not None:
+                return refused(reason)
+            if sup.state not in ACTIVE_STATES:
+                return refused(f"not applied in {sup.state.name}: setpoints steer only an armed vehicle")
+            if sup.state == SafetyState.MISSION:
+                self._mission = None
+                sup.hold(t_s, f"setpoint ({who})")
+            self.shaper.set_target(*req.targets)
+            return accepted(describe_targets(req.targets))
+        if kind == "mission":
+            if req.mission is None:
+                return refused("no mission given")
+            sup.start_mission(t_s, who)
+            self._mission = MissionPlayer(req.mission, self.shaper)
+            self._mission_start_s = t_s
+            return accepted(f"mission {req.mission.name} started")
+        if kind == "estop":
+            if sup.state == SafetyState.ESTOP:
+                return accepted("emergency stop already latched")
+            sup.estop(t_s, who)
+            self._mission = None
+            return accepted("ESTOP latched: thrust neutral ('reset' to leave it)")
+        if kind == "reset_estop":
+            if sup.state != SafetyState.ESTOP:
+                return refused(f"no emergency stop to reset (state {sup.state.name})")
+            sup.reset_estop(t_s, who)
+            return accepted("emergency stop reset: DISARMED")
+        if kind == "clear_failsafe":
+            if sup.state != SafetyState.FAILSAFE:
+                return refused(f"not in failsafe (state {sup.state.name})")
+            if self._last_causes:
+                return refused(f"cause remains: {'; '.join(self._last_causes)}")
+            sup.clear_failsafe(t_s, who)
+            self.shaper.hold_at(state.position)
+            return accepted(f"failsafe cleared: {sup.state.name}")
+        if kind == "stop":
+            self.stop_requested.set()
+            return accepted("stopping the station: neutral, disarm, log closed")
+        if kind in ("take", "release"):
+            holder = self.arbiter.holder
+            return accepted(f"{holder} holds control" if holder else "nobody holds control")
+        return self._apply_other(t_s, state, ticket)
+
+    def _apply_other(self, t_s: float, state: EstimatedState, ticket: Ticket) -> Outcome | None:
+        """Requests beyond the basic set (parameters, manual flying): see the handlers."""
+        return refused(f"unknown request {ticket.request.kind!r}")
+
+    def _answer(self, t_s: float, ticket: Ticket, outcome: Outcome) -> None:
+        """Resolve a ticket; log the command and its outcome with its source."""
+        if not ticket.resolve(outcome):
+            return
+        self._publish_transitions()  # the transition it caused, then the outcome
+        level = "info" if outcome.ok else "warning"
+        self._event(t_s, level, f"{ticket.source}: {ticket.line()}", kind="outcome", source=ticket.source)
+
+    def _settle_acks(self, t_s: float) -> None:
+        """Answer arm/disarm tickets once the driver's state is settled (after the write)."""
+        if not self._awaiting_ack or self._driver_request is not None:
+            return
+        sup = self.supervisor
+        for ticket, target in self._awaiting_ack:
+            if target and self._driver_armed and sup.armed:
+                self._answer(t_s, ticket, Outcome("acked", f"vehicle armed ({sup.state.name})"))
+            elif not target and not self._driver_armed:
+                self._answer(t_s, ticket, Outcome("acked", "vehicle disarmed; thrust neutral"))
+            else:
+                self._answer(t_s, ticket, refused(f"superseded: state is now {sup.state.name} ({sup.cause})"))
+        self._awaiting_ack = []
 
     @staticmethod
     def _prearm_ok(state: EstimatedState) -> bool:
@@ -416,19 +550,48 @@ class ControlLoop:
     def _driver_done(self, t_s: float, target: bool, error: BaseException | None) -> None:
         if error is None:
             self._driver_armed = target
+            if not target:
+                self._disarm_unconfirmed = None
             return
         self._driver_armed = False
+        if not target:
+            self._disarm_unconfirmed = error
         if target:
             self.supervisor.disarm(t_s, f"arm failed: {error}")
-        if self.logger is not None:
-            self.logger.event(t_s, "error", f"driver {'arm' if target else 'disarm'} failed: {error}")
+        self._event(t_s, "error", f"driver {'arm' if target else 'disarm'} failed: {error}")
+        waiting = [t for t, want in self._awaiting_ack if want == target]
+        self._awaiting_ack = [(t, want) for t, want in self._awaiting_ack if want != target]
+        text = (f"vehicle did not arm: {error}" if target
+                else f"disarm sent, not acknowledged: {error}; thrust stays neutral")
+        for ticket in waiting:
+            self._answer(t_s, ticket, Outcome("no_ack", text))
 
-    def _log_transitions(self) -> None:
+    def _publish_events(self, t_s: float) -> None:
+        """Safety transitions, new failsafe causes, the driver's faults and events: to the
+        log and the operator's feed (every one of them, not only the first)."""
+        self._publish_transitions()
+        faults = frozenset(self.last_health.faults) if self.last_health is not None else self._known_faults
+        for name in sorted(faults - self._known_faults):
+            self._event(t_s, "warning", f"driver fault: {name}", kind="fault", source="vehicle")
+        for name in sorted(self._known_faults - faults):
+            self._event(t_s, "info", f"driver fault cleared: {name}", kind="fault", source="vehicle")
+        self._known_faults = faults
+        drain = getattr(self.driver, "drain_events", None)
+        if drain is not None:
+            for _, level, text in drain():
+                self._event(t_s, level, text, kind="event", source="vehicle")
+
+    def _publish_transitions(self) -> None:
         transitions = self.supervisor.drain_transitions()
-        if self.logger is not None:
-            action = self.supervisor.effective_action.value
-            for tr in transitions:
+        action = self.supervisor.effective_action.value
+        for tr in transitions:
+            if self.logger is not None:
                 self.logger.transition(tr, action)
+            if tr.previous == tr.state:
+                self.feed.publish(FeedItem(tr.time_s, "fault", "warning", f"new cause: {tr.cause} (still {tr.state.name})"))
+            else:
+                level = "warning" if tr.state in (SafetyState.FAILSAFE, SafetyState.ESTOP) else "info"
+                self.feed.publish(FeedItem(tr.time_s, "safety", level, f"{tr.previous.name} -> {tr.state.name} ({tr.cause})"))
 
     def _log(
         self,
@@ -451,11 +614,6 @@ class ControlLoop:
         saturated: np.ndarray,
     ) -> None:
         assert self.logger is not None
-        self._log_transitions()
-        drain = getattr(self.driver, "drain_events", None)
-        if drain is not None:
-            for _, level, text in drain():
-                self.logger.event(t_s, level, text)
         sup = self.supervisor
         self.logger.tick(
             t_s=t_s, tick=self._tick, planned_s=planned, compute_s=compute, lateness_s=lateness,

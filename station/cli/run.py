@@ -1,12 +1,15 @@
 """``rov-station run --config FILE``: the real-time loop with the configured driver.
 
-Operators type commands at the console (see station/operator.py): arm, depth 1.5,
-heading 90, mission pool_box, hold, estop, stop. Ctrl-C or SIGTERM: neutral thrust,
-disarm, log closed. ``--arm`` and ``--mission`` script a run without typing.
+In a terminal: the status panel and single keys (station/operator/panel.py; space is the
+emergency stop). Piped stdin: line commands (station/operator/console.py), one printed line
+per outcome. Either way every command's outcome, every safety transition and every new
+fault cause is printed. Ctrl-C or SIGTERM: neutral thrust, disarm, log closed. ``--arm``
+and ``--mission`` script a run without typing.
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import threading
 import time
@@ -21,9 +24,7 @@ from station.cli.common import EXIT_FAILURE, bad_input, check_out_file, config_e
 from station.config.base import ConfigError
 from station.config.faults import load_faults
 from station.config.station import load_station
-from station.loop import TickResult
-from station.operator import HELP
-from station.operator import console as operator_console
+from station.operator.console import HELP, LinePrinter, line_console
 from station.runtime import build_station
 
 
@@ -38,6 +39,8 @@ def run_command(
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
     out: Annotated[Path | None, typer.Option(help="MCAP log (default runs/run-<time>.mcap).")] = None,
     console_input: Annotated[bool, typer.Option("--console/--no-console", help="Read operator commands from stdin.")] = True,
+    panel: Annotated[bool | None, typer.Option("--panel/--no-panel",
+                                               help="Status panel and single keys (default: when stdin is a terminal).")] = None,
 ) -> None:
     """Run the station in real time against the vehicle its config names."""
     console = Console(stderr=True)
@@ -59,30 +62,35 @@ def run_command(
     loop = station.loop
     stop = threading.Event()
     if arm:
-        loop.arm()
+        loop.arm("script")
     if resolved.mission is not None and arm:
-        loop.start_mission(resolved.mission)
-    if console_input and sys.stdin is not None and not sys.stdin.closed:
-        console.print(HELP)
-        operator_console(sys.stdin, loop.request, lambda text: console.print(text), stop)
+        loop.start_mission(resolved.mission, "script")
+    reading = console_input and sys.stdin is not None and not sys.stdin.closed
+    use_panel = reading and (panel if panel is not None else sys.stdin.isatty())
+    with contextlib.ExitStack() as stack:
+        if use_panel:
+            from station.operator.panel import TerminalConsole
 
-    last_state = [loop.supervisor.state]
+            stack.enter_context(TerminalConsole(loop, sys.stdin.fileno(), console, stop))
+        else:
+            def say(text: str) -> None:
+                console.print(text, markup=False, highlight=False, soft_wrap=True)
 
-    def on_tick(result: TickResult) -> None:
-        if result.safety_state != last_state[0]:
-            console.print(f"safety: {last_state[0].name} -> {result.safety_state.name} ({loop.supervisor.cause})")
-            last_state[0] = result.safety_state
-
-    try:
-        with stop_on_signals(loop.stop) as interrupted:
-            loop.run(duration, on_tick=on_tick)
-    except Exception as exc:
-        console.print(f"[red]loop failed: {exc}[/red]")
-        station.close()
-        raise typer.Exit(EXIT_FAILURE) from exc
-    finally:
-        stop.set()
-    station.close()
+            printer = LinePrinter(loop.feed, say).start()
+            stack.callback(printer.stop)
+            if reading:
+                say(HELP)
+                line_console(sys.stdin, loop.submit, say, stop)
+        try:
+            with stop_on_signals(loop.stop) as interrupted:
+                loop.run(duration)
+        except Exception as exc:
+            console.print(f"[red]loop failed: {exc}[/red]")
+            station.close()
+            raise typer.Exit(EXIT_FAILURE) from exc
+        finally:
+            stop.set()
+        station.close()  # its last transitions and outcomes still reach the printer
     where = f"no log (no tick ran; {log_path} removed)" if station.log_removed else f"log {log_path}"
     by = f" by {interrupted.name}" if interrupted.signum is not None else ""
     console.print(f"stopped{by}: {loop.stats.ticks} ticks, {loop.stats.overruns} overruns; {where}")

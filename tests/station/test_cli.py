@@ -143,8 +143,10 @@ def test_run_realtime_with_the_configured_driver_and_sigterm(tmp_path):
     proc = subprocess.Popen([EXE, "run", "--config", "sim", "--arm", "--mission", "paper_yaw",
                              "--duration", "60", "--out", str(log), "--no-console"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    first = proc.stderr.readline()  # printed by the first armed tick: the loop is running
-    assert "-> MISSION" in first, first
+    seen = []
+    while not any("-> MISSION" in line for line in seen) and len(seen) < 20:
+        seen.append(proc.stderr.readline())  # printed by the first armed tick: the loop is running
+    assert any("safety: ARMED -> MISSION" in line for line in seen), seen
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=30)
     assert proc.returncode == 143, stderr  # 128 + SIGTERM
@@ -159,11 +161,17 @@ def test_run_realtime_with_the_configured_driver_and_sigterm(tmp_path):
 
 def test_run_operator_console_over_stdin(tmp_path):
     log = tmp_path / "console.mcap"
-    script = "arm\ndepth 1.2 heading 45\nbogus\n"
+    script = "arm\ndepth 1.2 heading 45\nbogus\nnorth 1e9\n"
     out = subprocess.run([EXE, "run", "--config", "sim", "--duration", "3", "--out", str(log)],
                          input=script, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    assert "ok: arm" in out.stderr and "ok: setpoint" in out.stderr and "error:" in out.stderr
+    lines = out.stderr.splitlines()
+    assert "console: acked: arm: vehicle armed (ARMED)" in lines, out.stderr
+    assert "console: accepted: setpoint: depth 1.20 m, heading 45.0 deg" in lines, out.stderr
+    assert any(line.startswith("refused: bogus: 'bogus': unknown command") for line in lines), out.stderr
+    assert "refused: north 1e9: north 1e+09 m: expected within +-1000 m of the origin" in lines, out.stderr
+    assert "safety: DISARMED -> ARMED (console)" in lines, out.stderr
+    assert not any(line.startswith("ok:") for line in lines)
     run = read_run(log)
     _, heading_ref = run.series("/control/reference", "heading_deg_d")
     assert heading_ref[-1] > 5.0  # the shaped heading reference is on its way to 45 degrees
