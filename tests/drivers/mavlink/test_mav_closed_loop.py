@@ -94,6 +94,7 @@ def check_settled(station, results: list) -> None:
 def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
     vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(SPEED))
     station = build("mavlink_sim", vp.port)
+    feed = station.loop.feed.subscribe()  # the loop hands the driver's events to the operator
     try:
         results = hold_depth_and_turn(station)
         check_settled(station, results)
@@ -105,6 +106,8 @@ def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
         station.loop.run(duration_s=2.5)
         assert not driver.read(station.loop.clock.now()).armed
         texts = [text for _, _, text in driver.drain_events()]
+        while not feed.empty():
+            texts.append(feed.get().text)
         assert "Arming motors" in texts and "Disarming motors" in texts
         health = driver.health(station.loop.clock.now())
         assert health.ok and health.counters.get("rx_bad_crc", 0) == 0 and health.counters["rx_frames"] > 500
