@@ -12,7 +12,7 @@ from rich.console import Console
 from station.bench import BenchRow, print_table
 from station.cli.app import app
 
-SECTIONS = ("control", "loop", "sim", "batch", "logging", "mavlink", "can", "sweep")
+SECTIONS = ("targets", "control", "loop", "sim", "batch", "logging", "mavlink", "can", "sweep")
 
 
 @app.command("bench")

@@ -1,0 +1,129 @@
+"""The issue-14 table: each figure beside its reference measured in the same run, and whether
+its target is met.
+
+- tick compute p50 (sim driver, FSMC, 8 thrusters, lockstep, no log) against the bare chain
+  FSMC + allocation + PWM in plain Python floats (:class:`~station.bench.references.BareChain`):
+  target <= 2x;
+- lockstep ``sim`` with full logging, real-time factor, against a PythonVehicleSimulator-style
+  6-DOF loop at 50 Hz without logging (:func:`~station.bench.references.fossen_reference_rtf`):
+  target >= 2x;
+- closed-loop batch, 1,000 vehicles, 6-DOF: target >= 1e6 vehicle-steps/s;
+- loop lateness p99 at 500 Hz with logging against a bare sleep loop on the same schedule:
+  target <= 1.5x and no overrun.
+
+The profile behind the misses (cProfile, ``python -m station.bench.targets --profile``) is
+in docs/bench.md. Runnable as ``python -m station.bench.targets [--quick] [--profile]``.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import io
+import pstats
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from station.bench import BenchRow, print_table
+from station.bench.batch import _closed_loop_rate
+from station.bench.loop import _station, bare_sleep_lateness
+from station.bench.references import bare_chain_us, fossen_reference_rtf
+from station.config.vehicle import load_vehicle
+from station.review.batch import BatchSettings
+
+SECTION = "targets"
+BATCH_TARGET = 1_000_000.0
+
+
+def _mark(met: bool, detail: str) -> str:
+    return f"{'MET' if met else 'MISSED'}: {detail}"
+
+
+def tick_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-untyped-def]
+    bare = float(np.percentile(bare_chain_us(params, 5000), 50))
+    st = _station(tmp, lockstep=True, rate_hz=50.0, log=False)
+    st.loop.run(seconds)
+    compute = np.array(st.loop.stats.compute_s)[50:] * 1e6
+    st.close()
+    p50 = float(np.percentile(compute, 50))
+    ratio = p50 / bare
+    return BenchRow(SECTION, "tick compute p50 (sim driver, FSMC, 8 thr)", p50, "us",
+                    _mark(ratio <= 2.0, f"{ratio:.1f}x the bare chain {bare:.0f} us (target <= 2x)"))
+
+
+def sim_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-untyped-def]
+    reference, _ = fossen_reference_rtf(params, seconds)
+    st = _station(tmp, lockstep=True, rate_hz=50.0, log=True)
+    wall0 = time.perf_counter()
+    st.loop.run(seconds)
+    st.close()
+    rtf = seconds / (time.perf_counter() - wall0)
+    ratio = rtf / reference
+    return BenchRow(SECTION, "lockstep sim, full logging", rtf, "x real time",
+                    _mark(ratio >= 2.0, f"{ratio:.2f}x the PythonVehicleSimulator-style loop's {reference:.0f}x "
+                                        f"(target >= 2x); {st.log.written} msgs, {st.log.dropped} dropped"))
+
+
+def batch_row(ticks: int) -> BenchRow:
+    rate = _closed_loop_rate(1000, ticks, BatchSettings.from_station())
+    return BenchRow(SECTION, "closed-loop batch, 1,000 vehicles (6dof)", rate, "vehicle-steps/s",
+                    _mark(rate >= BATCH_TARGET, f"{rate / BATCH_TARGET:.2f}x the target 1e6"))
+
+
+def lateness_row(tmp: Path, seconds: float) -> BenchRow:
+    rate = 500.0
+    base = bare_sleep_lateness(rate, seconds) * 1e6
+    st = _station(tmp, lockstep=False, rate_hz=rate, log=True)
+    st.loop.run(seconds)
+    late = np.array(st.loop.stats.lateness_s)[5:] * 1e6
+    overruns = st.loop.stats.overruns
+    st.close()
+    b99, l99 = float(np.percentile(base, 99)), float(np.percentile(late, 99))
+    ratio = l99 / b99
+    return BenchRow(SECTION, "loop lateness p99 @ 500 Hz, logging", l99, "us",
+                    _mark(ratio <= 1.5 and overruns == 0,
+                          f"{ratio:.2f}x the bare sleep loop's {b99:.0f} us, {overruns} overruns (target <= 1.5x, 0)"))
+
+
+def run(quick: bool = False) -> list[BenchRow]:
+    params = load_vehicle("bluerov2_heavy").to_params()
+    with tempfile.TemporaryDirectory() as name:
+        tmp = Path(name)
+        return [
+            tick_row(tmp, 20.0 if quick else 60.0, params),
+            sim_row(tmp, 20.0 if quick else 60.0, params),
+            batch_row(100 if quick else 300),
+            lateness_row(tmp, 2.0 if quick else 8.0),
+        ]
+
+
+def profile(seconds: float = 20.0, top: int = 15) -> str:
+    """cProfile of the lockstep sim with full logging and of the 1,000-vehicle batch: the top
+    entries by own time, as text."""
+    out = io.StringIO()
+    with tempfile.TemporaryDirectory() as name:
+        st = _station(Path(name), lockstep=True, rate_hz=50.0, log=True)
+        prof = cProfile.Profile()
+        prof.enable()
+        st.loop.run(seconds)
+        st.close()
+        prof.disable()
+        out.write(f"## lockstep sim, full logging, {seconds:g} s mission\n")
+        pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(top)
+    prof = cProfile.Profile()
+    prof.enable()
+    _closed_loop_rate(1000, 50, BatchSettings.from_station())
+    prof.disable()
+    out.write("## closed-loop batch, 1,000 vehicles, 50 ticks\n")
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(top)
+    return out.getvalue()
+
+
+if __name__ == "__main__":
+    if "--profile" in sys.argv[1:]:
+        print(profile())
+    else:
+        print_table(run(quick="--quick" in sys.argv[1:]), title="issue 14 targets")
