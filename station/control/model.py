@@ -11,6 +11,10 @@ rad/s), forces [X, Y, Z, N] in N and N m.
 Surge uses X_u u + X_u|u| u|u| like the other axes, not the paper's X_uu u^2 (eq 1), which
 pushes the same way whichever way the vehicle moves (DESIGN.md section 1).
 
+Coupling: the paper's model neglects it (section 2); the 6-DOF plant does not. F_vis here
+adds the horizontal Coriolis terms and the Munk moment (``coriolis``, on by default), which
+the law then cancels like the drag; see :func:`f_vis`.
+
 Heave: the paper's model has no restoring force; the sliding-mode law treats net buoyancy as
 a disturbance. When the vehicle's weight W and buoyancy B are known, :func:`nominal_model`
 adds the net weight W - B (N, positive down in NED, Fossen's sign) to the heave row of F_vis
@@ -47,12 +51,14 @@ class NominalModel:
     linear_damping: X_u, Y_v, Z_w, N_r (Fossen sign, <= 0 for a passive hull), N s/m, N m s/rad.
     quadratic_damping: X_u|u|, Y_v|v|, Z_w|w|, N_r|r| (Fossen sign, <= 0), N s^2/m^2, N m s^2/rad^2.
     net_buoyancy_n: W - B in newtons, positive down (heavy vehicle); 0 when not fed forward.
+    coriolis: whether F_vis carries the horizontal Coriolis and Munk terms (see f_vis).
     """
 
     inertia: np.ndarray
     linear_damping: np.ndarray
     quadratic_damping: np.ndarray
     net_buoyancy_n: float = 0.0
+    coriolis: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inertia", _frozen(self.inertia, "inertia"))
@@ -64,12 +70,15 @@ class NominalModel:
             raise ValueError(f"net_buoyancy_n: expected a finite number, got {self.net_buoyancy_n}")
 
 
-def nominal_model(params: VehicleParams, *, net_buoyancy_feedforward: bool = True) -> NominalModel:
+def nominal_model(
+    params: VehicleParams, *, net_buoyancy_feedforward: bool = True, coriolis: bool = True
+) -> NominalModel:
     """The 4-DOF nominal model of a vehicle.
 
     E_i = m - X_udot, m - Y_vdot, m - Z_wdot, I_z - N_rdot (added mass carries Fossen's sign,
     so it adds to the rigid-body term). With ``net_buoyancy_feedforward`` the heave axis
-    carries W - B (N, positive down).
+    carries W - B (N, positive down); with ``coriolis`` (default) the horizontal Coriolis and
+    Munk terms (:func:`f_vis`).
     """
     added = np.asarray(params.added_mass, dtype=float)
     lin = np.asarray(params.linear_damping, dtype=float)
@@ -85,6 +94,7 @@ def nominal_model(params: VehicleParams, *, net_buoyancy_feedforward: bool = Tru
         linear_damping=lin[idx],
         quadratic_damping=quad[idx],
         net_buoyancy_n=float(net),
+        coriolis=coriolis,
     )
 
 
@@ -98,6 +108,19 @@ def f_vis(model: NominalModel, velocity: np.ndarray) -> np.ndarray:
     out = model.linear_damping * v + model.quadratic_damping * v * np.abs(v)
     if model.net_buoyancy_n != 0.0:
         out.T[2] += model.net_buoyancy_n  # heave feed-forward of W - B (positive down)
+    if model.coriolis:
+        # -(C_RB + C_A)(nu) nu of the 6-DOF plant with p = q = 0 (Fossen 2011, 6.43 and 7.12):
+        #   X: +E_v v r    Y: -E_u u r    N: -(E_v - E_u) u v  (the Munk moment)
+        # The paper's decoupled model drops them. The Munk moment is what turned the
+        # Wu 2018 vehicles 90-160 degrees off heading on a 0.5 m/s north run: with
+        # -Y_vdot - (-X_udot) = 7.2 kg it is ~1.8 N m/rad of heading, against a yaw
+        # inertia of 0.28 kg m^2 and a law whose moments are sized by that inertia.
+        cols, vel = out.T, v.T
+        eu, ev = model.inertia[0], model.inertia[1]
+        u, sway, r = vel[0], vel[1], vel[3]
+        cols[0] += ev * sway * r
+        cols[1] -= eu * u * r
+        cols[3] -= (ev - eu) * u * sway
     return out
 
 

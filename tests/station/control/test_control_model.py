@@ -34,10 +34,36 @@ def test_inertia_is_rigid_body_plus_added_mass() -> None:
 
 
 def test_f_vis_hand_values_with_net_weight_feed_forward() -> None:
-    model = nominal_model(heavy_params())
+    model = nominal_model(heavy_params(), coriolis=False)
     force = f_vis(model, np.array([0.5, -0.2, 0.3, -1.0]))
     # surge -13.7*0.5 - 141*0.25; sway -217*(-0.2*0.2); heave -33*0.3 - 190*0.09 + (132.6 - 131.6)
     assert force == pytest.approx([-42.1, 8.68, -26.0, 1.5])
+
+
+def test_coriolis_and_munk_terms_match_the_plant() -> None:
+    """The horizontal terms of -(C_RB + C_A) nu with p = q = 0, against the 6-DOF plant's own
+    right-hand side (sim.rigid_body_rhs) for the same vehicle."""
+    with_c = nominal_model(heavy_params())
+    without = nominal_model(heavy_params(), coriolis=False)
+    nu = np.array([0.5, -0.2, 0.3, -1.0])
+    extra = f_vis(with_c, nu) - f_vis(without, nu)
+    eu, ev = with_c.inertia[0], with_c.inertia[1]
+    assert extra == pytest.approx([ev * -0.2 * -1.0, -eu * 0.5 * -1.0, 0.0, -(ev - eu) * 0.5 * -0.2])
+    from sim.rigid_body import RigidBody
+    from sim.rigid_body_rhs import RigidBodyRhs
+
+    params = heavy_params()
+    rhs = RigidBodyRhs(RigidBody.from_params([params]))
+    y = np.zeros((12, 1))
+    y[2] = 5.0  # deep: fully submerged
+    y[6:, 0] = [0.5, -0.2, 0.3, 0.0, 0.0, -1.0]
+    zero = np.zeros((12, 1))
+    zero[2] = 5.0
+    d_nu = np.array(rhs(y, np.zeros((6, 1)), None))[6:, 0] - np.array(rhs(zero, np.zeros((6, 1)), None))[6:, 0]
+    # the plant's acceleration from drag plus coupling, on surge, sway and yaw (heave carries the
+    # restoring force, which the model feeds forward as a constant)
+    model_acc = (f_vis(with_c, nu) - [0, 0, with_c.net_buoyancy_n, 0]) / with_c.inertia
+    assert d_nu[[0, 1, 5]] == pytest.approx(model_acc[[0, 1, 3]], rel=1e-6, abs=1e-9)
 
 
 def test_surge_drag_opposes_motion_both_ways() -> None:
@@ -56,7 +82,7 @@ def test_without_feed_forward_heave_is_pure_drag() -> None:
 
 
 def test_alpha_is_force_over_inertia() -> None:
-    model = nominal_model(heavy_params())
+    model = nominal_model(heavy_params(), coriolis=False)
     acc = alpha(model, np.array([0.5, -0.2, 0.3, -1.0]))
     assert acc == pytest.approx([-42.1 / 19.86, 8.68 / 20.62, -26.0 / 32.18, 1.5 / 0.592])
 
