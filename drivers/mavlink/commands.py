@@ -69,7 +69,7 @@ class CommandClient:
         raise DriverError(
             f"no COMMAND_ACK for {command_name(command)} from system {s.target_system} on {s.connection} "
             f"after {self.retries} attempts of {self.timeout_s:.1f} s: is the vehicle connected and is "
-            f"its SYSID_MYGCS {s.system_id}?"
+            f"its MAV_GCS_SYSID (older firmware: SYSID_MYGCS) {s.system_id}?"
         )
 
     def require_accepted(self, command: int, what: str, *params: float) -> None:

@@ -2,11 +2,17 @@
 
 Lifecycle: ``open()`` binds the socket, starts the receive and ground-station threads, waits for
 the vehicle's heartbeat, requests the configured message rates (each COMMAND_ACK checked) and
-sets the configured mode. ``read()`` returns the latest values; ``write()`` is called every tick
-and always sends (neutral unless armed), so ArduSub's RC override timeout and pilot-input
-failsafe never lapse while the station runs. ``arm()``/``disarm()`` wait for the ACK and the
-heartbeat's armed bit. ``close()`` sends neutral, disarms if this driver armed the vehicle,
-and stops the threads.
+sets the configured mode; it also starts reading, in the background, the vehicle parameters
+that say which way each ESC pushes (:mod:`drivers.mavlink.vehicle_check`). ``read()`` returns
+the latest values; ``write()`` is called every tick and always sends (neutral unless armed), so
+ArduSub's RC override timeout and pilot-input failsafe never lapse while the station runs.
+``arm()``/``disarm()`` wait for the ACK and the heartbeat's armed bit. ``close()`` sends
+neutral, disarms if this driver armed the vehicle, and stops the threads.
+
+``health().arm_blockers`` names every reason arming must be refused: in passthrough, vehicle
+parameters not read yet or contradicting the vehicle file's thruster directions, ``reversed``
+flags or ``thruster_channels`` (with the corrected ``reversed`` line); with MANUAL_CONTROL, a
+motor servo the mixer does not reach.
 
 Thrust is refused (neutral sent) unless the station armed through this driver *and* the
 vehicle's heartbeat says armed: in passthrough the autopilot forwards the RC channels to the
@@ -30,10 +36,12 @@ from drivers.mavlink.output import (
     neutral_rc_override,
     rc_override_channels,
 )
+from drivers.mavlink.params import ParamFetch, ParamState
 from drivers.mavlink.service import GcsService
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.signing import load_signing_key
 from drivers.mavlink.store import VehicleStatus
+from drivers.mavlink.vehicle_check import PARAM_NAMES, VehicleCheck, check_manual_control, check_passthrough
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
 from vehicle.params import VehicleParams
 
@@ -82,7 +90,10 @@ class MavlinkDriver(DriverBase):
         key = load_signing_key(s.signing_key_file) if s.signing_key_file else None
         self.link = MavlinkLink(s, now=now, signing_key=key)
         self.commands = CommandClient(self.link, link_lost=lambda: self._open and not self._link_alive())
-        self.service = GcsService(self.link, self.commands, now=now)
+        self.params = ParamFetch(self.link, PARAM_NAMES, timeout_s=s.param_timeout_s, retries=s.param_retries)
+        self.service = GcsService(self.link, self.commands, now=now, params=self.params)
+        self._blockers_key: tuple[int, int, bool] | None = None
+        self._blockers: tuple[str, ...] = ()
         self.armed = False
         self._open = False
         self.writes = 0
@@ -108,8 +119,11 @@ class MavlinkDriver(DriverBase):
                 raise DriverError(
                     f"no HEARTBEAT from system {s.target_system} on {s.connection} within "
                     f"{s.connect_timeout_s:g} s: check the tether, the BlueOS endpoint, the address and "
-                    f"(for a listening vehicle) that its SYSID_MYGCS is {s.system_id}"
+                    f"(for a listening vehicle) that its MAV_GCS_SYSID (SYSID_MYGCS on older firmware) "
+                    f"is {s.system_id}"
                 )
+            self.params.start()  # answered in the background while the rates are set up
+            self.service.wake()
             for msg_id, rate in s.rate_ids().items():
                 self.commands.set_message_interval(msg_id, rate)
             self.service.watch_rates()
@@ -220,7 +234,39 @@ class MavlinkDriver(DriverBase):
             low=list(self.service.low),
             armed_by_us=self.armed,
             latency_s=self.link.latency_s(),
+            arm_blockers=self._arm_blockers(),
         )
+
+    def _arm_blockers(self) -> tuple[str, ...]:
+        key = self.params.key()
+        if key != self._blockers_key:
+            self._blockers_key = key
+            state = self.params.state()
+            if self.settings.output == "passthrough":
+                blocker = state.blocker()
+                self._blockers = (blocker,) if blocker else self.vehicle_check(state).blockers()
+            else:
+                self._blockers = check_manual_control(state.values).blockers()
+        return self._blockers
+
+    # -- the vehicle's parameters --------------------------------------------------------
+    def param_state(self) -> ParamState:
+        """FRAME_CONFIG, MOT_n_DIRECTION and SERVOn_FUNCTION as read so far."""
+        return self.params.state()
+
+    def wait_params(self, timeout_s: float) -> ParamState:
+        """Wait until those parameters are read or their requests timed out (never call it from
+        the tick: the tick reads ``health().arm_blockers``)."""
+        return self.params.wait(timeout_s)
+
+    def vehicle_check(self, state: ParamState | None = None) -> VehicleCheck:
+        """The vehicle file against the parameters read (passthrough: per thruster; MANUAL_CONTROL:
+        that the mixer reaches every motor servo)."""
+        values = (state or self.params.state()).values
+        if self.settings.output == "passthrough":
+            assert self.settings.thruster_channels is not None
+            return check_passthrough(self.vehicle, self.settings.thruster_channels, values)
+        return check_manual_control(values)
 
     # -- beyond the protocol -------------------------------------------------------------
     def drain_events(self) -> list[tuple[float, str, str]]:

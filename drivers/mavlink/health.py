@@ -50,6 +50,7 @@ def build_health(
     low: list[str],
     armed_by_us: bool,
     latency_s: float,
+    arm_blockers: tuple[str, ...] = (),
 ) -> Health:
     """The Health of the link at ``now_s`` (station clock); ``rates`` is :func:`rates_text`."""
     link_age = math.inf if math.isnan(last_rx_s) else now_s - last_rx_s
@@ -73,4 +74,5 @@ def build_health(
         battery_v=status.battery_v,
         latency_s=latency_s,
         detail=detail,
+        arm_blockers=arm_blockers,
     )

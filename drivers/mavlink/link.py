@@ -51,6 +51,7 @@ class MavlinkLink:
         self.sequence = SequenceTracker()
         self.counters: Counter[str] = Counter()
         self._counter_lock = threading.Lock()
+        self._send_lock = threading.Lock()
         self.transport = make_transport(self.endpoint, self._count)
         self._bound = False
         self._framers: dict[Address | None, StreamFramer] = {}
@@ -164,8 +165,9 @@ class MavlinkLink:
         if not self._bound or peer is None:
             self._count("tx_no_peer")
             return False
-        frame = self.codec.encode(message)
-        if not self.transport.send(frame, peer):
+        with self._send_lock:  # frames leave in the order they were signed (the receiver drops older timestamps)
+            sent = self.transport.send(self.codec.encode(message), peer)
+        if not sent:
             return False
         self._count("tx_frames")
         return True

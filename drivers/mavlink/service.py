@@ -5,6 +5,8 @@
 - TIMESYNC request every ``timesync_period_s``; the receive path measures the round trip.
 - Stream watchdog every ``rate_check_period_s``: a requested message that arrived below
   ``rate_tolerance`` of its rate over the last period is requested again.
+- Parameter reads (:class:`drivers.mavlink.params.ParamFetch`), when given: the requests that
+  are due go out from here.
 """
 
 from __future__ import annotations
@@ -16,14 +18,19 @@ from collections.abc import Callable
 from drivers.mavlink.commands import CommandClient
 from drivers.mavlink.health import low_rates
 from drivers.mavlink.link import MavlinkLink
+from drivers.mavlink.params import ParamFetch
 from drivers.mavlink.settings import message_id
 from drivers.mavlink.wire import mavlink
 
 
 class GcsService:
-    def __init__(self, link: MavlinkLink, commands: CommandClient, *, now: Callable[[], float]) -> None:
+    def __init__(
+        self, link: MavlinkLink, commands: CommandClient, *, now: Callable[[], float], params: ParamFetch | None = None
+    ) -> None:
         self.link = link
         self.commands = commands
+        self.params = params
+        self._wake = threading.Event()
         self._now = now
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -42,8 +49,13 @@ class GcsService:
         comes one full period later, so it measures only the requested rates."""
         self._watch_from = time.monotonic()
 
+    def wake(self) -> None:
+        """Look at the duties now (a parameter fetch was just started)."""
+        self._wake.set()
+
     def stop(self) -> None:
         self._stop.set()
+        self._wake.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
@@ -83,5 +95,11 @@ class GcsService:
                         self.check_rates()
                     following = when + periods[name]
                     due[name] = following if following > now else now + periods[name]
-            if self._stop.wait(max(0.0, min(due.values()) - time.monotonic())):
+            wait_s = min(due.values()) - time.monotonic()
+            if self.params is not None:
+                self.params.poll()
+                wait_s = min(wait_s, self.params.due_in_s())
+            self._wake.wait(max(0.0, wait_s))
+            self._wake.clear()
+            if self._stop.is_set():
                 return

@@ -52,7 +52,7 @@ class MavlinkSettings(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     connection: str = "udpin:127.0.0.1:14550"
-    system_id: int = Field(255, ge=1, le=255)  # ours; must equal the vehicle's SYSID_MYGCS
+    system_id: int = Field(255, ge=1, le=255)  # ours; must equal the vehicle's MAV_GCS_SYSID (older: SYSID_MYGCS)
     component_id: int = Field(190, ge=0, le=255)  # MAV_COMP_ID_MISSIONPLANNER, as QGC
     target_system: int = Field(1, ge=1, le=255)  # the vehicle's SYSID_THISMAV
     target_component: int = Field(1, ge=0, le=255)  # MAV_COMP_ID_AUTOPILOT1
@@ -77,6 +77,8 @@ class MavlinkSettings(BaseModel):
     command_retries: int = Field(3, ge=1, le=10)
     state_timeout_s: float = Field(3.0, gt=0.0, le=30.0)  # ACK seen, waiting for the heartbeat to agree
     timesync_period_s: float = Field(1.0, ge=0.1, le=60.0)
+    param_timeout_s: float = Field(1.0, gt=0.0, le=30.0)  # per PARAM_REQUEST_READ attempt
+    param_retries: int = Field(3, ge=1, le=10)
     signing_key_file: str | None = None
     accept_unsigned: bool = False
 

@@ -21,6 +21,7 @@ from drivers.messages import Measurement
 
 NAN = math.nan
 MAX_EVENTS = 1000
+MAX_PARAMS = 4096  # parameter names kept (ArduSub has about 1000); more are ignored
 RATE_HISTORY = 512
 WAIT_SLICE_S = 0.05
 EKF_VELOCITY_OK = mavlink.EKF_VELOCITY_HORIZ
@@ -28,6 +29,13 @@ ROTATION_PITCH_270 = mavlink.MAV_SENSOR_ROTATION_PITCH_270
 
 
 SEVERITY_LEVELS = ("fatal", "fatal", "error", "error", "warning", "info", "info", "debug")
+
+
+def param_name(raw: object) -> str:
+    """PARAM_VALUE.param_id (char[16], NUL-padded, untrusted) as text; "" when unusable."""
+    text = raw.decode("ascii", "replace") if isinstance(raw, bytes) else str(raw)
+    text = text.split("\x00", 1)[0].strip()
+    return text if text.isprintable() and 0 < len(text) <= 16 else ""
 
 
 def severity_level(severity: int) -> str:
@@ -73,6 +81,8 @@ class TelemetryStore:
         self._events: deque[tuple[float, str, str]] = deque(maxlen=MAX_EVENTS)
         self.events_dropped = 0
         self._acks: list[Ack] = []
+        self._params: dict[str, float] = {}
+        self.params_version = 0  # bumped by every PARAM_VALUE taken in
         self.last_rx_s = NAN
 
     # -- writer side (receive thread) ----------------------------------------------------
@@ -172,7 +182,20 @@ class TelemetryStore:
         if target in (0, self._s.system_id):
             self._acks.append(Ack(int(msg.command), int(msg.result), now_s))
 
+    def _param_value(self, msg: Message, now_s: float) -> None:
+        if msg.get_srcComponent() != self._s.target_component:
+            return
+        name = param_name(msg.param_id)
+        if name and (name in self._params or len(self._params) < MAX_PARAMS):
+            self._params[name] = float(msg.param_value)
+            self.params_version += 1
+
     # -- reader side ---------------------------------------------------------------------
+    def params(self) -> dict[str, float]:
+        """Every parameter value the vehicle reported (PARAM_VALUE), by name."""
+        with self._cond:
+            return dict(self._params)
+
     def measurement(self) -> Measurement:
         with self._cond:
             return self._m
@@ -256,4 +279,5 @@ _HANDLERS: dict[str, Callable[[TelemetryStore, Message, float], None]] = {
     "SERVO_OUTPUT_RAW": TelemetryStore._servo,
     "STATUSTEXT": TelemetryStore._statustext,
     "COMMAND_ACK": TelemetryStore._ack,
+    "PARAM_VALUE": TelemetryStore._param_value,
 }

@@ -1,7 +1,7 @@
 """ArduSub's pilot-input scaling and motor mixer, as AP_Motors6DOF and ArduSub/joystick.cpp do it.
 
-Motor factor tables are copied from ArduPilot ``libraries/AP_Motors/AP_Motors6DOF.cpp``
-(``setup_motors``), columns (roll, pitch, yaw, throttle, forward, lateral). Sign conventions of
+Motor factor tables: :mod:`vehicle.ardusub_frames` (ArduPilot ``libraries/AP_Motors/AP_Motors6DOF.cpp``,
+``setup_motors``), columns (roll, pitch, yaw, throttle, forward, lateral). Sign conventions of
 those factors, checked against the FRD body frame: positive forward pushes +x, positive lateral
 +y, positive yaw turns to starboard (+N), positive roll rolls starboard-down (+K), positive
 pitch pitches nose-up (+M), positive *throttle* climbs (-z). A vertical motor whose throttle
@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vehicle.ardusub_frames import FACTOR_COLUMNS, FRAMES, factor_rows, frame_name
+
 PWM_MIN_US = 1100
 PWM_TRIM_US = 1500
 PWM_MAX_US = 1900
@@ -26,40 +28,14 @@ PWM_RANGE_US = 400
 RC_PITCH, RC_ROLL, RC_THROTTLE, RC_YAW, RC_FORWARD, RC_LATERAL = 1, 2, 3, 4, 5, 6
 RC_DEAD_ZONE_US = {RC_PITCH: 30, RC_ROLL: 30, RC_THROTTLE: 30, RC_YAW: 40, RC_FORWARD: 30, RC_LATERAL: 30}
 
-FACTOR_COLUMNS = ("roll", "pitch", "yaw", "throttle", "forward", "lateral")
-
-# SUB_FRAME_VECTORED (FRAME_CONFIG = 1): standard BlueROV2, 6 thrusters.
-VECTORED = (
-    (0.0, 0.0, 1.0, 0.0, -1.0, 1.0),
-    (0.0, 0.0, -1.0, 0.0, -1.0, -1.0),
-    (0.0, 0.0, -1.0, 0.0, 1.0, 1.0),
-    (0.0, 0.0, 1.0, 0.0, 1.0, -1.0),
-    (1.0, 0.0, 0.0, -1.0, 0.0, 0.0),
-    (-1.0, 0.0, 0.0, -1.0, 0.0, 0.0),
-)
-# SUB_FRAME_VECTORED_6DOF (FRAME_CONFIG = 2): BlueROV2 Heavy, 8 thrusters.
-VECTORED_6DOF = (
-    (0.0, 0.0, 1.0, 0.0, -1.0, 1.0),
-    (0.0, 0.0, -1.0, 0.0, -1.0, -1.0),
-    (0.0, 0.0, -1.0, 0.0, 1.0, 1.0),
-    (0.0, 0.0, 1.0, 0.0, 1.0, -1.0),
-    (1.0, -1.0, 0.0, -1.0, 0.0, 0.0),
-    (-1.0, -1.0, 0.0, -1.0, 0.0, 0.0),
-    (1.0, 1.0, 0.0, -1.0, 0.0, 0.0),
-    (-1.0, 1.0, 0.0, -1.0, 0.0, 0.0),
-)
-FRAMES: dict[int, tuple[tuple[float, ...], ...]] = {1: VECTORED, 2: VECTORED_6DOF}
-FRAME_NAMES = {1: "VECTORED", 2: "VECTORED_6DOF"}
+# The factor tables live with the MAVLink driver, which checks passthrough directions with them.
+FRAME_NAMES = {n: frame_name(n) for n in FRAMES}
+__all__ = ["FACTOR_COLUMNS", "FRAMES", "FRAME_NAMES", "factor_table"]  # and the functions below
 
 
 def factor_table(frame_config: int) -> np.ndarray:
     """Motor factors (n_motors, 6) for a FRAME_CONFIG value; columns FACTOR_COLUMNS."""
-    try:
-        return np.asarray(FRAMES[frame_config], dtype=float)
-    except KeyError:
-        raise ValueError(
-            f"FRAME_CONFIG = {frame_config}: expected 1 (VECTORED) or 2 (VECTORED_6DOF)"
-        ) from None
+    return np.asarray(factor_rows(frame_config), dtype=float)
 
 
 def factor_wrench_signs(factors: np.ndarray) -> np.ndarray:
@@ -144,39 +120,3 @@ def mix(factors: np.ndarray, axes: PilotAxes, directions: np.ndarray) -> np.ndar
 def output_to_pwm(outputs: np.ndarray) -> np.ndarray:
     """calc_thrust_to_pwm: 1500 + 400 * output, clamped to 1100..1900, as integer microseconds."""
     return np.clip(np.rint(PWM_TRIM_US + PWM_RANGE_US * outputs), PWM_MIN_US, PWM_MAX_US).astype(int)
-
-
-def motor_directions(
-    factors: np.ndarray, allocation: np.ndarray, reversed_flags: tuple[bool, ...], wiring: tuple[int, ...]
-) -> np.ndarray:
-    """MOT_n_DIRECTION that makes each motor push the way its factors expect.
-
-    This is what an operator sets in the motor-direction setup of QGC/Cockpit. ``allocation``
-    is the vehicle's (6, n_thrusters) matrix, ``reversed_flags`` each thruster's ESC reversal,
-    ``wiring[m]`` the vehicle-file thruster index driven by motor m. Raises ValueError when a
-    thruster's force does not line up with its motor's factors at all, or when, turned the
-    right way for force, it still rolls, pitches or yaws against them (wrong wiring).
-    """
-    expected = factor_wrench_signs(factors)
-    directions = np.ones(len(factors))
-    for motor, thruster in enumerate(wiring):
-        sign = -1.0 if reversed_flags[thruster] else 1.0
-        column = allocation[:, thruster] * sign
-        dot = float(column[0:3] @ expected[motor, 0:3])
-        if abs(dot) < 1e-6:
-            raise ValueError(
-                f"motor {motor + 1} drives thruster {thruster + 1}, whose force {column[0:3].round(3).tolist()} "
-                f"has no component along the motor's factors {expected[motor, 0:3].tolist()}: check the wiring"
-            )
-        directions[motor] = 1.0 if dot > 0 else -1.0
-        pushed = column * directions[motor]
-        wrong = [
-            name for name, want, got in zip(("X", "Y", "Z", "K", "M", "N"), expected[motor], pushed, strict=True)
-            if want != 0 and abs(got) > 1e-9 and np.sign(got) != want
-        ]
-        if wrong:
-            raise ValueError(
-                f"motor {motor + 1} drives thruster {thruster + 1}, which pushes {', '.join(wrong)} the other way "
-                "round from the motor's factors: check the wiring"
-            )
-    return directions

@@ -1,11 +1,11 @@
-"""Servo outputs of the simulated autopilot and the wiring from servos to the vehicle file's
-thrusters (see :mod:`sim.ardusub.settings` for SERVOn_FUNCTION, wiring and MOT_n_DIRECTION)."""
+"""Servo outputs of the simulated autopilot and the wiring from servos to the plant's thrusters
+(see :mod:`sim.ardusub.settings` for SERVOn_FUNCTION, wiring and MOT_n_DIRECTION)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from sim.ardusub.mixer import PWM_RANGE_US, PWM_TRIM_US, motor_directions
+from sim.ardusub.mixer import PWM_RANGE_US, PWM_TRIM_US
 from sim.ardusub.settings import MOTOR_FUNCTION_BASE, N_SERVOS, RCIN_FUNCTION_BASE, ArduSubSettings
 from vehicle.params import VehicleParams
 
@@ -45,23 +45,11 @@ class ServoOutputs:
         self.directions = self._directions(settings, factors, vehicle)
 
     def _directions(self, settings: ArduSubSettings, factors: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
+        """MOT_n_DIRECTION: as given, else +1 (the firmware default)."""
         directions = np.ones(len(factors))
         if settings.motor_directions is not None:
-            given = settings.motor_directions
+            given = settings.motor_directions[: len(factors)]
             directions[: len(given)] = given
-            return directions
-        motor_to_thruster = {
-            self.functions[servo] - MOTOR_FUNCTION_BASE: thruster
-            for servo, thruster in enumerate(self.wiring)
-            if is_motor(self.functions[servo])
-        }
-        if motor_to_thruster:
-            motors = sorted(motor_to_thruster)
-            flags = tuple(t.reversed for t in vehicle.thrusters)
-            derived = motor_directions(
-                factors[motors], vehicle.allocation_array(), flags, tuple(motor_to_thruster[m] for m in motors)
-            )
-            directions[motors] = derived
         return directions
 
     def servo_us(self, motor_us: np.ndarray, rc_us: tuple[int, ...]) -> tuple[int, ...]:

@@ -5,14 +5,14 @@ Outputs and wiring, the part a vehicle file cannot say:
 - ``servo_functions[s]`` is SERVO{s+1}_FUNCTION: 33..44 = Motor1..Motor12 (ArduSub's mixer),
   51..66 = RCIN1..RCIN16 (the RC channel passed straight through: per-thruster control by
   RC_CHANNELS_OVERRIDE), 0 = disabled. Default: Motor1..MotorN on SERVO1..SERVON.
-- ``wiring[s]`` is the vehicle-file thruster (0-based, in the vehicle file's order) that
-  servo output s+1 drives. Default: servo n drives thruster n. For the shipped BlueROV2 Heavy
-  file that is right: its T1..T8 are FR, FL, RR, RL horizontals then FR, FL, RR, RL verticals,
-  which is ArduSub's M1..M8 (reference/vehicle-data.md section 2).
-- ``motor_directions[m]`` is MOT_{m+1}_DIRECTION. ArduSub's M1 pushes toward (-x, +y) for a
-  positive output while the vehicle file's T1 pushes toward (+x, -y): the direction parameter
-  absorbs that, as an operator's motor setup would. Default (None): derived from the geometry
-  so that every motor pushes the way its factors say (:func:`sim.ardusub.mixer.motor_directions`).
+- ``wiring[s]`` is the plant thruster (0-based, the frame's motor order) that servo output
+  s+1 drives. Default: servo n drives the thruster in motor n's place, as on a vehicle wired
+  the stock way; another order simulates ESCs plugged into the wrong outputs.
+- ``motor_directions[m]`` is MOT_{m+1}_DIRECTION, default +1 for every motor as ArduSub ships.
+  The plant's thrusters follow ArduSub's frame table times these values
+  (:mod:`sim.ardusub.frame_plant`): the simulated vehicle is set up right for its own hardware,
+  whatever the station's vehicle file says. So in passthrough a pulse above 1500 us on servo n
+  pushes along ``row_n * MOT_n_DIRECTION``, exactly as on ArduSub.
 
 Passthrough (RCIN) outputs follow the RC channel whether or not the vehicle is armed, as on
 the real autopilot: the station must send neutral when it does not mean thrust. A channel
@@ -26,9 +26,8 @@ from dataclasses import dataclass, field
 from sim.ardusub.failsafe import FailsafeSettings
 from sim.ardusub.mixer import FRAMES
 from sim.ardusub.modes import HoldGains
+from vehicle.ardusub_frames import MOTOR_FUNCTION_BASE, RCIN_FUNCTION_BASE
 
-MOTOR_FUNCTION_BASE = 33  # Motor1
-RCIN_FUNCTION_BASE = 51  # RCIN1
 N_SERVOS = 16
 N_RC_CHANNELS = 18
 
@@ -97,6 +96,11 @@ class ArduSubSettings:
                     )
         if self.motor_directions is not None and any(d not in (-1, 1) for d in self.motor_directions):
             raise ValueError(f"motor_directions = {self.motor_directions}: expected each MOT_n_DIRECTION -1 or 1")
+
+    def resolved_motor_directions(self) -> tuple[int, ...]:
+        """MOT_n_DIRECTION of every motor of the frame (+1 where not given)."""
+        given = tuple(self.motor_directions or ())[: self.n_motors]
+        return given + (1,) * (self.n_motors - len(given))
 
     @property
     def n_motors(self) -> int:

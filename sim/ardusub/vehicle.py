@@ -9,10 +9,15 @@ What it does, as ArduSub does (reference/ardusub-mavlink.md): system id 1, MAV_T
 autopilot ARDUPILOTMEGA, HEARTBEAT at 1 Hz with custom_mode = mode number; the default streams
 of :mod:`sim.ardusub.streams`; COMMAND_LONG/COMMAND_INT ARM_DISARM (400), DO_SET_MODE (176),
 SET_MESSAGE_INTERVAL (511) and REQUEST_MESSAGE (512), each answered with COMMAND_ACK (other
-commands: UNSUPPORTED); the legacy SET_MODE message (ACKed with command = 11, as ArduPilot
+commands: UNSUPPORTED); PARAM_REQUEST_READ (by name or index) and PARAM_REQUEST_LIST answered
+with PARAM_VALUE (:mod:`sim.ardusub.parameters`); the legacy SET_MODE message (ACKed with command = 11, as ArduPilot
 does); MANUAL_CONTROL and RC_CHANNELS_OVERRIDE, only from SYSID_MYGCS and only when addressed
 to this system; TIMESYNC answered; STATUSTEXT on arm, disarm and failsafe. Commands are taken
 from any system id (ArduSub does not filter COMMAND_LONG by sender).
+
+The plant must push as ArduSub's frame says (build it with
+:func:`sim.ardusub.frame_plant.build_plant`): the thrusters follow the factor table times the
+vehicle's own MOT_n_DIRECTION, never the station's vehicle file.
 """
 
 from __future__ import annotations
@@ -28,9 +33,11 @@ from drivers.mavlink.wire import WireCodec, mavlink
 from sim.ardusub import telemetry
 from sim.ardusub.estimate import Estimates
 from sim.ardusub.failsafe import SEVERITY_INFO, Action, Failsafes
+from sim.ardusub.frame_plant import follows_frame
 from sim.ardusub.mixer import PWM_TRIM_US, PilotAxes, factor_table, manual_control_to_rc, mix, output_to_pwm
 from sim.ardusub.modes import ALT_HOLD, MANUAL, MODE_NAMES, ModeController, NavState
 from sim.ardusub.outputs import ServoOutputs
+from sim.ardusub.parameters import parameter_table
 from sim.ardusub.rc import RcInputs
 from sim.ardusub.settings import N_RC_CHANNELS, N_SERVOS, ArduSubSettings
 from sim.ardusub.streams import HEARTBEAT_PERIOD_S, StreamScheduler
@@ -50,6 +57,12 @@ class ArduSubVehicle:
     ) -> None:
         self.plant = plant
         self.settings = s = settings or ArduSubSettings()
+        if not follows_frame(plant.params, s.frame_config, s.resolved_motor_directions()):
+            raise ValueError(
+                f"the plant's thrusters of {plant.params.name!r} do not push as FRAME_CONFIG {s.frame_config} times "
+                "MOT_n_DIRECTION says: build it with sim.ardusub.frame_plant.build_plant"
+            )
+        self.parameters = parameter_table(s)
         self.codec = WireCodec(s.system_id, s.component_id, signing_key=signing_key, unix_time=unix_time)
         self.dt_s = 1.0 / s.loop_rate_hz
         self._factors = factor_table(s.frame_config)
@@ -73,7 +86,7 @@ class ArduSubVehicle:
 
     @property
     def motor_directions(self) -> tuple[int, ...]:
-        """MOT_n_DIRECTION in use (given, or derived from the geometry)."""
+        """MOT_n_DIRECTION in use (given, else +1)."""
         return tuple(int(d) for d in self.outputs.directions)
 
     @property
@@ -136,9 +149,35 @@ class ArduSubVehicle:
                 ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._set_mode(msg.custom_mode)
                 result = mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_FAILED
                 self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg)
+        elif mtype == "PARAM_REQUEST_READ":
+            if msg.target_system == own:
+                self._param_read(msg)
+        elif mtype == "PARAM_REQUEST_LIST":
+            if msg.target_system == own:
+                for index in range(len(self.parameters)):
+                    self._param_value(index)
         elif mtype == "TIMESYNC":
             if msg.tc1 == 0:
                 self._send(self.codec.mav.timesync_encode(int(t * 1e9), msg.ts1))
+
+    # -- parameters ----------------------------------------------------------------------
+    def _param_read(self, msg: mavlink.MAVLink_message) -> None:
+        names = list(self.parameters)
+        if msg.param_index >= 0:
+            if msg.param_index < len(names):
+                self._param_value(int(msg.param_index))
+            return
+        raw = msg.param_id
+        name = (raw.decode("ascii", "replace") if isinstance(raw, bytes) else str(raw)).split("\x00", 1)[0]
+        if name in self.parameters:
+            self._param_value(names.index(name))
+        else:
+            self.counters["param_unknown"] += 1  # ArduPilot does not answer an unknown name
+
+    def _param_value(self, index: int) -> None:
+        name = list(self.parameters)[index]
+        value, ptype = self.parameters[name]
+        self._send(self.codec.mav.param_value_encode(name.encode(), value, ptype, len(self.parameters), index))
 
     # -- commands ------------------------------------------------------------------------
     def _command(self, msg: mavlink.MAVLink_message) -> None:

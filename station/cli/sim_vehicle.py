@@ -64,11 +64,12 @@ def mavlink_vehicle(
     ] = False,
     servo_thrusters: Annotated[
         str | None,
-        typer.Option("--servo-thrusters", help="Wiring: vehicle-file thruster (1-based) on SERVO1, SERVO2, ... e.g. 1,2,3,4,5,6,7,8."),
+        typer.Option("--servo-thrusters",
+                    help="Wiring: the thruster (1-based, in motor n's place) on SERVO1, SERVO2, ... e.g. 1,2,3,4,5,6,7,8."),
     ] = None,
     mot_directions: Annotated[
         str | None,
-        typer.Option("--mot-directions", help="MOT_1..n_DIRECTION, e.g. -1,-1,-1,-1,-1,1,1,-1 (default: from the geometry)."),
+        typer.Option("--mot-directions", help="MOT_1..n_DIRECTION, e.g. -1,-1,-1,-1,-1,1,1,-1 (default: all +1, as ArduSub ships)."),
     ] = None,
     pilot_gain: Annotated[float, typer.Option("--pilot-gain", help="JS_GAIN_DEFAULT.")] = 0.5,
     fs_gcs_enable: Annotated[int, typer.Option("--fs-gcs-enable", help="FS_GCS_ENABLE 0..4.")] = 2,
@@ -83,16 +84,18 @@ def mavlink_vehicle(
     plant: Annotated[str, typer.Option("--plant", help="6dof or 4dof.")] = "6dof",
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many sim seconds.")] = None,
 ) -> None:
-    """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP, TCP or a serial port."""
+    """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP, TCP or a serial port. Its
+    thrusters push as ArduSub's frame table times its MOT_n_DIRECTION; the vehicle file gives only
+    the physics (mass, damping, thrust curve, thruster positions)."""
     from drivers.mavlink.signing import load_signing_key
     from drivers.mavlink.wire import parse_endpoint
     from drivers.messages import DriverError
     from sim.ardusub.failsafe import FailsafeSettings
+    from sim.ardusub.frame_plant import build_plant
     from sim.ardusub.mixer import FRAME_NAMES
     from sim.ardusub.runner import VehicleSocket, run_vehicle
     from sim.ardusub.settings import ArduSubSettings, passthrough_functions
     from sim.ardusub.vehicle import ArduSubVehicle
-    from sim.vehicle import SimVehicle
 
     if connect and listen:
         raise bad_input("--connect and --listen: expected one of them, not both")
@@ -131,8 +134,8 @@ def mavlink_vehicle(
             wiring=None if wiring is None else tuple(t - 1 for t in wiring),
             motor_directions=None if directions is None else tuple(directions),
         )
-        sim = SimVehicle(
-            params, seed=seed, model=plant,  # type: ignore[arg-type]
+        sim = build_plant(
+            params, frame, settings.resolved_motor_directions(), seed=seed, model=plant,
             initial_eta=(0.0, 0.0, start_depth, 0.0, 0.0, math.radians(start_heading_deg)),
         )
         autopilot = ArduSubVehicle(sim, settings, signing_key=key)
@@ -144,7 +147,7 @@ def mavlink_vehicle(
         raise bad_input(f"{spec}: {what} ({exc.strerror or exc})") from None
     host, port = vsock.local_address
     where = f"{spec.mode}:{host}:{port}" if spec.listens else str(spec)
-    outputs = "RCIN passthrough" if passthrough else f"motors, MOT_n_DIRECTION {list(autopilot.motor_directions)}"
+    outputs = f"{'RCIN passthrough' if passthrough else 'motors'}, MOT_n_DIRECTION {list(autopilot.motor_directions)}"
     typer.echo(
         f"sim-vehicle mavlink: ArduSub system {settings.system_id} {FRAME_NAMES[frame]} ({params.name}, {outputs}) "
         f"on {where}, GCS system {gcs_sysid}, speed {speed:g}{', signed' if key else ''}",

@@ -40,6 +40,7 @@ from station.thruster_map import ThrusterMap
 FAST = ("--seconds", "0.2", "--pause", "0.1")
 HEAVY = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
 NAMES = [t.name for t in HEAVY.thrusters]
+HEAVY_ARDUSUB = load_vehicle(shipped("vehicles", "bluerov2_heavy_ardusub")).to_params()  # mavlink_sim's vehicle
 
 
 class RecordingSim(SimDriver):
@@ -395,7 +396,7 @@ def test_passthrough_motor_test_drives_each_servo_in_turn(ardusub_process: int, 
     assert result.exit_code == 0, result.output + result.stderr
     (driver,) = cls.instances
     for index in (0, 5):
-        pwm = round(1500 + 400 * expected_command(index))
+        pwm = round(1500 + 400 * expected_command(index, vehicle=HEAVY_ARDUSUB))
         servos = [servo for c, servo in driver.seen if nonzero(c) == [index] and len(servo) >= 8]
         assert servos, f"no SERVO_OUTPUT_RAW while {NAMES[index]} ran"
         # the vehicle's own report: the tested channel at the commanded pulse, every other one neutral

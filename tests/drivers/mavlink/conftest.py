@@ -95,11 +95,14 @@ class VehicleThread:
         import threading
 
         from drivers.mavlink.wire import parse_endpoint
+        from sim.ardusub.frame_plant import build_plant
         from sim.ardusub.runner import VehicleSocket
+        from sim.ardusub.settings import ArduSubSettings
         from sim.ardusub.vehicle import ArduSubVehicle
-        from sim.vehicle import SimVehicle
 
-        self.vehicle = ArduSubVehicle(SimVehicle(params, seed=3), settings, signing_key=signing_key)
+        s = settings or ArduSubSettings()
+        plant = build_plant(params, s.frame_config, s.resolved_motor_directions(), seed=3)
+        self.vehicle = ArduSubVehicle(plant, s, signing_key=signing_key)
         self.socket = VehicleSocket(parse_endpoint(endpoint))
         self.port = self.socket.local_address[1]
         self._stop = threading.Event()

@@ -2,7 +2,7 @@
 
 Both ends run SPEED times faster than the wall clock: the vehicle with ``--speed``, the station
 on a real clock scaled by the same factor (``station.runtime.RealClock`` replaced for the
-test), so a 14 s scenario takes under 6 s. Everything else is as in the pool: sockets, threads,
+test), so a 14 s scenario takes 7 s. Everything else is as in the pool: sockets, threads,
 heartbeats, acknowledgements, the shipped station files.
 """
 
@@ -26,7 +26,7 @@ from station.loop import Request
 from station.safety import SafetyState
 
 pytestmark = pytest.mark.integration
-SPEED = 2.5
+SPEED = 2.0  # 2.5 left the heading loop marginal on a loaded 2-core machine (load 10: 400 of 700 ticks late)
 DEPTH_M = 1.5
 HEADING_RAD = math.radians(90.0)
 

@@ -83,7 +83,7 @@ def test_commands_refused_or_unanswered_are_clear_errors(vehicle_thread, heavy) 
     silent = MavlinkDriver(
         {"connection": "udpout:127.0.0.1:9", "connect_timeout_s": 0.3}, vehicle=heavy, now=clock()
     )
-    with pytest.raises(DriverError, match=r"no HEARTBEAT from system 1 on udpout:127.0.0.1:9 within 0.3 s: .*SYSID_MYGCS is 255"):
+    with pytest.raises(DriverError, match=r"no HEARTBEAT from system 1 .* within 0.3 s: .*MAV_GCS_SYSID \(SYSID_MYGCS .*\) is 255"):
         silent.open()
     with pytest.raises(DriverError, match="not open"):
         silent.arm()

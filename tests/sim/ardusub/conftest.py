@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 import pytest
 
 from drivers.mavlink.wire import WireCodec, mavlink
+from sim.ardusub.frame_plant import build_plant
 from sim.ardusub.settings import ArduSubSettings
 from sim.ardusub.vehicle import ArduSubVehicle
-from sim.vehicle import SimVehicle
 from station.config.vehicle import load_vehicle
 from station.paths import shipped
 from vehicle.params import VehicleParams
@@ -95,8 +95,10 @@ def _make_gcs(
     signing_key: bytes | None = None,
     **gcs: object,
 ) -> ScriptedGcs:
-    plant = SimVehicle(params, seed=seed, initial_eta=(0.0, 0.0, depth_m, 0.0, 0.0, 0.0))
-    return ScriptedGcs(ArduSubVehicle(plant, settings, signing_key=signing_key), **gcs)  # type: ignore[arg-type]
+    s = settings or ArduSubSettings()
+    plant = build_plant(params, s.frame_config, s.resolved_motor_directions(), seed=seed,
+                        initial_eta=(0.0, 0.0, depth_m, 0.0, 0.0, 0.0))
+    return ScriptedGcs(ArduSubVehicle(plant, s, signing_key=signing_key), **gcs)  # type: ignore[arg-type]
 
 
 @pytest.fixture(scope="session")

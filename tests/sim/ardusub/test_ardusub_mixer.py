@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from sim.ardusub.frame_plant import frame_plant_params
 from sim.ardusub.mixer import (
     PilotAxes,
     factor_table,
     factor_wrench_signs,
     manual_control_to_rc,
     mix,
-    motor_directions,
     norm_input,
     norm_input_dz,
     output_to_pwm,
@@ -81,24 +83,29 @@ def test_mix_scales_each_group_to_keep_its_direction() -> None:
     assert reversed_out[0] == pytest.approx(0.3)
 
 
-def test_heavy_geometry_gives_explicit_motor_directions() -> None:
-    params = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
-    flags = tuple(t.reversed for t in params.thrusters)
-    directions = motor_directions(factor_table(2), params.allocation_array(), flags, tuple(range(8)))
-    # M1 pushes (-x, +y) where T1 pushes (+x, -y): -1; T5 and T8 point up, T6 and T7 down
-    assert directions.tolist() == [-1, -1, -1, -1, -1, 1, 1, -1]
-    # with those directions every motor's column lines up with its factor signs, torques included
-    b = params.allocation_array() * directions
+def test_the_plant_pushes_as_the_frame_table_says_whatever_the_file_says() -> None:
+    heavy = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
+    flipped = load_vehicle(shipped("vehicles", "bluerov2_heavy_ardusub")).to_params()
+    plant = frame_plant_params(heavy, 2)
     expected = factor_wrench_signs(factor_table(2))
+    b = plant.allocation_array()
     for motor in range(8):
-        assert np.all(np.sign(b[:, motor][expected[motor] != 0]) == expected[motor][expected[motor] != 0])
+        assert not plant.thrusters[motor].reversed
+        named = expected[motor] != 0  # every force and moment the factors name has their sign
+        assert np.all(np.sign(b[:, motor][named]) == expected[motor][named])
+        assert plant.thrusters[motor].position_m == heavy.thrusters[motor].position_m
+    # the file's reversed flags never reach the plant
+    assert frame_plant_params(flipped, 2).allocation_matrix == plant.allocation_matrix
+    # MOT_n_DIRECTION -1 turns that motor's thruster round
+    turned = frame_plant_params(heavy, 2, (-1, 1, 1, 1, 1, 1, 1, 1)).allocation_array()
+    assert turned[:, 0] == pytest.approx(-b[:, 0]) and turned[:, 1:] == pytest.approx(b[:, 1:])
 
 
-def test_a_vertical_wired_to_a_horizontal_motor_is_refused() -> None:
-    params = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
-    flags = tuple(t.reversed for t in params.thrusters)
-    with pytest.raises(ValueError, match="motor 1 drives thruster 5"):
-        motor_directions(factor_table(2), params.allocation_array(), flags, (4, 1, 2, 3, 0, 5, 6, 7))
-    # FR and RL horizontals swapped: the force can be turned right, the yaw then is wrong
-    with pytest.raises(ValueError, match="motor 1 drives thruster 4, which pushes N the other way"):
-        motor_directions(factor_table(2), params.allocation_array(), flags, (3, 1, 2, 0, 4, 5, 6, 7))
+def test_a_file_whose_thrusters_are_not_in_motor_order_is_refused() -> None:
+    heavy = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
+    t = list(heavy.thrusters)
+    swapped = dataclasses.replace(heavy, thrusters=(t[3], *t[1:3], t[0], *t[4:]))  # FR and RL horizontals
+    with pytest.raises(ValueError, match=r"thruster 1 \(T4\) .* does not sit where VECTORED_6DOF motor 1 does"):
+        frame_plant_params(swapped, 2)
+    with pytest.raises(ValueError, match="FRAME_CONFIG 1 .* has 6 motors but vehicle 'bluerov2_heavy' has 8"):
+        frame_plant_params(heavy, 1)

@@ -103,13 +103,12 @@ def test_duration_runs_faster_than_real_time_and_exits(vehicle_process) -> None:
         (["--connect", "serial:/nonexistent/tty"], "cannot open"),
         (["--realtime", "--speed", "3"], "real time is speed 1"),
         (["--speed", "0"], "--speed 0.0: expected"),
-        (["--frame-config", "1"], "FRAME_CONFIG 1 has 6 motors but the vehicle has 8"),
+        (["--frame-config", "1"], "FRAME_CONFIG 1 (VECTORED) has 6 motors but vehicle 'bluerov2_heavy' has 8"),
         (["--fs-gcs-enable", "7"], "FS_GCS_ENABLE = 7"),
         (["--gcs-sysid", "1"], "expected different ids"),
         (["--servo-thrusters", "1,2,x"], "expected comma-separated integers"),
         (["--servo-thrusters", "1,1,2"], "expected distinct thruster indices"),
         (["--mot-directions", "1,0,1"], "expected each MOT_n_DIRECTION -1 or 1"),
-        (["--servo-thrusters", "5,2,3,4,1,6,7,8"], "motor 1 drives thruster 5"),
     ],
 )
 def test_bad_options_exit_2_with_a_reason(args: list[str], message: str) -> None:

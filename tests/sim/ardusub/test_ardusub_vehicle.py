@@ -89,7 +89,7 @@ def test_pilot_input_only_from_the_ground_station_system(make_gcs, heavy) -> Non
     assert v.servo_us[:8] == (1500,) * 8
     gcs.send(gcs.mav.manual_control_encode(1, 0, 0, 0, 0, 0))  # full down from the GCS
     gcs.run(0.1)
-    assert sorted(v.servo_us[4:8]) == [1300, 1300, 1700, 1700]
+    assert v.servo_us[4:8] == (1700,) * 4  # MOT_n_DIRECTION +1 as ArduSub ships: every vertical alike (SITL)
 
 
 def test_receive_reports_valid_ground_station_frames_only(make_gcs, heavy) -> None:
@@ -110,8 +110,8 @@ def test_manual_control_in_manual_descends(make_gcs, heavy) -> None:
     gcs.run(4.0, lambda: gcs.send(gcs.mav.manual_control_encode(1, 0, 0, 200, 0, 0)))
     v = gcs.vehicle
     assert v.plant.eta[2] > 1.0
-    # throttle -0.3 with the heavy's MOT_n_DIRECTION -1, 1, 1, -1 on the verticals
-    assert v.servo_us[4:8] == (1380, 1620, 1620, 1380)
+    # throttle -0.3 with MOT_n_DIRECTION +1 (as ArduSub ships): every vertical 1620, as in SITL
+    assert v.servo_us[4:8] == (1620,) * 4
     assert v.servo_us[:4] == (1500,) * 4
 
 
@@ -200,7 +200,7 @@ def test_standard_frame_with_six_thrusters(make_gcs, standard) -> None:
     gcs.run(3.0, lambda: gcs.send(gcs.mav.manual_control_encode(1, 0, 0, 200, 0, 0)))
     assert gcs.vehicle.plant.eta[2] > 0.5
     assert all(p != 1500 for p in gcs.vehicle.servo_us[4:6])
-    with pytest.raises(ValueError, match="FRAME_CONFIG 2 has 8 motors but the vehicle has 6"):
+    with pytest.raises(ValueError, match="FRAME_CONFIG 2 .* has 8 motors but vehicle 'bluerov2' has 6"):
         make_gcs(standard, ArduSubSettings(frame_config=2))
 
 
@@ -228,15 +228,18 @@ def test_random_datagrams_never_crash_the_vehicle(make_gcs, heavy, datagrams: li
 
 
 def test_explicit_wiring_and_motor_directions_are_used(make_gcs, heavy) -> None:
-    # MOT_n_DIRECTION all 1 (the firmware default, as in SITL): the verticals all show 1620 for z=200
-    s = ArduSubSettings(failsafe=NO_PILOT_FS, motor_directions=(1,) * 8)
+    # MOT_5_DIRECTION -1: ArduSub flips motor 5's pulse, and the plant's thruster 5 (set up for it)
+    # still pushes down, only on the T200's weaker reverse side (a wrongly set MOT_5_DIRECTION
+    # would push it up and roll the vehicle past 2 rad in these 2 s)
+    s = ArduSubSettings(failsafe=NO_PILOT_FS, motor_directions=(1, 1, 1, 1, -1, 1, 1, 1))
     gcs = make_gcs(heavy, s)
-    assert gcs.vehicle.motor_directions == (1,) * 8
+    assert gcs.vehicle.motor_directions == (1, 1, 1, 1, -1, 1, 1, 1)
     gcs.command(ARM, 1)
-    gcs.run(0.5, lambda: gcs.send(gcs.mav.manual_control_encode(1, 0, 0, 200, 0, 0)))
-    assert gcs.vehicle.servo_us[4:8] == (1620,) * 4
-    # servo 1 wired to thruster T2 and servo 2 to T1 (directions given: the geometry check would refuse it)
-    swapped = ArduSubSettings(failsafe=NO_PILOT_FS, wiring=(1, 0, 2, 3, 4, 5, 6, 7), motor_directions=(1,) * 8)
+    gcs.run(2.0, lambda: gcs.send(gcs.mav.manual_control_encode(1, 0, 0, 200, 0, 0)))
+    assert gcs.vehicle.servo_us[4:8] == (1380, 1620, 1620, 1620)
+    assert gcs.vehicle.plant.eta[2] > 0.3 and abs(gcs.vehicle.plant.eta[3]) < 0.3  # down, hardly rolled
+    # servo 1 wired to the thruster in motor 2's place and servo 2 to motor 1's: ESCs swapped
+    swapped = ArduSubSettings(failsafe=NO_PILOT_FS, wiring=(1, 0, 2, 3, 4, 5, 6, 7))
     gcs = make_gcs(heavy, swapped)
     gcs.command(ARM, 1)
     gcs.run(0.2, lambda: gcs.send(gcs.mav.manual_control_encode(1, 600, 0, 500, 0, 0)))
