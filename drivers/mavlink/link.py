@@ -20,6 +20,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 
+from drivers.mavlink import telemetry as tm
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.store import TelemetryStore
 from drivers.mavlink.transport import Address, make_transport
@@ -136,6 +137,9 @@ class MavlinkLink:
                 continue
             accepted += 1
             self.sequence.observe(msg)
+            if not tm.plausible(msg):  # a valid frame carrying values no vehicle can report
+                self._count("rx_out_of_range")
+                continue
             self.store.update(msg, now_s)
             if msg.get_type() == "TIMESYNC":
                 self._timesync(msg)

@@ -77,3 +77,36 @@ def battery_volts(millivolts: int) -> float:
 def servo_outputs(msg: mavlink.MAVLink_message) -> tuple[int, ...]:
     """SERVO_OUTPUT_RAW pulse widths (us) of servos 1..16 (0 = no output)."""
     return tuple(int(getattr(msg, f"servo{i}_raw", 0) or 0) for i in range(1, 17))
+
+
+# Ranges outside which a vehicle's value is corrupt, not a measurement (bytes from the link
+# are untrusted: a frame can carry a valid CRC and nonsense). Angles rad, rates rad/s,
+# pressure hPa, altitude m, velocity m/s.
+MAX_ANGLE_RAD = 2.0 * math.pi
+MAX_RATE_RAD_S = 50.0
+MAX_PRESSURE_HPA = 200_000.0  # 2,000 m of sea water
+MAX_ALTITUDE_M = 11_000.0
+MAX_SPEED_M_S = 20.0
+
+
+def _within(limit: float, *values: float) -> bool:
+    return all(math.isfinite(v) and abs(v) <= limit for v in values)
+
+
+def plausible(msg: mavlink.MAVLink_message) -> bool:
+    """False for a measurement message whose values no vehicle can report (non-finite or out
+    of range); such a frame is counted (rx_out_of_range) and not taken in."""
+    mtype = msg.get_type()
+    if mtype == "ATTITUDE":
+        return _within(MAX_ANGLE_RAD, msg.roll, msg.pitch, msg.yaw) and _within(
+            MAX_RATE_RAD_S, msg.rollspeed, msg.pitchspeed, msg.yawspeed)
+    if mtype == "SCALED_PRESSURE2":
+        return math.isfinite(msg.press_abs) and 0.0 < msg.press_abs <= MAX_PRESSURE_HPA
+    if mtype == "VFR_HUD":
+        return _within(MAX_ALTITUDE_M, msg.alt)
+    if mtype == "GLOBAL_POSITION_INT":
+        return abs(msg.relative_alt) <= MAX_ALTITUDE_M * 1000.0
+    if mtype in ("LOCAL_POSITION_NED", "VISION_SPEED_ESTIMATE"):
+        speeds = (msg.vx, msg.vy, msg.vz) if mtype == "LOCAL_POSITION_NED" else (msg.x, msg.y, msg.z)
+        return _within(MAX_SPEED_M_S, *speeds)
+    return True

@@ -37,6 +37,8 @@ class ConfigError(ValueError):
         lines = []
         for key, value, expected in self.problems:
             shown = _short_repr(value)
+            if not key.isprintable():  # a key with control characters must not break the one-line form
+                key = repr(key)
             option = self.options.get(key.split(".")[0].split("[")[0]) if key else None
             if option is not None:  # the value came from the command line, not from the file
                 lines.append(f"command line: {option} {shown} (station key {key}): {expected}")
