@@ -137,6 +137,7 @@ class SimDriver(DriverBase):
             link_age_s=0.0,
             faults=() if self._open else ("closed",),
             counters={"writes": self._writes, "samples": self._samples},
+            arm_blockers=() if self._open else ("the simulator is not open",),
         )
 
     # -- internals -----------------------------------------------------------------------

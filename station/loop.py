@@ -41,7 +41,7 @@ from station.operator.commands import (
     refused,
 )
 from station.reference import MissionPlayer, ReferenceShaper
-from station.safety import ACTIVE_STATES, FailsafeAction, SafetyError, SafetyState, Supervisor
+from station.safety import ACTIVE_STATES, FailsafeAction, SafetyError, SafetyState, Supervisor, prearm_problems
 from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
 
@@ -120,7 +120,8 @@ class ControlLoop:
         self.last_measurement: Measurement | None = None
         self._known_faults: frozenset[str] = frozenset()  # the driver's faults at the last tick
         self._arm_wait_since: float | None = None
-        self.arm_timeout_s = 5.0
+        self.arm_timeout_s = supervisor.settings.arm_wait_s
+        self.arm_waiting_on: tuple[str, ...] = ()  # the unmet pre-arm conditions of a waiting arm
         self._mission: MissionPlayer | None = None
         self._mission_start_s = 0.0
         self._tick = 0
@@ -187,7 +188,7 @@ class ControlLoop:
             self._fault(start, f"driver_error: read: {exc}")
         # estimate
         state = self.estimator.update(measurement, start)
-        self._apply_requests(start, state)
+        self._apply_requests(start, state, health)
         if health is not None:
             # Overrun of the previous tick: this tick's compute is not known yet.
             self._tick_causes.extend(sup.check(start, state, health, overrun=self._last_overrun))
@@ -331,34 +332,19 @@ class ControlLoop:
         self.feed.publish(FeedItem(t_s, kind, level, text, source))
 
     # -- command intake (station/operator/commands.py; rules in docs/operator.md) ---------
-    def _apply_requests(self, t_s: float, state: EstimatedState) -> None:
+    def _apply_requests(self, t_s: float, state: EstimatedState, health: Health | None) -> None:
         """Apply the queued requests in order and answer each one."""
         self._take_requests(t_s)
         sup = self.supervisor
         while self._pending:
             ticket = self._pending[0]
             req = ticket.request
-            if req.kind == "arm" and sup.state == SafetyState.DISARMED and not self._prearm_ok(state):
-                # Pre-arm check: wait for fresh depth and heading (sensors may still be
-                # starting), and refuse once the wait is over; later requests wait behind it,
-                # except an e-stop, disarm or stop, which cancels the waiting arm at once.
-                urgent = next((t.request for t in self._pending[1:] if t.request.kind in URGENT_REQUESTS), None)
-                if urgent is not None:
-                    self._pending.pop(0)
-                    self._arm_wait_since = None
-                    self._answer(t_s, ticket, refused(f"cancelled by {urgent.label} from {urgent.source}"))
-                    continue
-                if self._arm_wait_since is None:
-                    self._arm_wait_since = t_s
-                if t_s - self._arm_wait_since < self.arm_timeout_s:
+            if req.kind == "arm" and sup.state == SafetyState.DISARMED:
+                verdict = self._prearm_verdict(t_s, state, health)
+                if verdict == "wait":
                     break
-                self._arm_wait_since = None
-                reason = "depth or heading not received (pre-arm check)"
-                self._answer(t_s, self._pending.pop(0), refused(reason))
-                for later in self._pending:
-                    self._answer(t_s, later, refused(f"dropped: queued behind an arm that was refused ({reason})"))
-                self._pending.clear()
-                break
+                if verdict == "dropped":
+                    continue
             self._pending.pop(0)
             self._arm_wait_since = None
             try:
@@ -488,9 +474,50 @@ class ControlLoop:
                 self._answer(t_s, ticket, refused(f"superseded: state is now {sup.state.name} ({sup.cause})"))
         self._awaiting_ack = []
 
-    @staticmethod
-    def _prearm_ok(state: EstimatedState) -> bool:
-        return not state.depth_stale and not state.heading_stale and state.is_finite()
+    def prearm_problems(self, state: EstimatedState, health: Health | None) -> list[str]:
+        """The unmet pre-arm conditions now (empty: arming may go ahead); see
+        :func:`station.safety.prearm_problems`."""
+        sup = self.supervisor
+        return prearm_problems(state, health, sup.state, require_dvl=sup.settings.require_dvl,
+                               failsafe_causes=sup.failsafe_causes)
+
+    def _prearm_verdict(self, t_s: float, state: EstimatedState, health: Health | None) -> str:
+        """The pre-arm check for the arm at the head of the pending list: ``go`` (arm now),
+        ``wait`` or ``dropped`` (answered and taken off the list). It waits while sensors and
+        the link are still starting (ticks go on, neutral; an event says what it waits for),
+        and later requests wait behind it, except an e-stop, disarm or stop, which cancels it
+        at once; once ``arm_timeout_s`` has passed it is refused naming every unmet condition
+        (the ticket's outcome, and an error event in the log)."""
+        ticket = self._pending[0]
+        problems = tuple(self.prearm_problems(state, health))
+        if not problems:
+            self.arm_waiting_on = ()
+            return "go"
+        urgent = next((t.request for t in self._pending[1:] if t.request.kind in URGENT_REQUESTS), None)
+        if urgent is not None:
+            self._pending.pop(0)
+            self._arm_wait_since = None
+            self.arm_waiting_on = ()
+            self._answer(t_s, ticket, refused(f"cancelled by {urgent.label} from {urgent.source}"))
+            return "dropped"
+        self.arm_waiting_on = problems
+        if self._arm_wait_since is None:
+            self._arm_wait_since = t_s
+            self._event(t_s, "info", "arm waiting for the pre-arm check (up to "
+                        f"{self.arm_timeout_s:g} s): " + "; ".join(problems), source=ticket.source)
+            return "wait"
+        if t_s - self._arm_wait_since < self.arm_timeout_s:
+            return "wait"
+        waited = t_s - self._arm_wait_since
+        self._arm_wait_since = None
+        self.arm_waiting_on = ()
+        reason = f"pre-arm check after {waited:.1f} s: " + "; ".join(problems)
+        self._event(t_s, "error", f"refused arm: {reason}", source=ticket.source)
+        self._answer(t_s, self._pending.pop(0), refused(reason))
+        for later in self._pending:
+            self._answer(t_s, later, refused("dropped: queued behind an arm that was refused (pre-arm check)"))
+        self._pending.clear()
+        return "wait"
 
     def _reference(self, t_s: float, state: EstimatedState) -> tuple[AxisReference, str]:
         sup = self.supervisor

@@ -154,6 +154,7 @@ def build_station(
             failsafe_action=FailsafeAction(safety.failsafe_action),
             require_dvl=safety.require_dvl,
             max_consecutive_overruns=safety.max_consecutive_overruns,
+            arm_wait_s=safety.arm_wait_s,
         )
     )
 

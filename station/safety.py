@@ -49,6 +49,7 @@ class SafetySettings:
     require_dvl: bool = False  # DVL staleness is a failsafe cause (only when north/east are held)
     max_consecutive_overruns: int = 25
     disarm_on_neutral_failsafe: bool = True
+    arm_wait_s: float = 5.0  # an arm waits this long for the pre-arm check, then is refused
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,6 +58,57 @@ class Transition:
     previous: SafetyState
     state: SafetyState
     cause: str
+
+
+def _age(age_s: float) -> str:
+    return "never received" if math.isinf(age_s) else f"{age_s:.2f} s old"
+
+
+def prearm_problems(
+    state: EstimatedState,
+    health: Health | None,
+    safety_state: SafetyState,
+    *,
+    require_dvl: bool = False,
+    failsafe_causes: tuple[str, ...] = (),
+    extra: tuple[str, ...] = (),
+) -> list[str]:
+    """Every condition that stands between the station and flying now, one readable line
+    each; an empty list means arming may go ahead. Pure: the same inputs, the same answer.
+
+    Checked: not ESTOP and not FAILSAFE; the driver reported health and has no fault (link,
+    heartbeat/status, stream rates below their floor, vehicle faults) and no arm blocker
+    (:attr:`drivers.messages.Health.arm_blockers`); depth and attitude fresh, and the DVL too
+    when ``require_dvl``; every value of the estimated state finite. ``extra`` are further
+    conditions from the caller (e.g. an outcome limit already exceeded: roll beyond its limit).
+    """
+    problems: list[str] = []
+    if safety_state == SafetyState.ESTOP:
+        problems.append("emergency stop is latched (reset it first)")
+    elif safety_state == SafetyState.FAILSAFE:
+        problems.append(f"in failsafe ({', '.join(failsafe_causes) or 'unknown cause'}); clear it first")
+    if health is None:
+        problems.append("driver reported no health")
+    else:
+        for fault in health.faults:
+            problems.append(f"driver fault: {fault}")
+        if not health.ok and not health.faults:
+            problems.append(f"driver unhealthy: {health.detail or 'no reason given'}")
+        problems.extend(health.arm_blockers)
+    if state.depth_stale:
+        problems.append(f"depth: {_age(state.depth_age_s)}")
+    if state.heading_stale:
+        problems.append(f"attitude (heading): {_age(state.attitude_age_s)}")
+    if require_dvl and state.dvl_stale:
+        problems.append(f"DVL: {_age(state.dvl_age_s)}")
+    if not state.depth_stale and not state.heading_stale:
+        names = ("north_m", "east_m", "depth_m", "heading_rad", "u_m_s", "v_m_s", "w_m_s", "r_rad_s",
+                 "roll_rad", "pitch_rad")
+        bad = [n for n in names if not math.isfinite(getattr(state, n))]
+        if bad:
+            problems.append(f"non-finite estimate: {', '.join(bad)}")
+    problems.extend(extra)
+    return problems
 
 
 class SafetyError(RuntimeError):

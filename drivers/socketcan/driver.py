@@ -30,13 +30,14 @@ from drivers.socketcan.codec import RxCodec, ThrusterFrames
 from drivers.socketcan.dbc import SignalRef
 from drivers.socketcan.dronecan_out import RawCommandFrames
 from drivers.socketcan.handshake import ArmHandshake, StationHeartbeat
-from drivers.socketcan.health import LinkState, assess
+from drivers.socketcan.health import LinkState, RateMeter, arm_blockers, assess, rate_floors_hz
 from drivers.socketcan.measure import MeasurementReader
 from drivers.socketcan.settings import SocketCanSettings
 from drivers.socketcan.store import FrameStore
 from vehicle.params import VehicleParams
 
 ARM_RESEND_S = 0.25  # an unanswered arm/disarm request is repeated (same token) this often
+FLOWN_ON = ("depth_m", "heading_rad", "roll_rad", "pitch_rad", "yaw_rate_rad_s")  # rate-checked before arming
 
 
 class SocketCanDriver(DriverBase):
@@ -78,6 +79,11 @@ class SocketCanDriver(DriverBase):
               *(r.message for r in thruster_refs)}
         self._codec = RxCodec(db, tx, s.counter_signal)
         self._reader = MeasurementReader(db, s)
+        flown_on = {s.status.message} | {
+            ref.message for field, ref in s.measurement.refs().items()
+            if field.partition("[")[0] in FLOWN_ON}
+        self._rates = RateMeter(rate_floors_hz({name: dbcmod.cycle_time_s(db.get_message_by_name(name))
+                                                for name in sorted(flown_on)}, s.rate_floor), s.rate_window_s)
         self._bus: can.BusABC | None = None
         self._notifier: can.Notifier | None = None
         self._store: FrameStore | None = None
@@ -228,7 +234,8 @@ class SocketCanDriver(DriverBase):
 
     def health(self, now_s: float) -> Health:
         if self._store is None or self._bus is None:
-            return Health(ok=False, link_age_s=math.inf, faults=("closed",), counters=self._counters())
+            return Health(ok=False, link_age_s=math.inf, faults=("closed",), counters=self._counters(),
+                          arm_blockers=("the CAN bus is not open",))
         s = self.settings
         store = self._store
         link = LinkState(self.armed, self._armed_since_seq, self._tx["tx_consecutive_errors"])
@@ -241,6 +248,8 @@ class SocketCanDriver(DriverBase):
         if self._server_closed:
             faults.append("socketcand_closed")
         result = tuple(faults)
+        self._rates.update(store, now_s)
+        blockers = arm_blockers(store, s, now_s, self._rates)
         if result != self._last_faults:
             appeared = [f for f in result if f not in self._last_faults]
             cleared = [f for f in self._last_faults if f not in result]
@@ -257,6 +266,7 @@ class SocketCanDriver(DriverBase):
             battery_v=battery_v,
             latency_s=self._latency_s,
             detail=store.last_exception,
+            arm_blockers=tuple(blockers),
         )
 
     def signal_ages_s(self, now_s: float) -> dict[str, float]:

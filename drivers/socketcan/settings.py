@@ -145,6 +145,10 @@ class SocketCanSettings(_Frozen):
     link_timeout_s: float = Field(0.5, gt=0.0, le=10.0)  # nothing valid from the vehicle
     status_timeout_s: float = Field(1.0, gt=0.0, le=10.0)  # no vehicle heartbeat/status
     arm_timeout_s: float = Field(1.0, gt=0.0, le=10.0)
+    # arming waits while the status, depth or attitude frames arrive below this share of
+    # their DBC cycle rate (GenMsgCycleTime), measured over rate_window_s
+    rate_floor: float = Field(0.5, gt=0.0, le=1.0)
+    rate_window_s: float = Field(0.5, gt=0.0, le=10.0)
     altitude_max_age_s: float = Field(1.0, gt=0.0)
     dvl_max_fom_m_s: float | None = Field(None, gt=0.0)  # DVL invalid above this figure of merit
     battery_min_v: float | None = Field(None, gt=0.0)

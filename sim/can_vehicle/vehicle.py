@@ -34,6 +34,7 @@ class CanVehicleSettings:
     command_timeout_s: float = 0.5
     heartbeat_timeout_s: float = 1.0
     status_period_s: float | None = None  # None: the DBC's cycle time of VEHICLE_STATUS
+    status_delay_s: float = 0.0  # the first status this long after start (a slow-booting controller)
     thruster_input: Literal["dbc", "dronecan"] = "dbc"
     esc_index: tuple[int, ...] | None = None  # dronecan: ESC index per thruster
     battery_v: float = 16.0  # open-circuit pack voltage
@@ -68,7 +69,7 @@ class CanVehicle:
             cycle = db.get_message_by_name(p.STATUS).cycle_time
             period = cycle / 1000.0 if cycle else 0.1
         self._status_period_s = period
-        self._next_status_s = 0.0
+        self._next_status_s = plant.time_s + settings.status_delay_s
         self._lock = threading.Lock()
         self._tx_lock = threading.Lock()
         self._cmd = np.zeros(n)

@@ -24,6 +24,7 @@ from station.cli.common import EXIT_FAILURE, bad_input, check_out_file, config_e
 from station.config.base import ConfigError
 from station.config.faults import load_faults
 from station.config.station import load_station
+from station.operator.commands import Ticket
 from station.operator.console import HELP, LinePrinter, line_console
 from station.runtime import build_station
 
@@ -61,8 +62,16 @@ def run_command(
         raise typer.Exit(EXIT_FAILURE) from None
     loop = station.loop
     stop = threading.Event()
+    refused_arm: list[str] = []
+
+    def arm_answered(ticket: Ticket) -> None:
+        """A refused or failed --arm ends the scripted run (exit code 1)."""
+        if ticket.outcome is not None and not ticket.outcome.ok:
+            refused_arm.append(ticket.line())
+            loop.stop()
+
     if arm:
-        loop.arm("script")
+        loop.arm("script").on_done(arm_answered)
     if resolved.mission is not None and arm:
         loop.start_mission(resolved.mission, "script")
     reading = console_input and sys.stdin is not None and not sys.stdin.closed
@@ -96,4 +105,7 @@ def run_command(
     console.print(f"stopped{by}: {loop.stats.ticks} ticks, {loop.stats.overruns} overruns; {where}")
     if interrupted.signum is not None:
         raise typer.Exit(interrupted.exit_code)
+    if refused_arm:
+        console.print(f"--arm: {refused_arm[0]}", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_FAILURE)
 

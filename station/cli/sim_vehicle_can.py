@@ -83,6 +83,9 @@ def can_vehicle(
     start_depth: Annotated[float, typer.Option("--start-depth", help="Initial depth (m).")] = 0.0,
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
+    status_delay: Annotated[
+        float, typer.Option("--status-delay", help="First VEHICLE_STATUS this long after start (s): a slow boot.")
+    ] = 0.0,
 ) -> None:
     """A CAN-bus ROV behind rov.dbc, served over socketcand (TCP)."""
     import can
@@ -105,6 +108,8 @@ def can_vehicle(
         if not (math.isfinite(value) and value > 0):
             raise bad_input(f"{name} {value}: expected a positive number of seconds")
     positive_seconds("--duration", duration)
+    if not (math.isfinite(status_delay) and status_delay >= 0):
+        raise bad_input(f"--status-delay {status_delay}: expected zero or a positive number of seconds")
     dbc_path = dbc or DEFAULT_DBC
     if not dbc_path.is_file():
         raise bad_input(f"--dbc {dbc_path}: expected a DBC file")
@@ -119,7 +124,8 @@ def can_vehicle(
     except ConfigError as exc:
         raise config_error(exc) from None
     settings = CanVehicleSettings(dbc_path=dbc_path, command_timeout_s=command_timeout,
-                                  heartbeat_timeout_s=heartbeat_timeout, thruster_input=esc)  # type: ignore[arg-type]
+                                  heartbeat_timeout_s=heartbeat_timeout, thruster_input=esc,  # type: ignore[arg-type]
+                                  status_delay_s=status_delay)
     host, port = address if address is not None else ("127.0.0.1", 0)
     try:
         served = serve_vehicle(

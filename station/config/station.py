@@ -30,6 +30,9 @@ class SafetySection(ConfigModel):
     dvl_stale_s: float = Field(default=1.0, gt=0.0, le=600.0)
     require_dvl: bool = False
     max_consecutive_overruns: int = Field(default=25, ge=1)
+    # an arm waits this long for the pre-arm check (link, status, stream rates, fresh finite
+    # signals, the driver's arm blockers) and is then refused, naming each unmet condition
+    arm_wait_s: float = Field(default=5.0, ge=0.0, le=120.0)
 
 
 class EstimatorSection(ConfigModel):

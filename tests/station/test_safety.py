@@ -1,8 +1,7 @@
 import pytest
 
-from drivers.messages import Health
+from drivers.messages import Health, Measurement
 from station.estimator import Estimator
-from drivers.messages import Measurement
 from station.safety import FailsafeAction, SafetyError, SafetySettings, SafetyState, Supervisor
 
 
