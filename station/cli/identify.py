@@ -85,3 +85,54 @@ def identify_command(
         )
         raise typer.Exit(EXIT_FAILURE)
     console.print(f"vehicle file: {written}")
+
+
+@app.command("tune")
+def tune_command(
+    vehicle: Annotated[str, typer.Option(help="Identified vehicle file (its intervals set the ensemble's spread).")],
+    out: Annotated[Path, typer.Option(help="Controller file to write.")],
+    controller: Annotated[str, typer.Option(help="Controller to start from: fsmc | smc | pid | a file.")] = "fsmc",
+    axes: Annotated[str, typer.Option(help="Axes to tune, comma-separated (surge,heave,yaw; sway follows surge).")] = "surge,heave,yaw",
+    members: Annotated[int, typer.Option(help="Vehicles in the ensemble.")] = 8,
+    random: Annotated[int, typer.Option(help="Random candidates per axis (round 1).")] = 24,
+    refine: Annotated[int, typer.Option(help="Refining candidates per axis (round 2).")] = 24,
+    current: Annotated[float, typer.Option(help="Largest current of the ensemble (m/s).")] = 0.1,
+    seed: Annotated[int, typer.Option(help="Seed of the ensemble and the search.")] = 0,
+) -> None:
+    """Tune a controller over an ensemble around an identified vehicle (its intervals)."""
+    from station.config.controller import load_controller
+    from station.identify.tune import EnsembleSettings, ensemble, tune_over
+    from station.identify.vehicle_file import intervals
+    from station.review.batch import BatchSettings
+    from station.review.tuning import AXIS_MISSIONS, TuningSettings, write_tuned
+
+    console = Console()
+    try:
+        g = load_vehicle(vehicle)
+        base = load_controller(controller)
+    except ConfigError as exc:
+        raise config_error(exc) from None
+    chosen = [a.strip() for a in axes.split(",") if a.strip()]
+    unknown = [a for a in chosen if a not in AXIS_MISSIONS]
+    if not chosen or unknown:
+        raise bad_input(f"--axes {axes!r}: expected a comma-separated subset of {', '.join(AXIS_MISSIONS)}")
+    if members < 1 or random < 0 or refine < 0:
+        raise bad_input("--members must be >= 1 and --random/--refine >= 0")
+    if not (math.isfinite(current) and current >= 0):
+        raise bad_input(f"--current {current}: expected a speed >= 0 m/s")
+    spread = intervals(vehicle)
+    if not spread:
+        console.print(f"{vehicle}: no 'identified +- H' interval in the file: the ensemble uses the default spread only")
+    cases = ensemble(g, spread, EnsembleSettings(members=members, current_m_s=current, seed=seed))
+    settings = TuningSettings(random_candidates=random, refine_candidates=refine, vehicles=members,
+                              current_m_s=current, seed=seed)
+    result = tune_over(base, g.to_params(), cases, BatchSettings.from_station("sim"), settings, chosen,
+                       progress=console.print)
+    for t in result.axes.values():
+        console.print(f"{t.axis}: cost {t.shipped_cost:.4g} (start) -> {t.tuned_cost:.4g} (tuned)  {t.gains}")
+    command = "rov-station tune " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+    write_tuned(result, out, settings, command + f" (ensemble of {members} around {g.name}, {len(spread)} intervals)")
+    console.print(f"controller file: {out}")
+    if any(not math.isfinite(t.tuned_cost) for t in result.axes.values()):
+        typer.echo(f"rov-station: error: {out}: some axis has no candidate that held on every ensemble member", err=True)
+        raise typer.Exit(EXIT_FAILURE)

@@ -83,9 +83,21 @@ class Result:
         g, f = self.mean_nrmse
         return bool(self.changes) and math.isfinite(g) and g < f
 
+    def reasons(self) -> dict[str, str]:
+        """Why each axis that was not identified was not."""
+        out = {}
+        for axis in AXES:
+            fit = self.ident.axes.get(axis)
+            if fit is None:
+                out[axis] = next((p.missing[axis] for p in self.preps if axis in p.missing), "no data")
+            elif not fit.excited:
+                out[axis] = fit.reason
+        return out
+
     def verdict(self) -> str:
         if not self.changed_axes:
-            return "no axis was excited enough: nothing identified"
+            why = "; ".join(f"{a}: {r}" for a, r in self.reasons().items())
+            return f"no axis was excited enough: nothing identified ({why})"
         g, f = self.mean_nrmse
         if not math.isfinite(g):
             return "the replay compared nothing (no usable measured velocity)"

@@ -2,8 +2,7 @@
 
 The station (model, gains, allocation) is built from ``vehicle``; the simulated plant flies
 ``true_vehicle`` instead, in a constant current. This is how the identification tests make
-a log whose coefficients the fitter is not given (the ``sim --sim-vehicle`` option of the
-command line does the same).
+a log whose coefficients the fitter is not given (the same as ``rov-station sim --sim-vehicle``).
 """
 
 from __future__ import annotations
@@ -42,16 +41,8 @@ def record_sim_log(
         "start_depth_m": start.depth_m,
         "start_heading_deg": start.heading_deg,
     }
-    st = build_station(resolved, lockstep=True, log_path=out, driver_overrides=overrides)
+    st = build_station(resolved, lockstep=True, log_path=out, driver_overrides=overrides, sim_vehicle=true_vehicle)
     try:
-        driver = st.loop.driver
-        if true_vehicle.n_thrusters != driver.n_thrusters:
-            raise ValueError(
-                f"true vehicle has {true_vehicle.n_thrusters} thrusters, the station's {driver.n_thrusters}"
-            )
-        # re-open the simulated vehicle with the true parameters (same seed, start and current)
-        driver.vehicle_params = true_vehicle  # type: ignore[attr-defined]
-        driver.open()
         loop = st.loop
         loop.arm()
         loop.start_mission(resolved.mission)
