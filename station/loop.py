@@ -16,6 +16,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -106,6 +107,7 @@ class ControlLoop:
         self.period_s = 1.0 / rate_hz
         self.logger = logger
         self.controller_name = controller_name
+        self.controller_config: Any = None  # the ControllerConfig the controller was built from, when known
         self.level_gains = level_gains
         self.n_thrusters = driver.n_thrusters
         self._requests: queue.SimpleQueue[Ticket] = queue.SimpleQueue()
@@ -449,8 +451,16 @@ class ControlLoop:
         return self._apply_other(t_s, state, ticket)
 
     def _apply_other(self, t_s: float, state: EstimatedState, ticket: Ticket) -> Outcome | None:
-        """Requests beyond the basic set (parameters, manual flying): see the handlers."""
-        return refused(f"unknown request {ticket.request.kind!r}")
+        """Requests beyond the basic set: a new controller (live gains), manual flying."""
+        req = ticket.request
+        if req.kind == "invalid":
+            return refused(str(req.value))
+        if req.kind == "controller":
+            config, controller = req.value
+            self.controller = controller
+            self.controller_config = config
+            return accepted(f"{req.name} applied at tick {self._tick}; controller rebuilt (integrators restart at zero)")
+        return refused(f"unknown request {req.kind!r}")
 
     def _answer(self, t_s: float, ticket: Ticket, outcome: Outcome) -> None:
         """Resolve a ticket; log the command and its outcome with its source."""

@@ -113,13 +113,16 @@ def build_station(
     log_path: Path | None = None,
     driver_overrides: dict[str, Any] | None = None,
     sim_vehicle: VehicleParams | None = None,
+    mirror: Any | None = None,
 ) -> Station:
     """Everything the loop needs, from validated configuration. Nothing moves yet: the
     driver is open (telemetry flows) but disarmed.
 
     ``sim_vehicle`` (sim driver only): the vehicle the simulator flies instead of the
     station's file (``--sim-vehicle``); the nominal model, gains, allocation and thruster
-    map still come from the station's vehicle file (station.plant)."""
+    map still come from the station's vehicle file (station.plant).
+    ``mirror``: a second sink for the log's channels and messages (the live server's
+    station.live.server.LiveSink)."""
     cfg = resolved.config
     params = resolved.vehicle.to_params()
     if sim_vehicle is not None:
@@ -168,7 +171,7 @@ def build_station(
 
         try:
             run_log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
-                             overwrite=True)
+                             overwrite=True, mirror=mirror)
             run_log.start()
         except BaseException:
             driver.close()
@@ -192,6 +195,7 @@ def build_station(
         controller_name=resolved.controller.kind,
         level_gains=cfg.level.gains(),
     )
+    loop.controller_config = resolved.controller
     return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
 
 

@@ -9,6 +9,7 @@ import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -98,3 +99,39 @@ def positive_seconds(option: str, value: float | None) -> None:
 
 def stderr_is_tty() -> bool:
     return sys.stderr.isatty()
+
+
+def live_address(live: str | None, resolved: Any) -> tuple[tuple[str, int] | None, Any]:
+    """``--live [HOST:]PORT`` -> ((host, port), the LiveSink for the run log), or (None, None).
+    Bad input exits 2 naming the option; the live view rides on the run log, so a station
+    file with ``[log] enabled = false`` cannot serve it."""
+    if live is None:
+        return None, None
+    from station.live.params import parse_address
+    from station.live.server import LiveSink
+
+    try:
+        address = parse_address(live)
+    except ValueError as exc:
+        raise bad_input(str(exc)) from None
+    if not resolved.config.log.enabled:
+        raise bad_input(f"--live {live}: the live view is served from the run log; the station file has [log] enabled = false")
+    return address, LiveSink()
+
+
+def start_live(console: Any, station: Any, address: tuple[str, int] | None, sink: Any) -> Any:
+    """Start the live server (or None without ``--live``) and print where to point Foxglove.
+    A port that cannot be bound closes the station (neutral, log kept) and exits 1."""
+    if address is None:
+        return None
+    from station.live.server import serve
+
+    try:
+        server = serve(sink, station, *address)
+    except Exception as exc:
+        station.close()
+        console.print(f"[red]--live {address[0]}:{address[1]}: could not start the live server: {exc}[/red]")
+        raise typer.Exit(EXIT_FAILURE) from exc
+    console.print(f"live: ws://{address[0]}:{server.port}  Foxglove: {server.app_url()}", markup=False, highlight=False,
+                  soft_wrap=True)
+    return server

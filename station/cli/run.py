@@ -20,7 +20,16 @@ import typer
 from rich.console import Console
 
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, bad_input, check_out_file, config_error, positive_seconds, stop_on_signals
+from station.cli.common import (
+    EXIT_FAILURE,
+    bad_input,
+    check_out_file,
+    config_error,
+    live_address,
+    positive_seconds,
+    start_live,
+    stop_on_signals,
+)
 from station.config.base import ConfigError
 from station.config.faults import load_faults
 from station.config.station import load_station
@@ -42,6 +51,9 @@ def run_command(
     console_input: Annotated[bool, typer.Option("--console/--no-console", help="Read operator commands from stdin.")] = True,
     panel: Annotated[bool | None, typer.Option("--panel/--no-panel",
                                                help="Status panel and single keys (default: when stdin is a terminal).")] = None,
+    live: Annotated[str | None, typer.Option(
+        "--live", metavar="[HOST:]PORT",
+        help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")] = None,
 ) -> None:
     """Run the station in real time against the vehicle its config names."""
     console = Console(stderr=True)
@@ -53,13 +65,15 @@ def run_command(
     positive_seconds("--duration", duration)
     log_path = out or Path(resolved.config.log.dir) / f"run-{time.strftime('%Y%m%d-%H%M%S')}.mcap"
     check_out_file(log_path, "--out" if out is not None else f"{resolved.path}: log.dir")
+    address, sink = live_address(live, resolved)
     try:
-        station = build_station(resolved, lockstep=False, log_path=log_path)
+        station = build_station(resolved, lockstep=False, log_path=log_path, mirror=sink)
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     except Exception as exc:  # the driver could not open its link
         typer.echo(f"rov-station: error: could not start: {exc}", err=True)
         raise typer.Exit(EXIT_FAILURE) from None
+    server = start_live(console, station, address, sink)
     loop = station.loop
     stop = threading.Event()
     refused_arm: list[str] = []
@@ -99,6 +113,8 @@ def run_command(
             raise typer.Exit(EXIT_FAILURE) from exc
         finally:
             stop.set()
+            if server is not None:
+                server.stop()
         station.close()  # its last transitions and outcomes still reach the printer
     where = f"no log (no tick ran; {log_path} removed)" if station.log_removed else f"log {log_path}"
     by = f" by {interrupted.name}" if interrupted.signum is not None else ""

@@ -20,7 +20,9 @@ from station.cli.common import (
     bad_input,
     check_out_file,
     config_error,
+    live_address,
     positive_seconds,
+    start_live,
     stop_on_signals,
 )
 from station.config.base import ConfigError
@@ -146,6 +148,9 @@ def sim_command(
         typer.Option(help="Constant current SPEED[@FROM_DEG]: m/s, coming from FROM_DEG (default 270: flowing east)."),
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    live: Annotated[str | None, typer.Option(
+        "--live", metavar="[HOST:]PORT",
+        help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")] = None,
 ) -> None:
     """Run a mission against the simulated vehicle and write its MCAP log."""
     console = Console()
@@ -182,12 +187,15 @@ def sim_command(
         raise bad_input(str(exc)) from None
     log_path = out if out is not None else default_log_path(resolved.mission_path or "sim")
     check_out_file(log_path)
+    address, sink = live_address(live, resolved)
     try:
         station = build_station(
-            resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown
+            resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown,
+            mirror=sink,
         )
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
+    server = start_live(console, station, address, sink)
     wall0 = time.perf_counter()
     try:
         summary, interrupted = run_mission(station, duration_s, show_progress=progress)
@@ -195,6 +203,9 @@ def sim_command(
         console.print(f"[red]run failed: {exc}[/red]")
         station.close()
         raise typer.Exit(EXIT_FAILURE) from exc
+    finally:
+        if server is not None:
+            server.stop()
     station.close()
     wall = time.perf_counter() - wall0
     print_summary(console, station, summary, wall, station.loop.stats.ticks * station.loop.period_s)

@@ -38,13 +38,22 @@ import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from station.logging.backends import BACKENDS, COMPRESSIONS, Backend, open_backend
 from station.logging.encoding import encode_json
 from station.logging.foxglove_messages import frame_transform, log_level, log_message
 from station.logging.schemas import EVENTS_TOPIC, FRAME_TRANSFORM_SCHEMA, LOG_SCHEMA, TF_TOPIC
 from station.logging.viewer_schema import viewer_schema
+
+
+class Mirror(Protocol):
+    """A second sink for every channel and message (the live server): handles are the run
+    log's, in the order channels were added; ``data`` is the encoded JSON message."""
+
+    def add_channel(self, topic: str, schema: dict[str, Any]) -> int: ...
+    def write(self, channel: int, log_time_ns: int, data: bytes) -> None: ...
+
 
 _CONTROL = None  # queue items (_CONTROL, 0, fn) run fn(backend) on the writer thread, in order
 EVENT_RESERVE = 256  # events may exceed the bound by this much so a failsafe cause still gets in
@@ -81,6 +90,9 @@ class RunLog:
     chunk_size: target uncompressed chunk size, bytes. compression: "zstd" | "lz4" | "none".
     poll_interval_s: how long the idle writer thread waits before looking at the queue again.
 
+    mirror: another sink (the live server, station/live/server.py) that gets every channel
+    and every encoded message too, on the writer thread; its failures never stop the log.
+
     ``/tf`` (foxglove.FrameTransform) and ``/events`` (foxglove.Log) channels always exist.
     Use as a context manager (start on enter, close on exit) or call start() and close().
     """
@@ -96,6 +108,7 @@ class RunLog:
         compression: str = "zstd",
         overwrite: bool = False,
         poll_interval_s: float = 0.002,
+        mirror: Mirror | None = None,
     ) -> None:
         _require(isinstance(queue_size, int) and queue_size >= 1, "queue_size", queue_size, "an integer >= 1")
         for key, value in (("flush_interval_s", flush_interval_s), ("poll_interval_s", poll_interval_s)):
@@ -113,6 +126,7 @@ class RunLog:
         self._poll_interval_s = float(poll_interval_s)
         self._options = {"chunk_size": chunk_size, "compression": compression, "overwrite": overwrite}
         self._backend_name = backend
+        self._mirror = mirror
         self._backend: Backend | None = None
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -123,6 +137,7 @@ class RunLog:
         self._errors = 0
         self._out_of_order = 0
         self.last_error: str | None = None
+        self.mirror_errors = 0
         self._topics: list[str] = []
         self._encoders: list[Callable[[int, Any], bytes]] = []
         self._last_time: list[int] = []
@@ -305,8 +320,20 @@ class RunLog:
         self._topics.append(topic)
         self._encoders.append(encoder)
         self._last_time.append(0)
-        self._control(lambda backend: _check_handle(handle, backend.add_channel(topic, safe)))
+        self._control(lambda backend: self._add_to_backends(backend, handle, topic, safe))
         return handle
+
+    def _add_to_backends(self, backend: Backend, handle: int, topic: str, schema: dict[str, Any]) -> None:
+        _check_handle(handle, backend.add_channel(topic, schema))
+        if self._mirror is not None:
+            self._mirror.add_channel(topic, schema)
+
+    def _to_mirror(self, handle: int, log_time_ns: int, data: bytes) -> None:
+        try:
+            self._mirror.write(handle, log_time_ns, data)  # type: ignore[union-attr]
+        except Exception as exc:  # the live view may fail; the file must not
+            self.mirror_errors += 1
+            self.last_error = f"mirror: {type(exc).__name__}: {exc}"
 
     def _put(self, handle: int, log_time_ns: int, payload: object, bound: int) -> bool:
         if self._closed or len(self._queue) >= bound:
@@ -366,6 +393,8 @@ class RunLog:
                     raise ValueError("expected a handle returned by add_channel")
                 data = encoders[handle](log_time_ns, payload)
                 backend.write(handle, log_time_ns, data)
+                if self._mirror is not None:
+                    self._to_mirror(handle, log_time_ns, data)
             except Exception as exc:  # a bad message must never stop the log
                 self._error(f"{self._topic(handle)} at {log_time_ns!r}: {type(exc).__name__}: {exc}")
                 continue

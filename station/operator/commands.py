@@ -30,12 +30,12 @@ from station.config.mission import MissionConfig
 SOURCES = ("console", "live", "gamepad", "script")
 KINDS = (
     "arm", "disarm", "hold", "setpoint", "mission", "estop", "reset_estop", "clear_failsafe", "stop",
-    "take", "release", "param", "manual",
+    "take", "release", "controller", "manual", "invalid",
 )
 # Commands any source may give, holder or not.
 ANY_SOURCE = frozenset({"estop", "take"})
 # Short names for the console's lines (reset_estop -> reset).
-DISPLAY = {"reset_estop": "reset", "clear_failsafe": "clear", "param": "set"}
+DISPLAY = {"reset_estop": "reset", "clear_failsafe": "clear"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,8 +43,10 @@ class Request:
     """An operator request, applied at the start of the next tick.
 
     targets: (north m, east m, depth m, heading rad), None = unchanged (``setpoint``).
-    mission: the loaded mission (``mission``). name/value: a parameter name and its new
-    value (``param``: see station/live/params.py), or the mode of ``manual``.
+    mission: the loaded mission (``mission``). name: the live parameter this request sets
+    (station/live/params.py), if any. value: for ``controller``, (ControllerConfig,
+    Controller) built off the tick's thread; for ``invalid`` (a command that failed its
+    checks before reaching the loop, logged and answered like any other), the reason.
     source: who asked: console | live | gamepad | script.
     """
 
@@ -59,7 +61,9 @@ class Request:
     def label(self) -> str:
         """The command as an operator would name it (``reset``, ``set setpoint.depth_m``)."""
         base = DISPLAY.get(self.kind, self.kind)
-        if self.kind == "param":
+        if self.kind == "invalid":
+            return self.name
+        if self.name:
             return f"set {self.name}"
         if self.kind == "mission" and self.mission is not None:
             return f"mission {self.mission.name}"
@@ -198,7 +202,7 @@ class ControlArbiter:
         self.changes: list[str] = []
 
     def decide(self, source: str, kind: str) -> str | None:
-        if kind == "estop" or source == "script":
+        if kind in ("estop", "invalid") or source == "script":
             return None  # an e-stop always, from anyone; the station's own flags and tests need no control
         if kind == "take":
             if self.holder != source:
