@@ -221,3 +221,24 @@ def test_bad_live_option_exits_2():
     out = subprocess.run([EXE, "sim", "--live", "nope:x", "--duration", "1", "--no-progress"],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "--live 'nope:x'" in out.stderr
+
+
+def test_the_shipped_live_layout_is_generated_and_names_real_services():
+    from station.live.layout import FILE_NAME, live_layout, render
+    from station.live.server import SERVICE_KINDS
+    from station.paths import config_dir
+
+    shipped = config_dir() / "foxglove" / FILE_NAME
+    assert shipped.read_text(encoding="utf-8") == render(), "regenerate: python -m station.live.layout"
+    configs = live_layout()["configById"]
+    assert "Parameters!live" in configs
+    buttons = {k: v for k, v in configs.items() if k.startswith("ServiceCall!")}
+    assert {v["serviceName"] for v in buttons.values()} <= set(SERVICE_KINDS) | {"start_mission"}
+    assert {"estop", "arm", "disarm", "hold", "reset", "start_mission"} <= {v["serviceName"] for v in buttons.values()}
+
+    def keys(node):
+        return [node] if isinstance(node, str) else keys(node["first"]) + keys(node["second"])
+
+    placed = keys(live_layout()["layout"])
+    for key in ("Parameters!live", *buttons):
+        assert key in placed, key
