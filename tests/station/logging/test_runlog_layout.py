@@ -65,8 +65,12 @@ def test_shipped_files_are_what_the_generator_writes() -> None:
 
 
 def test_only_the_generations_files_sit_in_the_folder() -> None:
-    """Nobody picks a wrong one: no other layout JSON beside them (the old v1 file is gone)."""
-    assert sorted(p.name for p in FOLDER.glob("*.json")) == sorted(g.file_name for g in GENERATIONS.values())
+    """Nobody picks a wrong one: no other layout JSON beside them (the old v1 file is gone),
+    except the live view's own file (station/live/layout.py, tested in tests/station/live)."""
+    from station.live.layout import FILE_NAME as LIVE_FILE
+
+    expected = sorted([g.file_name for g in GENERATIONS.values()] + [LIVE_FILE])
+    assert sorted(p.name for p in FOLDER.glob("*.json")) == expected
     for g in GENERATIONS.values():
         assert g.file_name.startswith("rov-station-layout.") and g.viewers
 
