@@ -54,6 +54,9 @@ class IdentLog:
     depth: metres, positive down. attitude: (roll, pitch, heading, yaw_rate) columns.
     dvl: body velocity over ground (u, v, w) m/s, valid reports only (may be empty).
     thruster_names: in the log's order. notes: what the log lacks, in words.
+    frame_config: None when the commands went through the vehicle file's thrusters (the
+    station's own logs); an ArduSub FRAME_CONFIG when they are motor outputs of that frame
+    (telemetry logs: the autopilot mixed them, each servo pushing along its motor's factors).
     """
 
     source: str
@@ -63,6 +66,7 @@ class IdentLog:
     dvl: Series
     thruster_names: tuple[str, ...]
     notes: tuple[str, ...] = field(default_factory=tuple)
+    frame_config: int | None = None  # ArduSub FRAME_CONFIG: servo n pushes as the frame's motor n
 
     @property
     def n_thrusters(self) -> int:

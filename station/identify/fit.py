@@ -146,16 +146,20 @@ class _Stack:
     pieces: list[tuple[int, np.ndarray]]  # (log index, grid indices)
 
 
-def smoothed_wrench(prep: Prepared, vehicle: object, tc_s: float, settings: GridSettings, axis: str) -> np.ndarray:
-    """The thruster force of ``axis`` on the grid, smoothed like the velocity."""
+def smoothed_wrench(prep: Prepared, vehicle: object, tc_s: float, settings: GridSettings, axis: str,
+                    tau: np.ndarray | None = None) -> np.ndarray:
+    """The thruster force of ``axis`` on the grid, smoothed like the velocity (``tau``: the
+    wrench (T, 6) already computed for this time constant, if at hand)."""
     from scipy.signal import savgol_filter
 
-    tau = wrench(prep.log.commands, vehicle, tc_s, prep.t_s)[:, DOF[axis]]  # type: ignore[arg-type]
-    out = np.array(tau, copy=True)
+    if tau is None:
+        tau = wrench(prep.log.commands, vehicle, tc_s, prep.t_s)  # type: ignore[arg-type]
+    column = tau[:, DOF[axis]]
+    out = np.array(column, copy=True)
     window = settings.window(axis)
     for run in runs(~prep.stale):
         if run.stop - run.start >= window:
-            out[run] = savgol_filter(tau[run], window, settings.order, mode="interp")
+            out[run] = savgol_filter(column[run], window, settings.order, mode="interp")
     return out
 
 
@@ -390,17 +394,20 @@ class Identification:
 
 def identify_logs(
     preps: Sequence[Prepared], vehicle: object, priors: Mapping[str, AxisPrior], settings: FitSettings = FitSettings(),
-    prior_tc_s: float = 0.15,
+    prior_tc_s: float = 0.15, thrusters: Sequence[object] | None = None,
 ) -> Identification:
     """Fit every axis, the thruster time constant (profile over ``settings.tc_grid_s``) and,
     when surge or sway is excited, the current. The coupling terms use the prior file's
-    surge and sway inertia first, then the fitted ones."""
+    surge and sway inertia first, then the fitted ones. ``thrusters``: per log, the vehicle
+    whose thruster chain turns that log's commands into thrust (default ``vehicle``)."""
     g = settings.grid
     present = [a for a in AXES if any(a in p.axes for p in preps)]
     horizontal = settings.estimate_current and any(a in present for a in ("surge", "sway"))
 
     def taus_for(tc: float, axes: Sequence[str]) -> dict[str, list[np.ndarray]]:
-        return {a: [smoothed_wrench(p, vehicle, tc, g, a) for p in preps] for a in axes}
+        chains = thrusters if thrusters is not None else [vehicle] * len(preps)
+        full = [wrench(p.log.commands, v, tc, p.t_s) for p, v in zip(preps, chains)]  # type: ignore[arg-type]
+        return {a: [smoothed_wrench(p, vehicle, tc, g, a, w) for p, w in zip(preps, full)] for a in axes}
 
     def fit_all(taus: Mapping[str, Sequence[np.ndarray]], current: tuple[float, float],
                 inertia: Mapping[str, float]) -> dict[str, AxisFit]:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.params import VehicleParams
 from station.config.vehicle import VehicleConfig
 from station.identify.data import IdentDataError, IdentLog, from_mcap
 from station.identify.fit import AxisPrior, FitSettings, Identification, identify_logs
@@ -51,6 +52,20 @@ def load_log(path: Path | str, prior: VehicleConfig) -> IdentLog:
             f"{len(prior.thrusters)} ({', '.join(t.name for t in prior.thrusters)}): expected the same vehicle"
         )
     return log
+
+
+def thrust_chain(params: VehicleParams, log: IdentLog) -> VehicleParams:
+    """``params`` with the thrusters that turned this log's commands into thrust: the file's
+    own, or (a telemetry log of ArduSub motor outputs) the frame's, servo n pushing along
+    motor n's factors from the file's thruster n's position (sim/ardusub/frame_plant.py)."""
+    if log.frame_config is None:
+        return params
+    from sim.ardusub.frame_plant import frame_plant_params
+
+    try:
+        return frame_plant_params(params, log.frame_config)
+    except ValueError as exc:
+        raise IdentDataError(f"{log.source}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -118,13 +133,14 @@ def identify(
     preps = [prepare(log, settings.grid, params.hull_height_m) for log in logs]
     tcs = {t.time_constant_s for t in prior.thrusters}
     prior_tc = float(np.mean(sorted(tcs)))
-    ident = identify_logs(preps, params, priors_of(prior), settings, prior_tc_s=prior_tc)
+    ident = identify_logs(preps, params, priors_of(prior), settings, prior_tc_s=prior_tc,
+                          thrusters=[thrust_chain(params, log) for log in logs])
     found = changes(prior, ident)
     g = apply(prior, found)
     g_params = g.to_params()
     current = ident.current_ne_m_s
-    rep_f = [replay(p, params, current) for p in preps]
-    rep_g = [replay(p, g_params, current) for p in preps]
+    rep_f = [replay(p, thrust_chain(params, log), current) for p, log in zip(preps, logs)]
+    rep_g = [replay(p, thrust_chain(g_params, log), current) for p, log in zip(preps, logs)]
     return Result(
         prior, g, ident, found, preps, rep_f, rep_g,
         {a: nrmse(preps, rep_f, a) for a in AXES},

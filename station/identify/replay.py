@@ -56,7 +56,7 @@ def replay(
         if start is None:
             continue
         eta, nu = start
-        sim = SimVehicle(params, model="4dof", current=current, physics_dt_s=0.01, initial_eta=eta, initial_nu=nu)
+        sim = SimVehicle(params, model="4dof", current=current, physics_dt_s=0.02, initial_eta=eta, initial_nu=nu)
         k0 = max(int(np.searchsorted(tk, g[0], side="right")) - 1, 0)
         k1 = int(np.searchsorted(tk, g[-1], side="right"))
         times = np.concatenate(([g[0]], tk[k0 + 1 : k1], [g[-1]]))

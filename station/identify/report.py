@@ -44,7 +44,7 @@ def _plot_axis(result: Result, axis: str, path: Path) -> Path:
             bottom.plot(t - t0, a - p, ".", ms=1.5, color="tab:red")
     top.set_ylabel(VELOCITY_NAMES[axis])
     top.legend(loc="upper right", fontsize=7)
-    bottom.set_ylabel("accel. residual")
+    bottom.set_ylabel("accel. residual (m/s^2 | rad/s^2)")
     bottom.set_xlabel("time (s) from the first log's start")
     top.set_title(f"{axis}: measured and replayed velocity; fit residual")
     fig.subplots_adjust(left=0.12, right=0.98, top=0.93, bottom=0.1, hspace=0.1)

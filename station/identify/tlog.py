@@ -3,9 +3,10 @@
 Read with pymavlink (``mavutil.mavlink_connection`` on the file). What is taken:
 
 - commands: SERVO_OUTPUT_RAW ``servo1_raw`` .. ``servoN_raw`` (the motor PWMs the autopilot
-  sent), normalised (pwm - 1500) / 400, servo i as the vehicle file's thruster i (ArduSub's
-  motor order; check the file's thruster order and ``reversed`` flags against the frame's
-  motor table), neutral while HEARTBEAT says disarmed;
+  sent), normalised (pwm - 1500) / 400, neutral while HEARTBEAT says disarmed; servo n is
+  ArduSub's motor n, pushing along the frame's factor row for motor n (FRAME_CONFIG), from
+  where the vehicle file's thruster n sits (what ArduSub SITL and a correctly set-up vehicle
+  do; the file's own directions and ``reversed`` flags describe the station's passthrough);
 - depth: GLOBAL_POSITION_INT (depth = -relative_alt / 1000);
 - attitude: ATTITUDE roll, pitch, yaw, yawspeed;
 - no body velocity: a tlog carries no DVL velocity in body axes, so surge and sway are
@@ -32,8 +33,10 @@ PWM_HALF_RANGE_US = 400.0
 ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
 
 
-def from_tlog(path: Path | str, thruster_names: Sequence[str]) -> IdentLog:
-    """Read a telemetry log for a vehicle with ``thruster_names`` (in servo order).
+def from_tlog(path: Path | str, thruster_names: Sequence[str], frame_config: int | None = None) -> IdentLog:
+    """Read a telemetry log for a vehicle with ``thruster_names`` (in servo order) on the
+    ArduSub frame ``frame_config`` (FRAME_CONFIG from the log's PARAM_VALUE when it has one,
+    else this argument, else 2 (vectored_6dof) for 8 thrusters and 1 (vectored) for 6).
 
     Raises IdentDataError naming the file and the message type that is missing.
     """
@@ -46,6 +49,7 @@ def from_tlog(path: Path | str, thruster_names: Sequence[str]) -> IdentLog:
     attitude: list[tuple[float, float, tuple[float, float, float, float]]] = []
     armed: list[tuple[float, bool]] = []
     counts: dict[str, int] = {}
+    logged_frame: int | None = None
     try:
         conn = mavutil.mavlink_connection(str(path))
         while True:
@@ -62,6 +66,8 @@ def from_tlog(path: Path | str, thruster_names: Sequence[str]) -> IdentLog:
                 depth.append((rx, msg.time_boot_ms / 1e3, -msg.relative_alt / 1000.0))
             elif kind == "ATTITUDE":
                 attitude.append((rx, msg.time_boot_ms / 1e3, (msg.roll, msg.pitch, msg.yaw, msg.yawspeed)))
+            elif kind == "PARAM_VALUE" and msg.param_id == "FRAME_CONFIG":
+                logged_frame = int(msg.param_value)
             elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
                 armed.append((rx, bool(msg.base_mode & ARMED_FLAG)))
     except Exception as exc:  # the file's bytes are untrusted: any parser failure is a bad log
@@ -103,4 +109,10 @@ def from_tlog(path: Path | str, thruster_names: Sequence[str]) -> IdentLog:
     if not attitude:
         notes.append("no ATTITUDE: no heading or yaw rate")
     dvl = Series(np.zeros(0), np.zeros((0, 3)))
-    return IdentLog(str(path), commands, depth_s, att_s, dvl, tuple(thruster_names), tuple(notes))
+    frame = logged_frame if logged_frame is not None else frame_config
+    if frame is None:
+        frame = {8: 2, 6: 1}.get(n)
+        if frame is None:
+            raise IdentDataError(f"{path}: no FRAME_CONFIG in the log and {n} thrusters: give the frame explicitly")
+        notes.append(f"no FRAME_CONFIG in the log: taken as {frame} for {n} motors")
+    return IdentLog(str(path), commands, depth_s, att_s, dvl, tuple(thruster_names), tuple(notes), frame)
