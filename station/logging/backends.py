@@ -55,15 +55,19 @@ class SdkBackend:
             path, allow_overwrite=overwrite, context=self._context, writer_options=options
         )
         self._channels: list[foxglove.Channel] = []
+        # the native log of each channel: Channel.log re-checks the encoding and the type
+        # of every message (about a third of a message's cost); ours are always bytes
+        self._logs: list[Any] = []
 
     def add_channel(self, topic: str, schema: dict[str, Any]) -> int:
         fx_schema = foxglove.Schema(name=schema["title"], encoding="jsonschema", data=schema_bytes(schema))
         channel = foxglove.Channel(topic, schema=fx_schema, message_encoding="json", context=self._context)
         self._channels.append(channel)
+        self._logs.append(channel.base.log)
         return len(self._channels) - 1
 
     def write(self, channel: int, log_time_ns: int, data: bytes) -> None:
-        self._channels[channel].log(data, log_time=log_time_ns)
+        self._logs[channel](data, log_time_ns, None)
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._writer.write_metadata(name, data)
