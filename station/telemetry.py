@@ -19,6 +19,7 @@ from station.safety import SafetyState, Transition
 WRENCH_NAMES = ("X", "Y", "Z", "K", "M", "N")
 MODEL_PERIOD_NS = 1_000_000_000  # the vehicle model is re-sent every second (a viewer seeking mid-log finds one)
 EVENT_LEVELS = {"debug", "info", "warning", "error", "fatal"}
+MESSAGES_PER_TICK = 13  # what one tick's record expands to (at most): counted as drops when refused
 
 
 def world_pose(north_m: float, east_m: float, depth_m: float, roll: float, pitch: float, yaw: float
@@ -103,77 +104,98 @@ class TickLogger:
     ) -> None:
         if self.lossless:
             self.log.wait_for_room()
+        # The caller's part: a fixed-layout record of plain values (no message dicts, no JSON);
+        # the writer thread builds and encodes the messages (_expand). Arrays become lists
+        # here, so the record does not change when the next tick reuses a buffer.
         t = self.time_ns(t_s)
-        log, ch = self.log.log, self._ch
-        m = measurement
+        model = self._next_model_ns is None or t >= self._next_model_ns
+        if model:
+            self._next_model_ns = t + MODEL_PERIOD_NS
+        out = None if output is None else (output.e1.tolist(), output.e2.tolist(), output.s.tolist(),
+                                            output.k.tolist(), output.u.tolist(), output.force.tolist())
+        counters = None if health is None else dict(health.counters)
+        record = (
+            t, measurement, state, health, counters,
+            reference.position.tolist(), reference.velocity.tolist(), reference.acceleration.tolist(),
+            reference_source, out, tau.tolist(), achieved.tolist(), scale, thrust_n.tolist(),
+            saturated.tolist(), commands.normalised, commands.pwm_us,
+            (tick, planned_s, t_s, compute_s, lateness_s, overrun, overruns, period_s, self.log.dropped),
+            (safety_state, armed, cause, failsafe_action), model,
+        )
+        self.log.log_record(self._expand, record, MESSAGES_PER_TICK)
+
+    def _expand(self, record: tuple[Any, ...]) -> list[tuple[int, int, Any]]:
+        """The messages of one tick's record (runs on the log's writer thread)."""
+        (t, m, state, health, counters, pos, vel, acc, reference_source, out, req, ach, scale, thrust, sat,
+         normalised, pwm_us, loop, safety, model) = record
+        ch = self._ch
+        messages: list[tuple[int, int, Any]] = []
+        log = messages.append
         dvl = m.dvl_velocity_m_s
-        log(ch["/vehicle/measurement"], t, {
+        log((ch["/vehicle/measurement"], t, {
             "depth_m": m.depth_m, "heading_rad": m.heading_rad, "roll_rad": m.roll_rad,
             "pitch_rad": m.pitch_rad, "yaw_rate_rad_s": m.yaw_rate_rad_s,
             "dvl_u_m_s": dvl[0], "dvl_v_m_s": dvl[1], "dvl_w_m_s": dvl[2], "dvl_valid": m.dvl_valid,
             "altitude_m": m.altitude_m, "depth_age_s": state.depth_age_s,
             "attitude_age_s": state.attitude_age_s, "dvl_age_s": state.dvl_age_s,
             "armed": m.armed, "mode": m.mode,
-        })
-        log(ch["/vehicle/state"], t, {
+        }))
+        log((ch["/vehicle/state"], t, {
             "north_m": state.north_m, "east_m": state.east_m, "depth_m": state.depth_m,
             "heading_rad": state.heading_rad, "heading_deg": math.degrees(state.heading_rad),
             "u_m_s": state.u_m_s, "v_m_s": state.v_m_s, "w_m_s": state.w_m_s, "r_rad_s": state.r_rad_s,
             "depth_stale": state.depth_stale, "heading_stale": state.heading_stale,
             "dvl_stale": state.dvl_stale, "heave_source": state.heave_source,
-        })
+        }))
         if health is not None:
-            log(ch["/vehicle/health"], t, {
+            log((ch["/vehicle/health"], t, {
                 "ok": health.ok, "link_age_s": health.link_age_s, "faults": list(health.faults),
                 "battery_v": health.battery_v, "latency_s": health.latency_s,
-                "counters": dict(health.counters),
-            })
-        pos, vel, acc = (reference.position.tolist(), reference.velocity.tolist(),
-                         reference.acceleration.tolist())
+                "counters": counters,
+            }))
         ref_msg: dict[str, Any] = {"source": reference_source, "heading_deg_d": math.degrees(pos[3])}
         for i, name in enumerate(AXIS_NAMES):
             ref_msg[name] = {"x_d": pos[i], "dx_d": vel[i], "ddx_d": acc[i]}
-        log(ch["/control/reference"], t, ref_msg)
+        log((ch["/control/reference"], t, ref_msg))
         axes_msg: dict[str, Any] = {"controller": self.controller_name}
-        if output is not None:
-            cols = (output.e1.tolist(), output.e2.tolist(), output.s.tolist(), output.k.tolist(),
-                    output.u.tolist(), output.force.tolist())
+        if out is not None:
             for i, axis in enumerate(AXES):
-                axes_msg[axis] = {"e1": cols[0][i], "e2": cols[1][i], "s": cols[2][i],
-                                  "k": cols[3][i], "u": cols[4][i], "F": cols[5][i]}
+                axes_msg[axis] = {"e1": out[0][i], "e2": out[1][i], "s": out[2][i],
+                                  "k": out[3][i], "u": out[4][i], "F": out[5][i]}
         else:
             for axis in AXES:
                 axes_msg[axis] = {"e1": None, "e2": None, "s": None, "k": None, "u": None, "F": 0.0}
-        log(ch["/control/axes"], t, axes_msg)
-        req, ach = tau.tolist(), achieved.tolist()
-        log(ch["/control/wrench"], t, {
+        log((ch["/control/axes"], t, axes_msg))
+        log((ch["/control/wrench"], t, {
             "requested": dict(zip(WRENCH_NAMES, req)), "achieved": dict(zip(WRENCH_NAMES, ach)),
             "scale": scale,
-        })
-        thrust, sat = thrust_n.tolist(), saturated.tolist()
-        log(ch["/thrusters"], t, {
+        }))
+        log((ch["/thrusters"], t, {
             "thrusters": [
-                {"name": name, "thrust_n": thrust[i], "command": commands.normalised[i],
-                 "pwm_us": commands.pwm_us[i], "saturated": sat[i]}
+                {"name": name, "thrust_n": thrust[i], "command": normalised[i],
+                 "pwm_us": pwm_us[i], "saturated": sat[i]}
                 for i, name in enumerate(self.thruster_names)
             ],
             "any_saturated": any(sat),
-        })
-        log(ch["/loop"], t, {
+        }))
+        tick, planned_s, t_s, compute_s, lateness_s, overrun, overruns, period_s, dropped = loop
+        log((ch["/loop"], t, {
             "tick": tick, "planned_s": planned_s, "start_s": t_s, "compute_s": compute_s,
             "lateness_s": lateness_s, "overrun": overrun, "overruns": overruns, "period_s": period_s,
-            "dropped_log_messages": self.log.dropped,
-        })
-        log(ch["/safety"], t, {
+            "dropped_log_messages": dropped,
+        }))
+        safety_state, armed, cause, failsafe_action = safety
+        log((ch["/safety"], t, {
             "state": safety_state.name, "state_code": int(safety_state), "armed": armed,
             "cause": cause, "failsafe_action": failsafe_action,
-        })
+        }))
         if state.is_finite():
             translation, rotation = world_pose(
                 state.north_m, state.east_m, state.depth_m, m.roll_rad, m.pitch_rad, state.heading_rad
             )
-            self.log.log_tf(t, translation, rotation)
-            self.log.log_tf(t, translation, level_rotation(state.heading_rad), "world", "base_level")
-        if self._next_model_ns is None or t >= self._next_model_ns:
-            log(ch["/vehicle/model"], t, vehicle_model(t))
-            self._next_model_ns = t + MODEL_PERIOD_NS
+            tf = self.log.tf_handle
+            log((tf, t, (translation, rotation, "world", "base_link")))
+            log((tf, t, (translation, level_rotation(state.heading_rad), "world", "base_level")))
+        if model:
+            log((ch["/vehicle/model"], t, vehicle_model(t)))
+        return messages

@@ -36,7 +36,7 @@ import collections
 import math
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -56,6 +56,7 @@ class Mirror(Protocol):
 
 
 _CONTROL = None  # queue items (_CONTROL, 0, fn) run fn(backend) on the writer thread, in order
+_RECORD = -1  # queue items (_RECORD, expand, record): expand(record) -> the messages, on the writer thread
 EVENT_RESERVE = 256  # events may exceed the bound by this much so a failsafe cause still gets in
 
 
@@ -219,6 +220,27 @@ class RunLog:
             return False
         self._queue.append((handle, log_time_ns, message))
         return True
+
+    def log_record(self, expand: Callable[[Any], Iterable[tuple[int, int, Any]]], record: Any, count: int) -> bool:
+        """Queue one fixed-layout ``record`` (e.g. a tuple of floats: a whole tick) that the
+        writer thread turns into messages with ``expand(record)`` -> ``(handle, log_time_ns,
+        payload)`` each, then encodes and writes like :meth:`log` (payload: a message dict; on
+        the ``/tf`` handle, :meth:`log_tf`'s tuple). The caller pays one queue append instead
+        of building ``count`` dicts; never blocks. A refused record counts ``count`` drops.
+
+        ``record`` must not change after the call (pass tuples, lists made for it, frozen
+        dataclasses). An exception in ``expand`` is counted in ``errors`` like a bad message.
+        """
+        if self._closed or len(self._queue) >= self._maxsize:
+            self._dropped += count
+            return False
+        self._queue.append((_RECORD, expand, record))
+        return True
+
+    @property
+    def tf_handle(self) -> int:
+        """The ``/tf`` channel's handle (for records that expand to frame transforms)."""
+        return self._tf
 
     def log_tf(
         self,
@@ -384,26 +406,42 @@ class RunLog:
         n = 0
         while queue and (limit is None or n < limit):
             handle, log_time_ns, payload = queue.popleft()
-            n += 1
             if handle is _CONTROL:
+                n += 1
                 self._guard(payload, backend)
                 continue
-            try:
-                if type(handle) is not int or not 0 <= handle < len(encoders):
-                    raise ValueError("expected a handle returned by add_channel")
-                data = encoders[handle](log_time_ns, payload)
-                backend.write(handle, log_time_ns, data)
-                if self._mirror is not None:
-                    self._to_mirror(handle, log_time_ns, data)
-            except Exception as exc:  # a bad message must never stop the log
-                self._error(f"{self._topic(handle)} at {log_time_ns!r}: {type(exc).__name__}: {exc}")
+            if handle is _RECORD:  # log_time_ns holds the record's expand
+                try:
+                    messages = list(log_time_ns(payload))
+                except Exception as exc:  # a bad record must never stop the log
+                    n += 1
+                    self._error(f"record for {getattr(log_time_ns, '__qualname__', log_time_ns)}: {type(exc).__name__}: {exc}")
+                    continue
+                for item in messages:
+                    self._write_one(backend, encoders, last_time, *item)
+                n += len(messages)
                 continue
-            self._written += 1
-            if log_time_ns < last_time[handle]:
-                self._out_of_order += 1
-            else:
-                last_time[handle] = log_time_ns
+            n += 1
+            self._write_one(backend, encoders, last_time, handle, log_time_ns, payload)
         return n
+
+    def _write_one(self, backend: Backend, encoders: list[Callable[[int, Any], bytes]], last_time: list[int],
+                   handle: Any, log_time_ns: int, payload: Any) -> None:
+        try:
+            if type(handle) is not int or not 0 <= handle < len(encoders):
+                raise ValueError("expected a handle returned by add_channel")
+            data = encoders[handle](log_time_ns, payload)
+            backend.write(handle, log_time_ns, data)
+            if self._mirror is not None:
+                self._to_mirror(handle, log_time_ns, data)
+        except Exception as exc:  # a bad message must never stop the log
+            self._error(f"{self._topic(handle)} at {log_time_ns!r}: {type(exc).__name__}: {exc}")
+            return
+        self._written += 1
+        if log_time_ns < last_time[handle]:
+            self._out_of_order += 1
+        else:
+            last_time[handle] = log_time_ns
 
     def _finish(self) -> None:
         self._guard(self._backend.close)  # type: ignore[union-attr]
