@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import cProfile
 import io
+import os
 import pstats
 import sys
 import tempfile
@@ -92,12 +93,16 @@ def run(quick: bool = False) -> list[BenchRow]:
     params = load_vehicle("bluerov2_heavy").to_params()
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
-        return [
+        rows = [
             tick_row(tmp, 20.0 if quick else 60.0, params),
             sim_row(tmp, 20.0 if quick else 60.0, params),
             batch_row(100 if quick else 300),
             lateness_row(tmp, 2.0 if quick else 8.0),
         ]
+    load = os.getloadavg()[0]
+    rows.append(BenchRow(SECTION, "machine load (1 min average)", load, "runnable",
+                         f"on {os.cpu_count()} CPUs: above that, every figure here waits for a CPU"))
+    return rows
 
 
 def profile(seconds: float = 20.0, top: int = 15) -> str:
