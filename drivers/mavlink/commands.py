@@ -1,8 +1,11 @@
 """Commands that must be acknowledged: COMMAND_LONG with COMMAND_ACK, retries and timeouts.
 
-Arming and mode changes are confirmed twice: the COMMAND_ACK must say ACCEPTED, and then the
-vehicle's own HEARTBEAT must show the new state (ArduSub acknowledges before its next
-heartbeat, which comes at 1 Hz). Every failure is a :class:`drivers.messages.DriverError`
+Arming and disarming take effect with the vehicle's COMMAND_ACK: ArduSub acknowledges only
+after it armed (SITL about 20 ms after the command), while its HEARTBEAT comes at 1 Hz, so the
+accepted ACK itself marks the vehicle armed (or disarmed) in the store and thrust may follow at
+once; the next heartbeat then confirms it, and one that says otherwise is the driver's
+``vehicle_disarmed`` fault. Mode changes are confirmed twice: the ACK must say ACCEPTED and the
+heartbeat must show the new mode. Every failure is a :class:`drivers.messages.DriverError`
 that says what was asked, what came back and what to check.
 """
 
@@ -93,12 +96,13 @@ class CommandClient:
         self.link.send(self.link.codec.mav.command_long_encode(s.target_system, s.target_component, command, 0, *padded))
 
     def arm(self) -> None:
+        """Arm; returns as soon as the vehicle's COMMAND_ACK says ACCEPTED (the store then shows it armed)."""
         self.require_accepted(ARM_DISARM, "arming", 1.0)
-        self._await(lambda st: st.armed, "arming acknowledged but the heartbeat still shows the vehicle disarmed")
+        self.link.store.set_armed_by_ack(True)
 
     def disarm(self) -> None:
         self.require_accepted(ARM_DISARM, "disarming", 0.0)
-        self._await(lambda st: not st.armed, "disarming acknowledged but the heartbeat still shows the vehicle armed")
+        self.link.store.set_armed_by_ack(False)
 
     def set_mode(self, name: str) -> None:
         """MAV_CMD_DO_SET_MODE (param1 CUSTOM_MODE_ENABLED, param2 ArduSub mode number), then the

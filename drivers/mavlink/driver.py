@@ -6,8 +6,10 @@ sets the configured mode; it also starts reading, in the background, the vehicle
 that say which way each ESC pushes (:mod:`drivers.mavlink.vehicle_check`). ``read()`` returns
 the latest values; ``write()`` is called every tick and always sends (neutral unless armed), so
 ArduSub's RC override timeout and pilot-input failsafe never lapse while the station runs.
-``arm()``/``disarm()`` wait for the ACK and the heartbeat's armed bit. ``close()`` sends
-neutral, disarms if this driver armed the vehicle, and stops the threads.
+``arm()``/``disarm()`` return with the vehicle's accepted COMMAND_ACK (thrust may follow at
+the next write; the heartbeat confirms it within a second, else it is a ``vehicle_disarmed``
+fault). ``close()`` sends neutral, disarms if this driver armed the vehicle, and stops the
+threads.
 
 ``health().arm_blockers`` names every reason arming must be refused: in passthrough, vehicle
 parameters not read yet or contradicting the vehicle file's thruster directions, ``reversed``
@@ -15,8 +17,8 @@ flags or ``thruster_channels`` (with the corrected ``reversed`` line); with MANU
 motor servo the mixer does not reach.
 
 Thrust is refused (neutral sent) unless the station armed through this driver *and* the
-vehicle's heartbeat says armed: in passthrough the autopilot forwards the RC channels to the
-ESCs even when disarmed, so this gate is the only one.
+vehicle says armed (its accepted COMMAND_ACK, then its heartbeat): in passthrough the autopilot
+forwards the RC channels to the ESCs even when disarmed, so this gate is the only one.
 """
 
 from __future__ import annotations
@@ -174,7 +176,8 @@ class MavlinkDriver(DriverBase):
 
     @property
     def thrust_allowed(self) -> bool:
-        """Armed by the station through this driver and armed by the vehicle's own account."""
+        """Armed by the station through this driver and armed by the vehicle's own account (its
+        accepted arming ACK, then every heartbeat)."""
         return self.armed and self.link.store.status().armed
 
     def _send_neutral(self) -> None:

@@ -111,6 +111,14 @@ class TelemetryStore:
         )
         self._m = replace(self._m, armed=armed, mode=mode)
 
+    def set_armed_by_ack(self, armed: bool) -> None:
+        """The vehicle accepted an arm (or disarm) command: its state until the next heartbeat,
+        which is newer (ArduSub sends on one link in order) and overrides it either way."""
+        with self._cond:
+            self._status = replace(self._status, armed=armed)
+            self._m = replace(self._m, armed=armed)
+            self._cond.notify_all()
+
     def _attitude(self, msg: Message, now_s: float) -> None:
         self._m = replace(
             self._m, heading_rad=tm.wrap_pi(msg.yaw), roll_rad=float(msg.roll), pitch_rad=float(msg.pitch),
@@ -229,6 +237,11 @@ class TelemetryStore:
             out = list(self._events)
             self._events.clear()
             return out
+
+    def last_ack(self, command: int) -> Ack | None:
+        """The latest COMMAND_ACK for ``command`` (station time of receipt), None if none came."""
+        with self._cond:
+            return next((a for a in reversed(self._acks) if a.command == command), None)
 
     def ack_count(self) -> int:
         with self._cond:

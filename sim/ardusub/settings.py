@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from sim.ardusub.failsafe import FailsafeSettings
 from sim.ardusub.mixer import FRAMES
 from sim.ardusub.modes import HoldGains
+from sim.ardusub.streams import HEARTBEAT_PERIOD_S
 from vehicle.ardusub_frames import MOTOR_FUNCTION_BASE, RCIN_FUNCTION_BASE
 
 N_SERVOS = 16
@@ -65,6 +66,7 @@ class ArduSubSettings:
     battery_full_v: float = 16.0
     battery_capacity_mah: float = 18000.0
     timesync_period_s: float = 10.0
+    heartbeat_period_s: float = HEARTBEAT_PERIOD_S  # ArduSub: 1 Hz, always; longer only to test who waits for it
     gains: HoldGains = field(default_factory=HoldGains)
 
     def __post_init__(self) -> None:
@@ -82,6 +84,8 @@ class ArduSubSettings:
             raise ValueError(f"throttle_gain = {self.throttle_gain}: expected JS_THR_GAIN in (0, 4]")
         if not 0.0 < self.rc_override_time_s <= 120.0:
             raise ValueError(f"rc_override_time_s = {self.rc_override_time_s}: expected (0, 120] s")
+        if not 0.1 <= self.heartbeat_period_s <= 600.0:
+            raise ValueError(f"heartbeat_period_s = {self.heartbeat_period_s}: expected 0.1..600 s")
         if not 10.0 <= self.loop_rate_hz <= 1000.0:
             raise ValueError(f"loop_rate_hz = {self.loop_rate_hz}: expected 10..1000 Hz")
         if self.servo_functions is not None:

@@ -40,7 +40,7 @@ from sim.ardusub.outputs import ServoOutputs
 from sim.ardusub.parameters import parameter_table
 from sim.ardusub.rc import RcInputs
 from sim.ardusub.settings import N_RC_CHANNELS, N_SERVOS, ArduSubSettings
-from sim.ardusub.streams import HEARTBEAT_PERIOD_S, StreamScheduler
+from sim.ardusub.streams import StreamScheduler
 from sim.vehicle import SimVehicle
 
 
@@ -303,9 +303,10 @@ class ArduSubVehicle:
             return
         snap = self._snapshot()
         if send_heartbeat:
-            self._next_heartbeat_s += HEARTBEAT_PERIOD_S
+            period = self.settings.heartbeat_period_s
+            self._next_heartbeat_s += period
             if self._next_heartbeat_s <= t:
-                self._next_heartbeat_s = t + HEARTBEAT_PERIOD_S
+                self._next_heartbeat_s = t + period
             self._send(telemetry.heartbeat(mav, snap))
         if t >= self._next_timesync_s:
             self._next_timesync_s = t + self.settings.timesync_period_s

@@ -6,6 +6,9 @@
   bare UDP echo (one process echoing datagrams) measured in the same run: the ratio is the
   cost of MAVLink, pymavlink and both ends' Python above the socket.
 - TIMESYNC round trip as the driver itself measures it (Health.latency_s).
+- Arming to thrust: the vehicle's COMMAND_ACK for arming to the first non-neutral RC override
+  the driver sends, arming on a worker thread while the caller writes every 20 ms (as the
+  station loop does); the bound is 0.2 s (issue 9), the heartbeat's 1 Hz the old wait.
 - The driver's share of a tick: read() + health() + write() with telemetry flowing, in us, for
   both outputs (MANUAL_CONTROL and RC override passthrough), against the 20 ms of a 50 Hz tick.
   Each sample follows a 20 ms sleep, as in the station loop, so it includes the cost of a cold
@@ -23,6 +26,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -99,6 +103,42 @@ def command_round_trips(driver, n: int) -> np.ndarray:
     return out
 
 
+def arm_to_thrust(driver, period_s: float = 0.02, timeout_s: float = 10.0) -> tuple[float, float]:
+    """(receipt of the arming COMMAND_ACK, first non-neutral RC_CHANNELS_OVERRIDE sent), both on
+    the driver's clock: ``arm()`` runs on a worker thread while this thread writes a small
+    thrust every ``period_s``. NaN for what did not happen within ``timeout_s``."""
+    from drivers.mavlink.commands import ARM_DISARM
+    from drivers.messages import ThrusterCommands
+
+    now = driver._now  # noqa: SLF001  (the station clock the driver was built with)
+    link = driver.link
+    original = link.send
+    first: list[float] = []
+
+    def recording(message) -> bool:  # type: ignore[no-untyped-def]
+        ok = original(message)
+        if not first and message.get_type() == "RC_CHANNELS_OVERRIDE":
+            if any(getattr(message, f"chan{c}_raw") not in (1500, 65535) for c in range(1, 19)):
+                first.append(now())
+        return ok
+
+    n_thr = driver.n_thrusters
+    commands = ThrusterCommands((0.1,) * n_thr, (1540,) * n_thr)
+    link.send = recording
+    try:
+        worker = threading.Thread(target=driver.arm, name="bench-arm", daemon=True)
+        worker.start()
+        deadline = time.monotonic() + timeout_s
+        while not first and time.monotonic() < deadline:
+            driver.write(commands)
+            time.sleep(period_s)
+        worker.join(timeout=timeout_s)
+    finally:
+        link.send = original
+    ack = link.store.last_ack(ARM_DISARM)
+    return (ack.time_s if ack is not None else float("nan")), (first[0] if first else float("nan"))
+
+
 def tick_costs(driver, n: int) -> np.ndarray:
     """read() + health() + write() per tick (s), as the station loop calls them, at 50 Hz."""
     from drivers.messages import ThrusterCommands
@@ -157,6 +197,15 @@ def run(quick: bool = False) -> list[BenchRow]:
                                      f"{100 * c50 / TICK_50HZ_US:.2f} % of a 50 Hz tick"))
                 rows.append(BenchRow(SECTION, f"read+health+write p99 ({output})", c99, "us",
                                      f"{100 * c99 / TICK_50HZ_US:.2f} % of a 50 Hz tick"))
+                if output == "passthrough":
+                    delays = []
+                    for _ in range(3 if quick else 10):
+                        ack_s, thrust_s = arm_to_thrust(driver)
+                        delays.append(thrust_s - ack_s)
+                        driver.disarm()
+                    d = np.asarray(delays)
+                    rows.append(BenchRow(SECTION, "arming ACK to first thrust, median", float(np.median(d)) * 1e3, "ms",
+                                         f"max {np.max(d) * 1e3:.1f} ms over {len(d)} arms; bound 200 ms, heartbeat 1000 ms"))
                 latency = driver.health(now()).latency_s
                 if output == "manual_control":
                     rows.append(BenchRow(SECTION, "TIMESYNC round trip (Health.latency_s)", latency * 1e6, "us",

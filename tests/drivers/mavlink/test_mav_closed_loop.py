@@ -27,6 +27,7 @@ from station.safety import SafetyState
 
 pytestmark = pytest.mark.integration
 SPEED = 2.0  # 2.5 left the heading loop marginal on a loaded 2-core machine (load 10: 400 of 700 ticks late)
+STALL_FACTOR = 2.0
 DEPTH_M = 1.5
 HEADING_RAD = math.radians(90.0)
 
@@ -55,13 +56,14 @@ def scaled_clock(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def build(config: str, port: int):
     resolved = load_station(config)
-    # The same wall-clock tolerance of scheduling jitter as in the pool: limits in sim seconds
-    # grow with SPEED (a 0.5 s stale limit at speed 2.5 would be 0.2 s of wall time on a shared
-    # two-core machine).
+    # Twice the pool's wall-clock tolerance of scheduling jitter: limits in sim seconds grow with
+    # SPEED (a 0.5 s stale limit at speed 2 would be 0.25 s of wall time), and a two-core machine
+    # shared by several test runs stalls a process for over 0.5 s now and then (seen: depth 0.53
+    # s of wall time old at load 13).
     safety = resolved.config.safety
     slack = {
-        "depth_stale_s": safety.depth_stale_s * SPEED,
-        "attitude_stale_s": safety.attitude_stale_s * SPEED,
+        "depth_stale_s": safety.depth_stale_s * SPEED * STALL_FACTOR,
+        "attitude_stale_s": safety.attitude_stale_s * SPEED * STALL_FACTOR,
         "max_consecutive_overruns": int(safety.max_consecutive_overruns * SPEED),
     }
     config = resolved.config.model_copy(update={"safety": safety.model_copy(update=slack)})
