@@ -29,6 +29,7 @@ from station.control.factory import Controller
 from station.control.level import LevelGains, level_moments
 from station.control.types import AxisOutput, AxisReference, AxisState
 from station.estimator import EstimatedState, Estimator
+from station.gamepad.pilot import ManualInput, reachable_forces
 from station.operator.commands import (
     ControlArbiter,
     Feed,
@@ -49,6 +50,7 @@ from station.thruster_map import ThrusterMap
 HORIZONTAL = np.array([0.0, 0.0, 1.0, 1.0])  # failsafe holds: no surge/sway force
 URGENT_REQUESTS = frozenset({"estop", "disarm", "stop"})  # never wait behind a pending arm
 ARM_JOIN_TIMEOUT_S = 10.0  # longest wait at shutdown for an arm or disarm still in flight
+GAMEPAD_STALL_S = 0.5  # a gamepad reader that has not polled for this long is lost
 STATS_WINDOW = 200_000  # ticks of timing kept in memory (over an hour at 50 Hz)
 
 
@@ -120,6 +122,8 @@ class ControlLoop:
         self.last_result: TickResult | None = None  # for the status panel (read from other threads)
         self.last_health: Health | None = None
         self.last_measurement: Measurement | None = None
+        self.manual_input: ManualInput | None = None  # the gamepad's latest sticks (station/gamepad)
+        self._reach: np.ndarray | None = None  # the thrusters' reachable X, Y, Z, N (MANUAL)
         self._known_faults: frozenset[str] = frozenset()  # the driver's faults at the last tick
         self._arm_wait_since: float | None = None
         self.arm_timeout_s = supervisor.settings.arm_wait_s
@@ -198,6 +202,7 @@ class ControlLoop:
             self._tick_causes.append("driver_error: no health")
             if sup.state not in (SafetyState.FAILSAFE, SafetyState.ESTOP, SafetyState.DISARMED):
                 sup.trip(start, "driver_error: no health")
+        self._check_manual_input(start)
         self.last_health = health
         self.last_measurement = measurement
 
@@ -217,6 +222,8 @@ class ControlLoop:
             force = output.force
             if sup.state == SafetyState.FAILSAFE:
                 force = force * HORIZONTAL
+            elif sup.state == SafetyState.MANUAL:
+                force = self._manual_force(force)
             if not np.all(np.isfinite(force)):
                 sup.trip(start, "nan: non-finite control output")
             else:
@@ -455,6 +462,18 @@ class ControlLoop:
         req = ticket.request
         if req.kind == "invalid":
             return refused(str(req.value))
+        if req.kind == "manual":
+            mi = self.manual_input
+            if mi is None or mi.lost:
+                return refused(f"no gamepad input ({mi.lost if mi else 'start the station with --gamepad'})")
+            self.supervisor.manual(t_s, req.source)
+            self._mission = None
+            self.shaper.hold_at(state.position)
+            holds = [name for name, on in (("depth", mi.depth_hold), ("heading", mi.heading_hold)) if on]
+            return accepted("MANUAL: sticks fly the vehicle (deadman held)"
+                            + (f"; {' and '.join(holds)} hold on" if holds else "; no holds"))
+        if req.kind == "pilot":
+            return accepted(req.name)
         if req.kind == "controller":
             config, controller = req.value
             self.controller = controller
@@ -544,8 +563,59 @@ class ControlLoop:
             return self.shaper.update(self.period_s), "hold"
         if sup.state == SafetyState.MISSION and self._mission is not None:
             return self._mission.update(t_s - self._mission_start_s, self.period_s), "mission"
+        if sup.state == SafetyState.MANUAL:
+            self._manual_targets(state)
+            return self.shaper.update(self.period_s), "manual"
         source = "hold" if sup.state == SafetyState.HOLD else "setpoint"
         return self.shaper.update(self.period_s), source
+
+    # -- manual flying (station/gamepad) ----------------------------------------------------
+    def _check_manual_input(self, t_s: float) -> None:
+        """In MANUAL, a lost gamepad (unplugged, reader stalled, or no input event for its
+        timeout) is a failsafe cause."""
+        if self.supervisor.state not in (SafetyState.MANUAL, SafetyState.FAILSAFE):
+            return
+        mi = self.manual_input
+        if self.supervisor.state == SafetyState.FAILSAFE and not any(
+                c.startswith("gamepad_lost") for c in self.supervisor.failsafe_causes):
+            return
+        cause = ""
+        if mi is None:
+            cause = "gamepad_lost: no input"
+        elif mi.lost:
+            cause = f"gamepad_lost: {mi.lost}"
+        elif t_s - mi.polled_s > GAMEPAD_STALL_S:
+            cause = f"gamepad_lost: reader silent for {t_s - mi.polled_s:.1f} s"
+        elif mi.timeout_s > 0 and t_s - mi.last_event_s > mi.timeout_s:
+            cause = f"gamepad_lost: no input event for {t_s - mi.last_event_s:.1f} s"
+        if cause:
+            self._tick_causes.append(cause)
+            self.supervisor.trip(t_s, cause)
+
+    def _manual_targets(self, state: EstimatedState) -> None:
+        """MANUAL: the held axes' setpoints move with their sticks (at the shaper's speed
+        limit at full stick); the free axes' setpoints sit on the vehicle."""
+        mi = self.manual_input or ManualInput()
+        dt = self.period_s
+        v_max = self.shaper.limits.max_velocity
+        target = self.shaper.target
+        north, east = state.north_m, state.east_m
+        depth = (min(300.0, max(0.0, target[2] + mi.sticks[2] * v_max[2] * dt)) if mi.depth_hold
+                 else state.depth_m)
+        heading = target[3] + mi.sticks[3] * v_max[3] * dt if mi.heading_hold else state.heading_rad
+        values = [north, east, depth, heading]
+        if all(math.isfinite(v) for v in values):
+            self.shaper.set_target(north, east, depth, heading)
+
+    def _manual_force(self, force: np.ndarray) -> np.ndarray:
+        """MANUAL: surge and sway (and heave/yaw without their hold) from the sticks, scaled
+        to what the thrusters reach; the held axes keep the controller's force."""
+        mi = self.manual_input or ManualInput()
+        if self._reach is None:
+            self._reach = reachable_forces(self.allocator.allocate)
+        stick = np.array(mi.sticks) * self._reach * mi.max_fraction
+        free = np.array([True, True, not mi.depth_hold, not mi.heading_hold])
+        return np.where(free, stick, force)
 
     def _sync_driver_arming(self, t_s: float) -> None:
         """Bring the driver's armed state to the supervisor's.

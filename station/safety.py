@@ -172,6 +172,11 @@ class Supervisor:
         self._require_active("start a mission")
         self._go(t_s, SafetyState.MISSION, cause)
 
+    def manual(self, t_s: float, cause: str = "operator") -> None:
+        """Fly by the gamepad's sticks (station/gamepad); from any armed state."""
+        self._require_active("fly manually")
+        self._go(t_s, SafetyState.MANUAL, cause)
+
     def hold(self, t_s: float, cause: str = "operator") -> None:
         self._require_active("hold")
         self._go(t_s, SafetyState.HOLD, cause)

@@ -135,3 +135,39 @@ def start_live(console: Any, station: Any, address: tuple[str, int] | None, sink
     console.print(f"live: ws://{address[0]}:{server.port}  Foxglove: {server.app_url()}", markup=False, highlight=False,
                   soft_wrap=True)
     return server
+
+
+def start_gamepad(console: Any, station: Any, index: int | None, map_name: str) -> Any:
+    """``--gamepad INDEX`` (with ``--gamepad-map``): open the pad and start its reader
+    thread, publishing its sticks to the loop; None without ``--gamepad``. A bad map exits 2
+    naming the file and key; no pad at the index closes the station and exits 1."""
+    if index is None:
+        return None
+    from station.gamepad.input import GamepadError, PygameSource
+    from station.gamepad.mapping import load_gamepad
+    from station.gamepad.pilot import Gamepad
+
+    if index < 0:
+        station.close()
+        raise bad_input(f"--gamepad {index}: expected a joystick index >= 0")
+    try:
+        mapping = load_gamepad(map_name)
+    except ConfigError as exc:
+        station.close()
+        raise config_error(exc) from None
+    try:
+        source = PygameSource(index)
+    except (GamepadError, ImportError) as exc:
+        station.close()
+        typer.echo(f"rov-station: error: {exc}", err=True)
+        raise typer.Exit(EXIT_FAILURE) from None
+    loop = station.loop
+    pad = Gamepad(mapping, loop.submit, source)
+
+    def publish(manual: Any) -> None:
+        loop.manual_input = manual
+
+    pad.start(publish, loop.clock.now)
+    console.print(f"gamepad {index}: {source.name} with the {mapping.name} map; hold button {mapping.buttons.deadman} "
+                  f"(deadman) for the sticks", markup=False, highlight=False, soft_wrap=True)
+    return pad

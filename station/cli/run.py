@@ -27,6 +27,7 @@ from station.cli.common import (
     config_error,
     live_address,
     positive_seconds,
+    start_gamepad,
     start_live,
     stop_on_signals,
 )
@@ -54,6 +55,10 @@ def run_command(
     live: Annotated[str | None, typer.Option(
         "--live", metavar="[HOST:]PORT",
         help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")] = None,
+    gamepad: Annotated[int | None, typer.Option(
+        "--gamepad", metavar="INDEX", help="Fly with the gamepad at this joystick index (0 = the first).")] = None,
+    gamepad_map: Annotated[str, typer.Option(
+        "--gamepad-map", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")] = "xbox",
 ) -> None:
     """Run the station in real time against the vehicle its config names."""
     console = Console(stderr=True)
@@ -74,6 +79,7 @@ def run_command(
         typer.echo(f"rov-station: error: could not start: {exc}", err=True)
         raise typer.Exit(EXIT_FAILURE) from None
     server = start_live(console, station, address, sink)
+    pad = start_gamepad(console, station, gamepad, gamepad_map)
     loop = station.loop
     stop = threading.Event()
     refused_arm: list[str] = []
@@ -115,6 +121,8 @@ def run_command(
             stop.set()
             if server is not None:
                 server.stop()
+            if pad is not None:
+                pad.stop()
         station.close()  # its last transitions and outcomes still reach the printer
     where = f"no log (no tick ran; {log_path} removed)" if station.log_removed else f"log {log_path}"
     by = f" by {interrupted.name}" if interrupted.signum is not None else ""

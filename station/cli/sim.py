@@ -22,6 +22,7 @@ from station.cli.common import (
     config_error,
     live_address,
     positive_seconds,
+    start_gamepad,
     start_live,
     stop_on_signals,
 )
@@ -151,6 +152,10 @@ def sim_command(
     live: Annotated[str | None, typer.Option(
         "--live", metavar="[HOST:]PORT",
         help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")] = None,
+    gamepad: Annotated[int | None, typer.Option(
+        "--gamepad", metavar="INDEX", help="Fly with the gamepad at this joystick index (0 = the first).")] = None,
+    gamepad_map: Annotated[str, typer.Option(
+        "--gamepad-map", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")] = "xbox",
 ) -> None:
     """Run a mission against the simulated vehicle and write its MCAP log."""
     console = Console()
@@ -187,6 +192,8 @@ def sim_command(
         raise bad_input(str(exc)) from None
     log_path = out if out is not None else default_log_path(resolved.mission_path or "sim")
     check_out_file(log_path)
+    if gamepad is not None and not realtime:
+        raise bad_input(f"--gamepad {gamepad}: a gamepad flies in real time; add --realtime")
     address, sink = live_address(live, resolved)
     try:
         station = build_station(
@@ -196,6 +203,7 @@ def sim_command(
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     server = start_live(console, station, address, sink)
+    pad = start_gamepad(console, station, gamepad, gamepad_map)
     wall0 = time.perf_counter()
     try:
         summary, interrupted = run_mission(station, duration_s, show_progress=progress)
@@ -206,6 +214,8 @@ def sim_command(
     finally:
         if server is not None:
             server.stop()
+        if pad is not None:
+            pad.stop()
     station.close()
     wall = time.perf_counter() - wall0
     print_summary(console, station, summary, wall, station.loop.stats.ticks * station.loop.period_s)

@@ -43,7 +43,7 @@ BOOLEAN: dict[str, Any] = {"type": "boolean"}
 STRING: dict[str, Any] = {"type": "string"}
 
 SAFETY_STATES = ("DISARMED", "ARMED", "HOLD", "MISSION", "MANUAL", "FAILSAFE", "ESTOP")
-REFERENCE_SOURCES = ("mission", "setpoint", "hold")
+REFERENCE_SOURCES = ("mission", "setpoint", "hold", "manual")
 HEAVE_SOURCES = ("dvl", "depth")
 AXES = ("surge", "sway", "heave", "yaw")
 REFERENCE_AXES = ("north", "east", "depth", "heading")

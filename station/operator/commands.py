@@ -30,7 +30,7 @@ from station.config.mission import MissionConfig
 SOURCES = ("console", "live", "gamepad", "script")
 KINDS = (
     "arm", "disarm", "hold", "setpoint", "mission", "estop", "reset_estop", "clear_failsafe", "stop",
-    "take", "release", "controller", "manual", "invalid",
+    "take", "release", "controller", "manual", "pilot", "invalid",
 )
 # Commands any source may give, holder or not.
 ANY_SOURCE = frozenset({"estop", "take"})
