@@ -1,7 +1,7 @@
 """``rov-station check-config FILE...``: validate configuration files without running anything.
 
 The kind of each file is told by its folder (configs/vehicles, controllers, missions,
-station) or, failing that, by its keys. Exit 0 when all are valid, 2 otherwise.
+station, studies, gamepads) or, failing that, by its keys. Exit 0 when all are valid, 2 otherwise.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from station.cli.common import EXIT_BAD_INPUT
 from station.config.base import ConfigError, read_toml
 from station.paths import config_dir
 
-KINDS = ("vehicles", "controllers", "missions", "station", "studies")
+KINDS = ("vehicles", "controllers", "missions", "station", "studies", "gamepads")
 
 
 def kind_of(path: Path) -> str:
@@ -28,6 +28,8 @@ def kind_of(path: Path) -> str:
         return "vehicles"
     if "missions" in data and "controllers" in data:
         return "studies"
+    if "axes" in data and "buttons" in data:
+        return "gamepads"
     if "kind" in data:
         return "controllers"
     if "steps" in data or "duration_s" in data:
@@ -75,6 +77,11 @@ def check_file(path: Path) -> str:
 
         study = load_study(path)
         return f"study {study.name}: {len(study.controllers)} controllers, {len(study.missions)} missions"
+    if kind == "gamepads":
+        from station.gamepad.mapping import load_gamepad
+
+        pad = load_gamepad(path)
+        return f"gamepad map {pad.name}: deadman button {pad.buttons.deadman}"
     from station.config.station import load_station
 
     s = load_station(path)
