@@ -31,6 +31,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.motor_test",
     "station.cli.sweep",
     "station.cli.identify",
+    "station.cli.gamepad",
 )
 
 

@@ -159,7 +159,7 @@ def start_gamepad(console: Any, station: Any, index: int | None, map_name: str) 
         source = PygameSource(index)
     except (GamepadError, ImportError) as exc:
         station.close()
-        typer.echo(f"rov-station: error: {exc}", err=True)
+        typer.echo(f"rov-station: error: --gamepad {index}: {exc}", err=True)
         raise typer.Exit(EXIT_FAILURE) from None
     loop = station.loop
     pad = Gamepad(mapping, loop.submit, source)

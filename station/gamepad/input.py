@@ -69,7 +69,7 @@ class PygameSource:
         if require_device:
             count = pygame.joystick.get_count()
             if not 0 <= index < count:
-                raise GamepadError(f"--gamepad {index}: no gamepad at that index ({count} found)")
+                raise GamepadError(f"no gamepad at index {index} ({count} found)")
             self.joystick = pygame.joystick.Joystick(index)
             self.instance_id = self.joystick.get_instance_id()
             self.name = self.joystick.get_name()

@@ -12,7 +12,7 @@ what, for one model of pad, and how the sticks are shaped.
     gain_steps            the stick gains the gain buttons step through (fractions)
 
 Numbers are SDL's joystick numbering as pygame 2 reports it on Linux (``pygame.joystick``);
-an operator checks a pad with ``rov-station gamepad --probe`` (prints every event).
+an operator checks a pad with ``rov-station gamepad`` (prints every event).
 """
 
 from __future__ import annotations

@@ -107,6 +107,13 @@ class StatusPanel:
             table.add_row("link", f"{link} · age {health.link_age_s:.2f} s"
                                   + (f" · {rate_text}" if rate_text else ""))
             table.add_row("battery", _fmt(health.battery_v, "V", 1))
+        mi = getattr(loop, "manual_input", None)
+        if mi is not None:
+            holds = ", ".join(n for n, on in (("depth", mi.depth_hold), ("heading", mi.heading_hold)) if on) or "none"
+            sticks = " ".join(f"{v:+.2f}" for v in mi.sticks)
+            table.add_row("gamepad", f"LOST: {mi.lost}" if mi.lost else
+                          f"deadman {'held' if mi.deadman else 'released'} · gain {mi.gain:.0%} · holds {holds} · "
+                          f"sticks (surge sway heave yaw) {sticks}")
         parts: list[Any] = [table]
         if self.typing is not None:
             parts.append(Text(f"command: {self.typing}_   (Enter sends, Esc cancels, space = E-STOP)",

@@ -188,3 +188,22 @@ def test_a_map_with_one_button_in_two_roles_is_refused(tmp_path):
     bad.write_text("\n".join(lines) + "\n")
     with pytest.raises(ConfigError, match="both"):
         load_gamepad(bad)
+
+
+def test_no_pad_at_the_index_is_said_plainly(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = shutil.which("rov-station") or str(Path(sys.executable).parent / "rov-station")
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
+    probe = subprocess.run([exe, "gamepad", "--index", "99", "--seconds", "1"], capture_output=True, text=True,
+                           timeout=120, env=env)
+    assert probe.returncode == 1 and "--index 99: no gamepad at index 99" in probe.stderr
+    run = subprocess.run([exe, "run", "--config", "sim", "--gamepad", "99", "--duration", "1", "--no-console",
+                          "--out", str(tmp_path / "run.mcap")], capture_output=True, text=True, timeout=120, env=env)
+    assert run.returncode == 1 and "--gamepad 99: no gamepad at index 99" in run.stderr
+    sim = subprocess.run([exe, "sim", "--gamepad", "0", "--duration", "1", "--no-progress"], capture_output=True,
+                         text=True, timeout=120, env=env)
+    assert sim.returncode == 2 and "add --realtime" in sim.stderr
