@@ -17,7 +17,10 @@ from station.reference import AXIS_NAMES
 from station.safety import SafetyState, Transition
 
 WRENCH_NAMES = ("X", "Y", "Z", "K", "M", "N")
-MODEL_PERIOD_NS = 1_000_000_000  # the vehicle model is re-sent every second (a viewer seeking mid-log finds one)
+# The vehicle model is sent every tick, like /tf (period 0): Studio 1.48's 3D panel shows no
+# scene entity after a seek until the next update arrives (once a second left the vehicle
+# invisible while paused after a seek; every tick adds about 3 % to the log).
+MODEL_PERIOD_NS = 0
 EVENT_LEVELS = {"debug", "info", "warning", "error", "fatal"}
 MESSAGES_PER_TICK = 13  # what one tick's record expands to (at most): counted as drops when refused
 

@@ -103,6 +103,8 @@ def quaternion_from_rpy(
 # BlueROV2 frame, length x width x height (m): the box drawn as the vehicle in the 3D panel.
 VEHICLE_BOX_M = (0.457, 0.575, 0.254)
 MODEL_ENTITY = "vehicle"
+HULL_RGBA = {"r": 1.0, "g": 0.78, "b": 0.0, "a": 1.0}  # yellow: apart from the blue surface grid
+ARROW_RGBA = {"r": 0.85, "g": 0.1, "b": 0.1, "a": 1.0}
 
 
 def level_rotation(heading_rad: float) -> tuple[float, float, float, float]:
@@ -137,10 +139,10 @@ def vehicle_model(
                         "shaft_diameter": 0.04,
                         "head_length": 0.15,
                         "head_diameter": 0.1,
-                        "color": {"r": 1.0, "g": 0.55, "b": 0.0, "a": 1.0},
+                        "color": ARROW_RGBA,
                     }
                 ],
-                "cubes": [{"pose": identity, "size": {"x": sx, "y": sy, "z": sz}, "color": {"r": 0.1, "g": 0.35, "b": 0.85, "a": 0.8}}],
+                "cubes": [{"pose": identity, "size": {"x": sx, "y": sy, "z": sz}, "color": HULL_RGBA}],
                 "spheres": [],
                 "cylinders": [],
                 "lines": [],

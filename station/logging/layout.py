@@ -228,6 +228,9 @@ GENERATIONS: dict[str, Generation] = {
 }
 
 GRID_FRAME = "world"  # the surface: world z = 0
+GRID_COLOR = "#248eff"
+# Series colours, in order (distinct on white; the viewer test finds each plot's lines by them).
+SERIES_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 
 
 def classic_layout(node: Node, generation: Generation) -> dict[str, Any]:
@@ -260,7 +263,13 @@ def _mosaic(node: Node, configs: dict[str, Any], gen: Generation) -> Any:
         key = f"Plot!{node.id}"
         paths = []
         for i, s in enumerate(node.series):
-            entry: dict[str, Any] = {"value": s.path, "enabled": True, "timestampMethod": "receiveTime", "label": s.label}
+            entry: dict[str, Any] = {
+                "value": s.path,
+                "enabled": True,
+                "timestampMethod": "receiveTime",
+                "label": s.label,
+                "color": SERIES_COLORS[i % len(SERIES_COLORS)],
+            }
             if gen.series_ids:
                 entry["id"] = f"{node.id}-{i}"
             paths.append(entry)
@@ -283,10 +292,13 @@ def _mosaic(node: Node, configs: dict[str, Any], gen: Generation) -> Any:
         "followTf": node.follow_frame,
         "followMode": "follow-pose",
         "cameraState": {
-            "distance": 6.0,
+            # Seen from 5 m, from 5 degrees above the horizontal: at the missions' depths
+            # (about 1 m) the camera is under water too, so the surface grid is drawn above
+            # the vehicle.
+            "distance": 5.0,
             "perspective": True,
-            "phi": 70.0,
-            "thetaOffset": -30.0,
+            "phi": 85.0,
+            "thetaOffset": 30.0,
             "targetOffset": [0, 0, 0],
             "target": [0, 0, 0],
             "targetOrientation": [0, 0, 0, 1],
@@ -308,7 +320,7 @@ def _mosaic(node: Node, configs: dict[str, Any], gen: Generation) -> Any:
                 "size": 20,
                 "divisions": 20,
                 "lineWidth": 1,
-                "color": "#248eff",
+                "color": GRID_COLOR,
                 "position": [0, 0, 0],
                 "rotation": [0, 0, 0],
                 "order": 1,

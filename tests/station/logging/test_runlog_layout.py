@@ -142,7 +142,7 @@ def test_layout_structure(name: str) -> None:
         if key.startswith("Plot!"):
             assert cfg["xAxisVal"] == "timestamp" and cfg["showLegend"] is True
             for p in cfg["paths"]:
-                assert set(p) == {"value", "enabled", "timestampMethod", "label"} | ({"id"} if ids else set())
+                assert set(p) == {"value", "enabled", "timestampMethod", "label", "color"} | ({"id"} if ids else set())
                 assert p["timestampMethod"] == "receiveTime" and p["enabled"] is True
     depth = [p["value"] for p in configs["Plot!depth"]["paths"]]
     assert depth == ["/control/reference.depth.x_d", "/vehicle/state.depth_m"]

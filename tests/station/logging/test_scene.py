@@ -72,5 +72,5 @@ def test_a_sim_run_has_the_vehicle_below_the_surface_and_the_levelled_frame(tmp_
     ql = tuple(last_link["rotation"][k] for k in "xyzw")
     assert _rotate(ql, (0, 0, 1))[2] < -0.9  # type: ignore[arg-type]
     models = run.messages["/vehicle/model"]
-    assert len(models) == 3, "one model at the start, then one a second"
+    assert len(models) == len(run.messages["/loop"]), "one model a tick (a viewer that seeks finds one at once)"
     assert all(m["entities"][0]["frame_id"] == "base_link" for _, m in models)
