@@ -87,8 +87,41 @@ def _grid(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lower, position - lower
 
 
+_RULES_LIST: list[float] = RULE_CENTRES_FLAT.tolist()
+_C0 = float(INPUT_CENTRES[0])
+_SMALL = 8  # one vehicle's 4 axes: plain floats (a numpy call on 4 elements costs more than the arithmetic)
+
+
+def _grid_float(x: float) -> tuple[int, float]:
+    """:func:`_grid` for one float, with the same operations (NaN: index 0, t NaN)."""
+    position = (x - _C0) / HALF_WIDTH
+    lower = min(int(position if position > 0.0 else 0.0), _N_SETS - 2)
+    return lower, position - lower
+
+
+def _adapt_floats(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
+    """:func:`adapt_saturated_gain` of a few values in Python floats: the same IEEE operations
+    in the same order as the array form, so the same bits (tests/station/control)."""
+    rules = _RULES_LIST
+    out = []
+    for e, de in zip(e_norm.tolist(), de_norm.tolist()):
+        i, t_e = _grid_float(e)
+        j, t_de = _grid_float(de)
+        cell = i * _N_SETS + j
+        low = rules[cell]
+        low = low + (rules[cell + 1] - low) * t_de
+        high = rules[cell + _N_SETS]
+        high = high + (rules[cell + _N_SETS + 1] - high) * t_de
+        k = low + (high - low) * t_e
+        out.append(k if k != k else (0.0 if k < 0.0 else (1.0 if k > 1.0 else k)))  # NaN stays NaN
+    return np.array(out)
+
+
 def adapt_saturated_gain(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
     """:func:`adapt_gain` for inputs already within [-1, 1] (e.g. from :func:`normalise`)."""
+    if (type(e_norm) is np.ndarray and type(de_norm) is np.ndarray and e_norm.ndim == 1
+            and e_norm.shape == de_norm.shape and e_norm.size <= _SMALL and e_norm.dtype == de_norm.dtype == np.float64):
+        return _adapt_floats(e_norm, de_norm)
     i, t_e = _grid(e_norm)
     j, t_de = _grid(de_norm)
     cell = i * _N_SETS + j
