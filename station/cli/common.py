@@ -171,3 +171,12 @@ def start_gamepad(console: Any, station: Any, index: int | None, map_name: str) 
     console.print(f"gamepad {index}: {source.name} with the {mapping.name} map; hold button {mapping.buttons.deadman} "
                   f"(deadman) for the sticks", markup=False, highlight=False, soft_wrap=True)
     return pad
+
+
+def log_problem(log: object) -> str | None:
+    """Why a closed run log is incomplete (disk full, unwritable), or None when it is whole.
+    Control never waits for the log, so a failing disk shows here, after the run."""
+    errors = int(getattr(log, "errors", 0) or 0)
+    if errors == 0:
+        return None
+    return f"{errors} write errors, the log is incomplete (last: {getattr(log, 'last_error', '')})"

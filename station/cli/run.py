@@ -26,6 +26,7 @@ from station.cli.common import (
     check_out_file,
     config_error,
     live_address,
+    log_problem,
     positive_seconds,
     start_gamepad,
     start_live,
@@ -127,8 +128,13 @@ def run_command(
     where = f"no log (no tick ran; {log_path} removed)" if station.log_removed else f"log {log_path}"
     by = f" by {interrupted.name}" if interrupted.signum is not None else ""
     console.print(f"stopped{by}: {loop.stats.ticks} ticks, {loop.stats.overruns} overruns; {where}")
+    problem = log_problem(station.log) if station.log is not None and not station.log_removed else None
+    if problem is not None:
+        typer.echo(f"rov-station: error: log {log_path}: {problem}", err=True)
     if interrupted.signum is not None:
         raise typer.Exit(interrupted.exit_code)
+    if problem is not None:
+        raise typer.Exit(EXIT_FAILURE)
     if refused_arm:
         console.print(f"--arm: {refused_arm[0]}", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_FAILURE)

@@ -21,6 +21,7 @@ from station.cli.common import (
     check_out_file,
     config_error,
     live_address,
+    log_problem,
     positive_seconds,
     start_gamepad,
     start_live,
@@ -219,7 +220,12 @@ def sim_command(
     station.close()
     wall = time.perf_counter() - wall0
     print_summary(console, station, summary, wall, station.loop.stats.ticks * station.loop.period_s)
+    problem = log_problem(station.log) if station.log is not None and not station.log_removed else None
+    if problem is not None:
+        typer.echo(f"rov-station: error: log {station.log_path}: {problem}", err=True)
     if interrupted.signum is not None:
         done_s = station.loop.stats.ticks * station.loop.period_s
         console.print(f"stopped by {interrupted.name} at {done_s:.1f} s of {duration_s:g} s")
         raise typer.Exit(interrupted.exit_code)
+    if problem is not None:
+        raise typer.Exit(EXIT_FAILURE)
