@@ -17,7 +17,7 @@ from station.cli.common import EXIT_FAILURE, bad_input, config_error
 from station.config.base import ConfigError
 from station.config.vehicle import load_vehicle
 from station.identify.data import IdentDataError
-from station.identify.prepare import AXES
+from station.identify.prepare import AXES, ROTATION
 
 
 @app.command("identify")
@@ -42,7 +42,7 @@ def identify_command(
     except IdentDataError as exc:
         raise bad_input(str(exc)) from None
     command = "rov-station identify " + " ".join(shlex.quote(a) for a in sys.argv[2:])
-    for axis in AXES:
+    for axis in (*AXES, *ROTATION):
         fit = result.ident.axes.get(axis)
         if fit is None:
             why = next((p.missing[axis] for p in result.preps if axis in p.missing), "no data")
@@ -70,8 +70,8 @@ def identify_command(
             f"Identified vehicle: written by `{command}` on {time.strftime('%Y-%m-%d %H:%M:%SZ', time.gmtime())}.",
             f"Prior: {prior.name}; every value not marked 'identified' is the prior's.",
             "Fitted per axis by least squares on the decoupled equation of motion (station/identify/fit.py);",
-            "not identified: " + (", ".join(
-                a for a in AXES if a not in result.changed_axes) or "nothing") + "; roll/pitch restoring not fitted.",
+            "not identified: " + (", ".join(a for a in AXES if a not in result.changed_axes) or "nothing")
+            + "; roll and pitch are never written (report only: no replay validates them).",
             f"Estimated current during the logs: north {cn:+.3f}, east {ce:+.3f} m/s.",
             result.verdict() + ".",
         ]

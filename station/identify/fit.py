@@ -6,7 +6,9 @@ Per axis, in the body frame, with Fossen-signed coefficients (the simulator's 4-
     M dv_r/dt = tau + L v_r + Q v_r |v_r| + b
 
 with M = m - X_udot (surge; I_z - N_rdot in yaw), L the linear and Q the quadratic
-damping, b = W - B in heave (0 elsewhere), tau the thruster force from the logged
+damping, b = W - B in heave, b = -(z_g W - z_b B) cos(theta) sin(phi) in roll and
+-(z_g W - z_b B) sin(theta) in pitch (the restoring moment; "net" is z_g W - z_b B there),
+0 elsewhere, tau the thruster force from the logged
 commands (:mod:`station.identify.thrust`) and v_r the velocity through the water (surge
 and sway: DVL velocity minus the current, see below). The measured acceleration is the
 dependent variable (its noise is the largest), so the regression is
@@ -39,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
-from station.identify.prepare import AXES, DOF, GridSettings, Prepared
+from station.identify.prepare import AXES, DOF, ROTATION, GridSettings, Prepared
 from station.identify.signals import runs
 from station.identify.thrust import wrench
 
@@ -51,9 +53,10 @@ TERMS = ("inertia", "linear", "quadratic", "net")
 class FitSettings:
     grid: GridSettings = GridSettings()
     min_speed: Mapping[str, float] = field(
-        default_factory=lambda: {"surge": 0.05, "sway": 0.05, "heave": 0.04, "yaw": 0.08}
+        default_factory=lambda: {"surge": 0.05, "sway": 0.05, "heave": 0.04, "yaw": 0.08, "roll": 0.05, "pitch": 0.05}
     )
     max_rel_ci: float = 0.2
+    max_feedback_r2: float = 0.3  # roll/pitch: most of the commanded moment may not be feedback
     min_points: int = 100
     estimate_current: bool = True
     max_current_m_s: float = 1.0
@@ -143,6 +146,7 @@ class _Stack:
     heading: np.ndarray
     u_ground: np.ndarray  # surge and sway velocity over ground (0 where unknown), for the couplings
     v_ground: np.ndarray
+    restoring: np.ndarray  # roll: -cos(theta) sin(phi); pitch: -sin(theta); else 0
     pieces: list[tuple[int, np.ndarray]]  # (log index, grid indices)
 
 
@@ -166,7 +170,7 @@ def smoothed_wrench(prep: Prepared, vehicle: object, tc_s: float, settings: Grid
 def stack_axis(
     preps: Sequence[Prepared], taus: Sequence[np.ndarray], axis: str
 ) -> _Stack:
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("a", "v", "tau", "r", "heading", "u", "vg")}
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("a", "v", "tau", "r", "heading", "u", "vg", "g")}
     pieces = []
     for i, (prep, tau) in enumerate(zip(preps, taus)):
         sig = prep.axes.get(axis)
@@ -187,8 +191,11 @@ def stack_axis(
         for key, name in (("u", "surge"), ("vg", "sway")):
             other = prep.axes.get(name)
             parts[key].append(np.zeros(len(idx)) if other is None else np.nan_to_num(other.velocity[idx]))
+        phi, theta = np.nan_to_num(prep.roll[idx]), np.nan_to_num(prep.pitch[idx])
+        parts["g"].append(-np.cos(theta) * np.sin(phi) if axis == "roll" else
+                          -np.sin(theta) if axis == "pitch" else np.zeros(len(idx)))
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
-    return _Stack(cat["a"], cat["v"], cat["tau"], cat["r"], cat["heading"], cat["u"], cat["vg"], pieces)
+    return _Stack(cat["a"], cat["v"], cat["tau"], cat["r"], cat["heading"], cat["u"], cat["vg"], cat["g"], pieces)
 
 
 def coupling_force(stack: _Stack, axis: str, current_ne: tuple[float, float], inertia: Mapping[str, float]) -> np.ndarray:
@@ -244,17 +251,19 @@ def _solve(
     """Fit with the terms in ``held`` at the prior's values. Returns the estimates, the
     linear fit and the prediction of the acceleration."""
     v, a = _relative(stack, axis, current_ne)
-    regressors = {"linear": v, "quadratic": v * np.abs(v), "net": np.ones_like(v)}
+    extra = axis in ("heave", *ROTATION)  # heave: W - B (N); roll, pitch: z_g W - z_b B (N m)
+    regressors = {"linear": v, "quadratic": v * np.abs(v),
+                  "net": np.ones_like(v) if axis == "heave" else stack.restoring}
     prior_values = {"linear": prior.linear, "quadratic": prior.quadratic, "net": prior.net}
-    free = [t for t in ("linear", "quadratic", "net") if t not in held and (t != "net" or axis == "heave")]
+    free = [t for t in ("linear", "quadratic", "net") if t not in held and (t != "net" or extra)]
     z = stack.tau.copy()
     if inertia is not None:
         z = z + coupling_force(stack, axis, current_ne, inertia)
     for t in ("linear", "quadratic"):
         if t in held:
             z = z + prior_values[t] * regressors[t]
-    if axis == "heave" and "net" in held:
-        z = z + prior.net
+    if extra and "net" in held:
+        z = z + prior.net * regressors["net"]
     x = np.column_stack([z] + [regressors[t] for t in free])
     fit = _lsq(x, a, pieces_len)
     th = fit.theta
@@ -272,7 +281,7 @@ def _solve(
     for j, t in enumerate(free, start=1):
         est[t] = Estimate(values[t], Z95 * sd[j], True)
     for t in ("linear", "quadratic", "net"):
-        if t not in est and (t != "net" or axis == "heave"):
+        if t not in est and (t != "net" or extra):
             est[t] = Estimate(prior_values[t], math.nan, False)
     return est, fit, x @ th
 
@@ -297,10 +306,21 @@ def fit_axis(
         why = missing[0] if missing and n == 0 else f"only {n} usable points (need {settings.min_points})"
         return _with_reason(empty, why)
     if peak < settings.min_speed[axis]:
-        unit = "rad/s" if axis == "yaw" else "m/s"
+        unit = "rad/s" if axis in ("yaw", *ROTATION) else "m/s"
         return _with_reason(empty, f"not excited enough: 95th percentile speed {peak:.3f} {unit} "
                                    f"< {settings.min_speed[axis]:g} {unit}")
     pieces_len = [len(idx) for _, idx in stack.pieces]
+    if axis in ROTATION:
+        # closed loop: the leveller commands a moment from roll/pitch and their rates, which
+        # makes the commanded moment collinear with the restoring and damping regressors
+        state = np.column_stack([stack.v, stack.restoring])
+        coef, *_ = np.linalg.lstsq(state, stack.tau, rcond=None)
+        rest = stack.tau - state @ coef
+        r2 = 1.0 - float(np.var(rest)) / max(float(np.var(stack.tau)), 1e-18)
+        if r2 > settings.max_feedback_r2:
+            return _with_reason(empty, f"not identifiable in closed loop: {r2:.0%} of the commanded moment is "
+                                       "the leveller's feedback of the angle and rate (the restoring moment needs "
+                                       "an open-loop roll/pitch excitation, which missions cannot command)")
     held: set[str] = set()
     while True:
         est, lin, pred = _solve(stack, axis, prior, held, current_ne, pieces_len, inertia)
@@ -401,7 +421,7 @@ def identify_logs(
     surge and sway inertia first, then the fitted ones. ``thrusters``: per log, the vehicle
     whose thruster chain turns that log's commands into thrust (default ``vehicle``)."""
     g = settings.grid
-    present = [a for a in AXES if any(a in p.axes for p in preps)]
+    present = [a for a in (*AXES, *ROTATION) if any(a in p.axes for p in preps)]
     horizontal = settings.estimate_current and any(a in present for a in ("surge", "sway"))
 
     def taus_for(tc: float, axes: Sequence[str]) -> dict[str, list[np.ndarray]]:

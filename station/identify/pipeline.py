@@ -20,7 +20,7 @@ from sim.params import VehicleParams
 from station.config.vehicle import VehicleConfig
 from station.identify.data import IdentDataError, IdentLog, from_mcap
 from station.identify.fit import AxisPrior, FitSettings, Identification, identify_logs
-from station.identify.prepare import AXES, DOF, Prepared, prepare
+from station.identify.prepare import AXES, DOF, ROTATION, Prepared, prepare
 from station.identify.replay import Replay, nrmse, replay
 from station.identify.vehicle_file import Change, apply, changes
 
@@ -28,9 +28,10 @@ from station.identify.vehicle_file import Change, apply, changes
 def priors_of(cfg: VehicleConfig) -> dict[str, AxisPrior]:
     p = cfg.to_params()
     out = {}
+    restoring = p.r_g_m[2] * p.weight_n - p.r_b_m[2] * p.buoyancy_n
     for axis, i in DOF.items():
-        rigid = p.mass_kg if i < 3 else p.inertia_kg_m2[2]
-        net = p.weight_n - p.buoyancy_n if axis == "heave" else 0.0
+        rigid = p.mass_kg if i < 3 else p.inertia_kg_m2[{"roll": 0, "pitch": 1, "yaw": 2}[axis]]
+        net = p.weight_n - p.buoyancy_n if axis == "heave" else restoring if axis in ("roll", "pitch") else 0.0
         out[axis] = AxisPrior(rigid, p.added_mass[i], p.linear_damping[i], p.quadratic_damping[i], net)
     return out
 
@@ -82,12 +83,14 @@ class Result:
 
     @property
     def changed_axes(self) -> list[str]:
-        return [a for a, f in self.ident.axes.items() if f.excited]
+        """The axes whose values the identified file changes (excited, and replayed)."""
+        return [a for a, f in self.ident.axes.items() if f.excited and a in AXES]
 
     @property
     def mean_nrmse(self) -> tuple[float, float]:
-        """(identified, prior) mean normalised RMS error over the changed axes."""
-        axes = [a for a in self.changed_axes if math.isfinite(self.nrmse_prior[a])]
+        """(identified, prior) mean normalised RMS error over the changed axes that the
+        replay flies (surge, sway, heave, yaw)."""
+        axes = [a for a in self.changed_axes if math.isfinite(self.nrmse_prior.get(a, math.nan))]
         if not axes:
             return math.nan, math.nan
         return (float(np.mean([self.nrmse_identified[a] for a in axes])),
@@ -101,7 +104,7 @@ class Result:
     def reasons(self) -> dict[str, str]:
         """Why each axis that was not identified was not."""
         out = {}
-        for axis in AXES:
+        for axis in (*AXES, *ROTATION):
             fit = self.ident.axes.get(axis)
             if fit is None:
                 out[axis] = next((p.missing[axis] for p in self.preps if axis in p.missing), "no data")
@@ -114,11 +117,13 @@ class Result:
             why = "; ".join(f"{a}: {r}" for a, r in self.reasons().items())
             return f"no axis was excited enough: nothing identified ({why})"
         g, f = self.mean_nrmse
+        replayed = [a for a in self.changed_axes if a in AXES]
         if not math.isfinite(g):
-            return "the replay compared nothing (no usable measured velocity)"
+            return ("the replay compared nothing (no usable measured velocity on a replayed axis: "
+                    "surge, sway, heave, yaw)")
         word = "better" if g < f else "not better"
         return (f"replay: identified file {g:.3f} against prior {f:.3f} mean normalised RMS error over "
-                f"{', '.join(self.changed_axes)}: {word}")
+                f"{', '.join(replayed)}: {word}")
 
 
 def identify(

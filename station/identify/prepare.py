@@ -8,10 +8,12 @@ Sources per axis (the same for every driver):
   twice (vehicles without a DVL); points where the hull is within ``surface_margin_m``
   of the free-surface band (depth < hull_height_m / 2 + margin) are left out, since the
   buoyancy is not constant there;
-- yaw: the AHRS yaw rate.
+- yaw: the AHRS yaw rate;
+- roll, pitch: the AHRS angles differentiated twice (for their restoring moment, where the
+  log moved them: the station's leveller usually keeps them within a degree or two).
 
 Roll and pitch are taken as small (the station levels them): body heave rate = depth
-rate, body yaw rate = heading rate.
+rate, body yaw rate = heading rate; stretches tilted more than ``max_tilt_deg`` are left out.
 """
 
 from __future__ import annotations
@@ -25,8 +27,10 @@ from station.identify.signals import grid, resample, savgol_runs, unwrap
 from station.identify.thrust import stale_commands
 
 AXES = ("surge", "sway", "heave", "yaw")
-DOF = {"surge": 0, "sway": 1, "heave": 2, "yaw": 5}
-VELOCITY_NAMES = {"surge": "u (m/s)", "sway": "v (m/s)", "heave": "w (m/s)", "yaw": "r (rad/s)"}
+ROTATION = ("roll", "pitch")  # restoring, where excited; not replayed (the 4-DOF replay holds them level)
+DOF = {"surge": 0, "sway": 1, "heave": 2, "roll": 3, "pitch": 4, "yaw": 5}
+VELOCITY_NAMES = {"surge": "u (m/s)", "sway": "v (m/s)", "heave": "w (m/s)", "yaw": "r (rad/s)",
+                  "roll": "p (rad/s)", "pitch": "q (rad/s)"}
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,7 @@ class GridSettings:
     heave_window_s: float = 1.0
     order: int = 3
     surface_margin_m: float = 0.05
+    max_tilt_deg: float = 15.0  # beyond this roll or pitch the decoupled model does not hold
 
     def window(self, axis: str) -> int:
         seconds = self.heave_window_s if axis == "heave" else self.window_s
@@ -69,6 +74,8 @@ class Prepared:
     depth: np.ndarray
     axes: dict[str, AxisSignal]
     missing: dict[str, str]
+    roll: np.ndarray
+    pitch: np.ndarray
 
 
 def prepare(log: IdentLog, settings: GridSettings, hull_height_m: float) -> Prepared:
@@ -85,6 +92,10 @@ def prepare(log: IdentLog, settings: GridSettings, hull_height_m: float) -> Prep
         rate, ok = resample(att, t, s.max_gap_s, 3)
         (r, rdot), good = savgol_runs(rate, ok & ~stale, s.window("yaw"), s.order, (0, 1), s.dt_s)
         axes["yaw"] = AxisSignal(r, rdot, good, "AHRS yaw rate")
+        for axis, col in (("roll", 0), ("pitch", 1)):
+            angle, ok = resample(log.attitude, t, s.max_gap_s, col)
+            (rate, acc), good = savgol_runs(angle, ok & ~stale, s.window("heave"), s.order, (1, 2), s.dt_s)
+            axes[axis] = AxisSignal(rate, acc, good, "AHRS angle, differentiated")
     else:
         missing["yaw"] = "no attitude (yaw rate) in the log"
     depth = np.full(t.shape, np.nan)
@@ -108,4 +119,14 @@ def prepare(log: IdentLog, settings: GridSettings, hull_height_m: float) -> Prep
     else:
         for axis in ("surge", "sway"):
             missing[axis] = "no body velocity in the log (no valid DVL report)"
-    return Prepared(log, t, stale, heading, depth, axes, missing)
+    roll = np.full(t.shape, np.nan)
+    pitch = np.full(t.shape, np.nan)
+    if len(log.attitude) >= 2:
+        roll, _ = resample(log.attitude, t, s.max_gap_s, 0)
+        pitch, _ = resample(log.attitude, t, s.max_gap_s, 1)
+        limit = np.radians(s.max_tilt_deg)
+        level = ~((np.abs(roll) > limit) | (np.abs(pitch) > limit))  # NaN (unknown) counts as level
+        # a window either side of every tilted point: the smoothed signals there saw it too
+        tilted = np.convolve((~level).astype(float), np.ones(s.window("heave")), mode="same") > 0
+        axes = {a: AxisSignal(sig.velocity, sig.acceleration, sig.good & ~tilted, sig.source) for a, sig in axes.items()}
+    return Prepared(log, t, stale, heading, depth, axes, missing, roll, pitch)

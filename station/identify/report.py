@@ -15,8 +15,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from station.identify.pipeline import Result
-from station.identify.prepare import AXES, VELOCITY_NAMES
-from station.identify.vehicle_file import KEYS
+from station.identify.prepare import AXES, ROTATION, VELOCITY_NAMES
+from station.identify.vehicle_file import KEYS, RIGID
 
 TERM_UNITS = {"inertia": "kg | kg m^2", "linear": "N s/m | N m s/rad", "quadratic": "N s^2/m^2 | N m s^2/rad^2",
               "net": "N"}
@@ -79,7 +79,7 @@ def write_report(result: Result, directory: Path, *, written: Path | None, comma
         "|---|---|---|---|---|---|---|",
     ]
     prior_data = result.prior.model_dump()
-    for axis in AXES:
+    for axis in (*AXES, *ROTATION):
         fit = ident.axes.get(axis)
         if fit is None:
             missing = next((p.missing[axis] for p in result.preps if axis in p.missing), "no data")
@@ -89,7 +89,8 @@ def write_report(result: Result, directory: Path, *, written: Path | None, comma
             lines.append(f"| {axis} | no: {fit.reason} | | | | | |")
             continue
         added_key, lin_key, quad_key = KEYS[axis]
-        rigid = result.prior.mass_kg if axis != "yaw" else result.prior.inertia_kg_m2[2]
+        index = RIGID[axis]
+        rigid = result.prior.mass_kg if index < 0 else result.prior.inertia_kg_m2[index]
         m = fit.terms["inertia"]
         lines.append(f"| {axis} | yes ({fit.points} points, {fit.effective_points:.0f} effective) | added mass | "
                      f"{added_key} | {_fmt(rigid - m.value)} | +-{_fmt(m.half_ci)} | "
@@ -104,12 +105,19 @@ def write_report(result: Result, directory: Path, *, written: Path | None, comma
             lines.append(f"| | | weight - buoyancy (N) | buoyancy_n | W-B = {_fmt(e.value)} "
                          f"({'heavy' if e.value > 0 else 'buoyant'}) | +-{_fmt(e.half_ci)} | "
                          f"W-B = {_fmt(result.prior.weight_n - result.prior.buoyancy_n)} |")
+        if axis in ROTATION:
+            e = fit.terms["net"]
+            p = result.prior
+            lines.append(f"| | | restoring z_g W - z_b B (N m) | r_b_m[2] | {_fmt(e.value)} | "
+                         f"{'+-' + _fmt(e.half_ci) if e.fitted else '-'} | "
+                         f"{_fmt(p.r_g_m[2] * p.weight_n - p.r_b_m[2] * p.buoyancy_n)} |")
     tc = ident.time_constant
     cn, ce = ident.current_ne_m_s
     lines += [
         "",
-        "Roll and pitch restoring: not fitted (the station levels roll and pitch, so they are not excited; "
-        "r_b_m and r_g_m are the prior's).",
+        "Roll and pitch: fitted where the log moved them and reported here, never written to the file: "
+        "the replay does not fly them (4-DOF, held level), so nothing validates them; in closed loop the "
+        "leveller's feedback makes their restoring moment unidentifiable.",
         "",
         f"Thruster time constant: {tc.value_s:.3g} s"
         + (f" (95 % CI {tc.low_s:.3g}..{tc.high_s:.3g} s)" if tc.identified else f" kept from the prior ({tc.reason})"),

@@ -3,7 +3,8 @@
 Every key of the prior file F is written (a complete vehicle file); a fitted value carries
 a comment ``# identified +- H (95 % CI), prior V, from LOGS`` that ``rov-station tune``
 reads back (:func:`intervals`) as the spread of its ensemble. Only excited axes and
-identified terms are changed; the rest is F's, marked ``# from F``.
+identified terms of surge, sway, heave and yaw (the axes the replay validates) are changed;
+roll and pitch estimates go to the report only. The rest is F's.
 """
 
 from __future__ import annotations
@@ -25,7 +26,11 @@ KEYS = {
     "sway": ("Y_vdot", "Y_v", "Y_vv"),
     "heave": ("Z_wdot", "Z_w", "Z_ww"),
     "yaw": ("N_rdot", "N_r", "N_rr"),
+    "roll": ("K_pdot", "K_p", "K_pp"),
+    "pitch": ("M_qdot", "M_q", "M_qq"),
 }
+REPLAYED = ("surge", "sway", "heave", "yaw")
+RIGID: dict[str, int] = {"surge": -1, "sway": -1, "heave": -1, "roll": 0, "pitch": 1, "yaw": 2}  # -1: mass_kg
 TABLES = ("added_mass", "linear_damping", "quadratic_damping")
 _INTERVAL = re.compile(r"identified \+- ([0-9.eE+-]+)")
 
@@ -45,10 +50,11 @@ def changes(prior: VehicleConfig, ident: Identification) -> list[Change]:
     out: list[Change] = []
     data = prior.model_dump(mode="python")
     for axis, fit in ident.axes.items():
-        if not fit.excited:
-            continue
+        if not fit.excited or axis not in REPLAYED:
+            continue  # roll and pitch are reported, never written: no replay checks them
         added_key, lin_key, quad_key = KEYS[axis]
-        rigid = prior.mass_kg if axis != "yaw" else prior.inertia_kg_m2[2]
+        index = RIGID[axis]
+        rigid = prior.mass_kg if index < 0 else prior.inertia_kg_m2[index]
         m = fit.terms["inertia"]
         added = min(rigid - m.value, 0.0)  # Fossen sign; M below rigid is refused by the fit
         out.append(Change(f"added_mass.{added_key}", added, data["added_mass"][added_key], m.half_ci))
@@ -82,7 +88,11 @@ def _set(data: dict[str, Any], key: str, value: float) -> None:
     for part in parts[:-1]:
         name, _, index = part.partition("[")
         node = node[name] if not index else node[name][int(index.rstrip("]"))]
-    node[parts[-1]] = value
+    name, _, index = parts[-1].partition("[")
+    if index:
+        node[name][int(index.rstrip("]"))] = value
+    else:
+        node[name] = value
 
 
 def _value(v: Any) -> str:
@@ -104,7 +114,7 @@ def vehicle_toml(config: VehicleConfig, found: list[Change], header: list[str], 
     lines = [f"# {line}".rstrip() for line in header]
 
     def line(key: str, value: Any, path: str) -> str:
-        note = notes.get(path)
+        note = notes.get(path) or next((f"[{i}] {notes[f'{path}[{i}]']}" for i in range(3) if f"{path}[{i}]" in notes), None)
         return f"{key} = {_value(value)}" + (f"  # {note}" if note else "")
 
     for key in ("name", "description", "mass_kg", "inertia_kg_m2", "r_g_m", "r_b_m", "weight_n", "buoyancy_n",

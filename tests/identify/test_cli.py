@@ -28,6 +28,7 @@ def test_identify_writes_a_complete_vehicle_file_and_report(hidden_logs, tmp_pat
     prior = load_vehicle("bluerov2_heavy")
     assert g.buoyancy_n > g.weight_n  # the hidden vehicle is buoyant; the prior heavy
     assert g.thrust_curve == prior.thrust_curve and g.inertia_kg_m2 == prior.inertia_kg_m2
+    assert g.r_b_m == prior.r_b_m and g.added_mass.K_pdot == prior.added_mass.K_pdot  # roll/pitch: report only
     spread = intervals(out)
     assert {"added_mass.X_udot", "quadratic_damping.Z_ww", "buoyancy_n"} <= set(spread)
     assert all(v > 0 for v in spread.values())
@@ -35,6 +36,7 @@ def test_identify_writes_a_complete_vehicle_file_and_report(hidden_logs, tmp_pat
     assert "hidden_0.1.mcap" in text and "95 % CI" in text
     page = (tmp_path / "identify.md").read_text()
     assert "## Replay" in page and "better" in page
+    assert "roll | no: not identifiable in closed loop" in page and "leveller" in page
     for axis in ("surge", "sway", "heave", "yaw"):
         assert (tmp_path / "identify" / f"{axis}.png").stat().st_size > 10_000
 

@@ -61,3 +61,23 @@ def test_commands_after_a_gap_are_stale():
     assert not stale[(grid > 0.5) & (grid < 1.9)].any()
     assert not stale[(grid > 4.4) & (grid < 5.9)].any()
     assert stale[0] == pytest.approx(False)
+
+
+def test_tilted_stretches_are_left_out():
+    """Beyond 15 degrees of roll the decoupled model does not hold: those points are masked."""
+    from station.identify.data import IdentLog
+    from station.identify.prepare import GridSettings, prepare
+
+    t = np.arange(0.0, 30.0, 0.02)
+    n = len(t)
+    roll = np.where((t > 10.0) & (t < 12.0), np.radians(30.0), 0.0)
+    attitude = Series(t, np.column_stack([roll, np.zeros(n), 0.1 * np.sin(t), 0.1 * np.cos(t)]))
+    dvl = Series(t[::5], np.column_stack([0.2 * np.sin(t[::5])] * 3))
+    log = IdentLog("synthetic", Series(t, np.zeros((n, 8))), Series(t[::2], 1.0 + 0.1 * np.sin(t[::2])),
+                   attitude, dvl, tuple(f"T{i}" for i in range(8)))
+    prep = prepare(log, GridSettings(), hull_height_m=0.25)
+    tilted = (prep.t_s > 10.0) & (prep.t_s < 12.0)
+    for axis in ("surge", "sway", "heave", "yaw"):
+        good = prep.axes[axis].good
+        assert not good[tilted].any(), axis
+        assert good[(prep.t_s > 3.0) & (prep.t_s < 8.0)].all(), axis
