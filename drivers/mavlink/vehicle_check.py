@@ -115,7 +115,7 @@ class VehicleCheck:
 
 
 def _vec(v: Sequence[float]) -> str:
-    return "(" + ", ".join(f"{x:+.2f}" for x in v) + ")"
+    return "(" + ", ".join(f"{x + 0.0:+.2f}" for x in v) + ")"  # + 0.0: no "-0.00"
 
 
 def _int_param(params: Mapping[str, float], name: str) -> int | None:

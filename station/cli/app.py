@@ -29,6 +29,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "station.cli.sim_vehicle_can",
     "station.cli.review",
     "station.cli.motor_test",
+    "station.cli.vehicle_params",
     "station.cli.sweep",
     "station.cli.identify",
     "station.cli.gamepad",
