@@ -10,7 +10,7 @@ Per axis, in the body frame, with Fossen-signed coefficients (<= 0):
     (I_z - N_rdot) dr/dt = N_r r + N_r|r| r|r| + N                   (eq 4)
 
 Eq. 1 of the paper writes X_uu u^2, which drags the same way whichever way the vehicle
-moves; the surge axis here uses X_u|u| u|u| like the other three (DESIGN.md section 1).
+moves; the surge axis here uses X_u|u| u|u| like the other three (docs/design.md section 1).
 Roll and pitch are held at zero. The thruster wrench is projected onto (X, Y, Z, N).
 Kinematics: north/east rates are the body velocity rotated by the heading, depth rate = w,
 heading rate = r. With a water current the damping acts on the relative velocity and the

@@ -5,7 +5,7 @@ the controller (FSMC), the leveller, allocation, the thruster map and the plant
 (``station.review.batch.run_batch``). Measured at 1, 100 and 1,000 vehicles; the baseline
 is the 1-vehicle rate measured in the same run (the ratio is the gain from stepping the
 vehicles as one array), and the plant alone at 1,000 vehicles shows where the time goes.
-Target (DESIGN section 7): >= 1,000,000 vehicle-steps per second at 1,000 vehicles.
+Target (docs/design.md section 7): >= 1,000,000 vehicle-steps per second at 1,000 vehicles.
 """
 
 from __future__ import annotations

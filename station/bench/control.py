@@ -1,7 +1,7 @@
-"""Benchmarks of the control core (DESIGN.md section 7). Prints figures, never asserts.
+"""Benchmarks of the control core (docs/design.md section 7). Prints figures, never asserts.
 
 - one vehicle, one step: FSMC on 4 axes + 8-thruster allocation + inverse curve + PWM, p50 and
-  p99 over many steps with varying states (DESIGN target: the whole tick p99 <= 200 us);
+  p99 over many steps with varying states (target, docs/design.md section 7: the whole tick p99 <= 200 us);
   the controller alone beside it;
 - batch: the same chain over 1,000 vehicles as one array, vehicle-steps per second
   (target >= 1e6);

@@ -5,7 +5,7 @@ For each backend (foxglove-sdk and the pure-Python mcap writer), in the same run
 - burst throughput: N messages pushed through ``RunLog.log`` as fast as possible into a
   queue that holds them all, timed from the first call until ``close()`` has written the
   file (encoding, writing, compression and summary included);
-- paced load: 1 kHz ticks of 50 messages (50,000 msg/s, the DESIGN target) into the default
+- paced load: 1 kHz ticks of 50 messages (50,000 msg/s, the target of docs/design.md section 7) into the default
   16384-item queue, with the tick sleeping between bursts like the real loop; reports drops,
   the deepest queue seen, and the caller-side cost of each ``log()`` call (p50/p99);
 - baseline: the same message encoded and written synchronously in the caller (what a tick

@@ -1,4 +1,4 @@
-"""Benchmarks of the station loop itself (DESIGN section 7).
+"""Benchmarks of the station loop itself (docs/design.md section 7).
 
 - tick compute, read -> write (sim driver, FSMC on 4 axes, 8 thrusters), p50 / p99
 - loop lateness p99 at 50 Hz and 500 Hz with logging on, against a bare sleep loop on the

@@ -1,4 +1,4 @@
-"""Benchmarks of the MAVLink link (DESIGN section 7): figures, never assertions.
+"""Benchmarks of the MAVLink link (docs/design.md section 7): figures, never assertions.
 
 - Round trip station -> simulated vehicle -> station over loopback: COMMAND_LONG answered by
   COMMAND_ACK through the whole driver path (encode, send, the vehicle's socket and command

@@ -1,11 +1,11 @@
-"""Benchmarks of the simulator (DESIGN.md section 7). Prints figures, never asserts.
+"""Benchmarks of the simulator (docs/design.md section 7). Prints figures, never asserts.
 
 - one vehicle, one physics step (RK4 at the default 5 ms, thrusters, sensors), p50 and p99,
   6-DOF and 4-DOF; baseline in the same run: the same RK4 step on the matrix-form reference
   :func:`sim.rigid_body.derivative` (numpy on 6-element arrays), reported as a ratio;
 - one vehicle, plant alone at 50 Hz control (set commands, step 20 ms, poll the sensors):
   real-time factor at physics steps of 5 ms (SimVehicle's default), 10 ms (the sim
-  driver's default) and 20 ms (one RK4 step per tick). The DESIGN target, >= 500x real
+  driver's default) and 20 ms (one RK4 step per tick). The target (docs/design.md section 7), >= 500x real
   time, is for the whole station with control and logging, so the plant has to leave
   room for those;
 - batch: vehicle-steps (physics steps) per second at 1, 100 and 1,000 vehicles, 6-DOF and

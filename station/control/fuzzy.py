@@ -1,4 +1,4 @@
-"""The fuzzy gain adapter of the reaching law (paper section 4, Table 1; DESIGN.md section 1).
+"""The fuzzy gain adapter of the reaching law (paper section 4, Table 1; docs/design.md section 1).
 
 Two inputs, the axis's position error e and its rate de/dt, each normalised to [-1, 1] by a
 saturation with a configurable slope; one output k_norm in [0, 1].

@@ -9,7 +9,7 @@ rad/s), forces [X, Y, Z, N] in N and N m.
     alpha   = E^-1 F_vis                                 (eq 12)
 
 Surge uses X_u u + X_u|u| u|u| like the other axes, not the paper's X_uu u^2 (eq 1), which
-pushes the same way whichever way the vehicle moves (DESIGN.md section 1).
+pushes the same way whichever way the vehicle moves (docs/design.md section 1).
 
 Coupling: the paper's model neglects it (section 2); the 6-DOF plant does not. F_vis here
 adds the horizontal Coriolis terms and the Munk moment (``coriolis``, on by default), which
@@ -104,7 +104,7 @@ def f_vis(model: NominalModel, velocity: np.ndarray) -> np.ndarray:
     velocity: body-frame [u, v, w, r], shape (..., 4). Returns N / N m, shape (..., 4).
     """
     v = np.asarray(velocity, dtype=float)
-    # eq 1-4 with Fossen signs; surge uses X_u|u| u|u| (DESIGN.md section 1)
+    # eq 1-4 with Fossen signs; surge uses X_u|u| u|u| (docs/design.md section 1)
     out = model.linear_damping * v + model.quadratic_damping * v * np.abs(v)
     if model.net_buoyancy_n != 0.0:
         out.T[2] += model.net_buoyancy_n  # heave feed-forward of W - B (positive down)

@@ -1,6 +1,6 @@
 """JSON encoding of log messages: strict JSON out, whatever numbers come in.
 
-Encoding, not writing, is the logging cost (DESIGN section 7: json.dumps of a 200-byte dict
+Encoding, not writing, is the logging cost (docs/design.md section 7: json.dumps of a 200-byte dict
 is about 5 us). orjson encodes in about a tenth of that and already writes NaN and
 infinity as ``null`` (Python's ``json`` writes the bare words ``NaN`` / ``Infinity``, which
 are not JSON and which Foxglove rejects); a signal that is unknown is NaN inside the

@@ -5,7 +5,7 @@ under a microsecond); JSON encoding (NaN -> null, numpy -> lists) and writing ha
 writer thread. When the queue holds ``queue_size`` items, ``log`` counts a drop and returns
 False at once. Every ``flush_interval_s`` the open chunk is finished, so a process killed
 with SIGKILL leaves a file whose messages up to the last flush are recoverable with
-:func:`station.logging.reader.recover` (DESIGN section 6: with 1 MiB chunks and no flush, a
+:func:`station.logging.reader.recover` (docs/design.md section 6: with 1 MiB chunks and no flush, a
 run killed after 2 s at 1 kHz kept nothing).
 
 Backend chosen by measurement (``python -m station.bench.logging``, this 2-core machine;

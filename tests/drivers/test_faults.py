@@ -76,6 +76,7 @@ DETECTED = [
     ("stale", "heading", {}, "", "heading_stale"),
     ("nan", "heading", {}, "", "heading_stale"),
     ("stale", "dvl", {}, "require_dvl = true", "dvl_stale"),
+    ("nan", "dvl", {}, "require_dvl = true", "dvl_stale"),
     ("dropout", None, {"burst_s": 1.6, "period_s": 2.0}, "require_dvl = true", "dvl_stale"),
     ("latency", None, {"delay_s": 1.0}, "", "depth_stale"),
     ("link_down", None, {}, "", "link_lost"),

@@ -119,6 +119,14 @@ def test_out_a_folder_names_the_path(tmp_path):
     assert files_in(tmp_path) == {"logs"}
 
 
+def test_a_log_folder_that_cannot_be_made_is_refused_before_the_run(tmp_path):
+    blocker = tmp_path / "runs"
+    blocker.write_text("a file where the log folder should be")
+    err = refused(rov("sim", "--duration", "1", "--no-progress", "--out", str(blocker / "x.mcap")))
+    assert f"--out {blocker / 'x.mcap'}: {blocker} is not a folder" in err
+    assert files_in(tmp_path) == {"runs"}
+
+
 def test_sim_vehicle_can_with_a_binary_dbc(tmp_path):
     dbc = tmp_path / "rov.dbc"
     dbc.write_bytes(BINARY)
