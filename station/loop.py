@@ -42,6 +42,7 @@ from station.operator.commands import (
     describe_targets,
     refused,
 )
+from station.outcomes import OutcomeMonitor
 from station.reference import MissionPlayer, ReferenceShaper
 from station.safety import ACTIVE_STATES, FailsafeAction, SafetyError, SafetyState, Supervisor, prearm_problems
 from station.telemetry import TickLogger
@@ -97,6 +98,7 @@ class ControlLoop:
         logger: TickLogger | None = None,
         controller_name: str = "",
         level_gains: LevelGains | None = LevelGains(),
+        outcomes: OutcomeMonitor | None = None,
     ) -> None:
         self.driver = driver
         self.clock = clock
@@ -111,6 +113,8 @@ class ControlLoop:
         self.controller_name = controller_name
         self.controller_config: Any = None  # the ControllerConfig the controller was built from, when known
         self.level_gains = level_gains
+        self.outcomes = outcomes  # outcome failsafes (attitude, spin, depth, tracking, limit cycle, saturation)
+        self._outcomes_running = False
         self.n_thrusters = driver.n_thrusters
         self._requests: queue.SimpleQueue[Ticket] = queue.SimpleQueue()
         self._pending: list[Ticket] = []  # taken from the queue, waiting for a pre-arm check
@@ -243,6 +247,8 @@ class ControlLoop:
                     wrench=(w[0], w[1], w[2], w[3], w[4], w[5]),
                     time_s=start,
                 )
+        if self.outcomes is not None:
+            self._watch_outcomes(start, state, output, saturated)
         if not sup.armed:
             commands = ThrusterCommands.neutral(self.n_thrusters, start)
             thrust = np.zeros(self.n_thrusters)
@@ -507,8 +513,32 @@ class ControlLoop:
         """The unmet pre-arm conditions now (empty: arming may go ahead); see
         :func:`station.safety.prearm_problems`."""
         sup = self.supervisor
+        extra = () if self.outcomes is None else tuple(self.outcomes.instant_problems(state))
         return prearm_problems(state, health, sup.state, require_dvl=sup.settings.require_dvl,
-                               failsafe_causes=sup.failsafe_causes)
+                               failsafe_causes=sup.failsafe_causes, extra=extra)
+
+    def _watch_outcomes(self, t_s: float, state: EstimatedState, output: AxisOutput | None,
+                        saturated: np.ndarray) -> None:
+        """The outcome monitors (station/outcomes.py), while thrust is being sent: each trip
+        is a failsafe with its own action (or a warning event), its measured value in the
+        cause. They start afresh whenever thrust stops."""
+        sup = self.supervisor
+        assert self.outcomes is not None
+        if not (sup.armed and self._driver_armed and self._driver_request is None):
+            if self._outcomes_running:
+                self.outcomes.reset()
+                self._outcomes_running = False
+            return
+        self._outcomes_running = True
+        e1 = None if output is None else output.e1
+        trips = self.outcomes.update(t_s, state, e1, bool(saturated.any()), tracking=sup.state in ACTIVE_STATES)
+        for cause, action in trips:
+            if action == "warn":
+                self._event(t_s, "warning", f"outcome limit (warn only): {cause}")
+                continue
+            self._tick_causes.append(cause)
+            sup.trip(t_s, cause, FailsafeAction(action))
+            self._event(t_s, "error", f"outcome failsafe ({action}): {cause}")
 
     def _prearm_verdict(self, t_s: float, state: EstimatedState, health: Health | None) -> str:
         """The pre-arm check for the arm at the head of the pending list: ``go`` (arm now),

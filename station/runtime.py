@@ -21,6 +21,7 @@ from station.config.station import ResolvedStation
 from station.control import make_controller, nominal_model
 from station.estimator import Estimator
 from station.loop import ControlLoop
+from station.outcomes import OutcomeMonitor
 from station.plant import check_flyable
 from station.reference import ReferenceShaper
 from station.safety import FailsafeAction, SafetySettings, Supervisor
@@ -194,6 +195,7 @@ def build_station(
         logger=tick_logger,
         controller_name=resolved.controller.kind,
         level_gains=cfg.level.gains(),
+        outcomes=OutcomeMonitor(safety.outcome_settings(), 1.0 / cfg.rate_hz),
     )
     loop.controller_config = resolved.controller
     return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)

@@ -43,6 +43,9 @@ class FailsafeAction(str, Enum):
     SURFACE = "surface"
 
 
+CAUTION = (FailsafeAction.NEUTRAL, FailsafeAction.SURFACE, FailsafeAction.HOLD_DEPTH)  # most cautious first
+
+
 @dataclass(frozen=True, slots=True)
 class SafetySettings:
     failsafe_action: FailsafeAction = FailsafeAction.HOLD_DEPTH
@@ -121,6 +124,7 @@ class Supervisor:
         self.state = SafetyState.DISARMED
         self.cause = "start"
         self.failsafe_causes: tuple[str, ...] = ()
+        self._cause_actions: dict[str, FailsafeAction] = {}  # cause kind -> its own action (outcome monitors)
         self._consecutive_overruns = 0
         self._transitions: list[Transition] = []
 
@@ -137,8 +141,15 @@ class Supervisor:
 
     @property
     def effective_action(self) -> FailsafeAction:
-        """The failsafe action that can actually be carried out given the causes."""
+        """The failsafe action that can actually be carried out given the causes: the most
+        cautious of the causes' own actions (an outcome monitor's, else the configured one;
+        neutral before surface before hold_depth), neutral when the action needs the very
+        signal that failed."""
         action = self.settings.failsafe_action
+        if self._cause_actions:
+            kinds = {c.split(":")[0] for c in self.failsafe_causes}
+            candidates = [self._cause_actions.get(k, self.settings.failsafe_action) for k in kinds] or [action]
+            action = min(candidates, key=CAUTION.index)
         sensor_causes = {c.split(":")[0] for c in self.failsafe_causes}
         if action != FailsafeAction.NEUTRAL and sensor_causes & {
             "depth_stale",
@@ -165,7 +176,7 @@ class Supervisor:
 
     def disarm(self, t_s: float, cause: str = "operator") -> None:
         if self.state != SafetyState.ESTOP and self.state != SafetyState.DISARMED:
-            self.failsafe_causes = ()
+            self._clear_causes()
             self._go(t_s, SafetyState.DISARMED, cause)
 
     def start_mission(self, t_s: float, cause: str = "operator") -> None:
@@ -187,7 +198,7 @@ class Supervisor:
 
     def reset_estop(self, t_s: float, cause: str = "operator") -> None:
         if self.state == SafetyState.ESTOP:
-            self.failsafe_causes = ()
+            self._clear_causes()
             self._go(t_s, SafetyState.DISARMED, cause)
 
     def clear_failsafe(self, t_s: float, cause: str = "operator") -> None:
@@ -195,15 +206,16 @@ class Supervisor:
         if self.state != SafetyState.FAILSAFE:
             return
         if self.effective_action == FailsafeAction.NEUTRAL and self.settings.disarm_on_neutral_failsafe:
-            self.failsafe_causes = ()
+            self._clear_causes()
             self._go(t_s, SafetyState.DISARMED, cause)
         else:
-            self.failsafe_causes = ()
+            self._clear_causes()
             self._go(t_s, SafetyState.HOLD, cause)
 
     # -- monitoring ----------------------------------------------------------------------
-    def trip(self, t_s: float, cause: str) -> None:
-        """Enter FAILSAFE (from an armed state) for ``cause``; repeated causes accumulate."""
+    def trip(self, t_s: float, cause: str, action: FailsafeAction | None = None) -> None:
+        """Enter FAILSAFE (from an armed state) for ``cause``; repeated causes accumulate.
+        ``action``: this cause's own failsafe action (None: the configured one)."""
         if self.state not in ACTIVE_STATES and self.state != SafetyState.FAILSAFE:
             return  # nothing is thrusting: a stale sensor while disarmed is not a failsafe
         kind = cause.split(":")[0]
@@ -211,6 +223,8 @@ class Supervisor:
         is_new = kind not in known
         if is_new:
             self.failsafe_causes = self.failsafe_causes + (cause,)
+            if action is not None:
+                self._cause_actions[kind] = action
         if self.state in ACTIVE_STATES:
             self._go(t_s, SafetyState.FAILSAFE, cause)
         elif self.state == SafetyState.FAILSAFE and is_new:
@@ -239,6 +253,10 @@ class Supervisor:
         return tuple(causes)
 
     # -- internals -----------------------------------------------------------------------
+    def _clear_causes(self) -> None:
+        self.failsafe_causes = ()
+        self._cause_actions.clear()
+
     def _require_active(self, what: str) -> None:
         if self.state not in ACTIVE_STATES:
             raise SafetyError(f"cannot {what} in state {self.state.name}: arm first")

@@ -15,12 +15,83 @@ from station.config.base import ConfigError, ConfigModel, errors_from_validation
 from station.config.shaping import ShapingSection
 from station.control.level import LevelGains
 from station.estimator import EstimatorSettings
+from station.outcomes import (
+    AttitudeLimit,
+    DepthLimit,
+    OscillationLimit,
+    OutcomeSettings,
+    SaturationLimit,
+    SpinLimit,
+    TrackingLimit,
+)
 from station.paths import config_dir, shipped
 
 HERE_KEYS = ("vehicle", "controller", "mission")
 # the command-line option that sets each top-level key (for errors that name what was typed)
 OPTION_NAMES = {"vehicle": "--vehicle", "controller": "--controller", "mission": "--mission", "rate_hz": "--rate",
                 "faults": "--faults"}
+
+
+OutcomeAction = Literal["neutral", "hold_depth", "surface", "warn", "off"]
+
+
+class AttitudeOutcome(ConfigModel):
+    """[safety.attitude]: roll or pitch beyond limit_deg for duration_s."""
+
+    limit_deg: float = Field(default=35.0, gt=0.0, le=180.0)
+    duration_s: float = Field(default=0.5, ge=0.0, le=60.0)
+    action: OutcomeAction = "neutral"
+
+
+class SpinOutcome(ConfigModel):
+    """[safety.spin]: heading rate beyond limit_deg_s for duration_s."""
+
+    limit_deg_s: float = Field(default=60.0, gt=0.0, le=3600.0)
+    duration_s: float = Field(default=1.0, ge=0.0, le=60.0)
+    action: OutcomeAction = "neutral"
+
+
+class DepthOutcome(ConfigModel):
+    """[safety.depth]: deeper than max_m, or within floor_margin_m of floor_m (the bottom, when
+    known), for duration_s."""
+
+    max_m: float = Field(default=10.0, gt=0.0, le=1000.0)
+    floor_m: float | None = Field(default=None, gt=0.0, le=1000.0)
+    floor_margin_m: float = Field(default=0.3, ge=0.0, le=100.0)
+    duration_s: float = Field(default=0.2, ge=0.0, le=60.0)
+    action: OutcomeAction = "surface"
+
+
+class TrackingOutcome(ConfigModel):
+    """[safety.tracking]: a position error beyond its limit for duration_s (body frame)."""
+
+    surge_m: float = Field(default=2.0, gt=0.0)
+    sway_m: float = Field(default=2.0, gt=0.0)
+    heave_m: float = Field(default=1.0, gt=0.0)
+    yaw_deg: float = Field(default=45.0, gt=0.0, le=180.0)
+    duration_s: float = Field(default=5.0, ge=0.0, le=600.0)
+    action: OutcomeAction = "hold_depth"
+
+
+class OscillationOutcome(ConfigModel):
+    """[safety.oscillation]: a limit cycle: over window_s an axis's error spans more than its
+    peak-to-peak limit and crosses its mean at least min_crossings times."""
+
+    surge_m: float = Field(default=1.0, gt=0.0)
+    sway_m: float = Field(default=1.0, gt=0.0)
+    heave_m: float = Field(default=0.6, gt=0.0)
+    yaw_deg: float = Field(default=30.0, gt=0.0, le=360.0)
+    window_s: float = Field(default=10.0, gt=0.0, le=600.0)
+    min_crossings: int = Field(default=4, ge=2, le=1000)
+    action: OutcomeAction = "neutral"
+
+
+class SaturationOutcome(ConfigModel):
+    """[safety.saturation]: a thruster saturated in more than share of the ticks of window_s."""
+
+    share: float = Field(default=0.5, gt=0.0, le=1.0)
+    window_s: float = Field(default=5.0, gt=0.0, le=600.0)
+    action: OutcomeAction = "neutral"
 
 
 class SafetySection(ConfigModel):
@@ -33,6 +104,26 @@ class SafetySection(ConfigModel):
     # an arm waits this long for the pre-arm check (link, status, stream rates, fresh finite
     # signals, the driver's arm blockers) and is then refused, naming each unmet condition
     arm_wait_s: float = Field(default=5.0, ge=0.0, le=120.0)
+    # outcome failsafes (station/outcomes.py): what the vehicle does, each with its own action
+    attitude: AttitudeOutcome = AttitudeOutcome()
+    spin: SpinOutcome = SpinOutcome()
+    depth: DepthOutcome = DepthOutcome()
+    tracking: TrackingOutcome = TrackingOutcome()
+    oscillation: OscillationOutcome = OscillationOutcome()
+    saturation: SaturationOutcome = SaturationOutcome()
+
+    def outcome_settings(self) -> OutcomeSettings:
+        """The outcome monitors' settings (station/outcomes.py)."""
+        a, sp, d, t, o, sat = self.attitude, self.spin, self.depth, self.tracking, self.oscillation, self.saturation
+        return OutcomeSettings(
+            attitude=AttitudeLimit(a.limit_deg, a.duration_s, a.action),
+            spin=SpinLimit(sp.limit_deg_s, sp.duration_s, sp.action),
+            depth=DepthLimit(d.max_m, d.floor_m, d.floor_margin_m, d.duration_s, d.action),
+            tracking=TrackingLimit((t.surge_m, t.sway_m, t.heave_m, t.yaw_deg), t.duration_s, t.action),
+            oscillation=OscillationLimit((o.surge_m, o.sway_m, o.heave_m, o.yaw_deg), o.window_s, o.min_crossings,
+                                         o.action),
+            saturation=SaturationLimit(sat.share, sat.window_s, sat.action),
+        )
 
 
 class EstimatorSection(ConfigModel):
