@@ -12,9 +12,9 @@ monitor here watches one outcome, with a limit, a duration or window, and an act
   for ``duration_s``;
 - ``tracking``: a position error (surge, sway, heave in m, yaw in deg, the controller's own
   body-frame e1) beyond its limit for ``duration_s``;
-- ``oscillation`` (a limit cycle): over ``window_s``, an axis's error spans more than its
-  peak-to-peak limit and crosses its own mean (with hysteresis) at least ``min_crossings``
-  times;
+- ``oscillation`` (a limit cycle): over ``window_s``, an axis's error (surge, sway, heave,
+  yaw) or the roll or pitch angle spans more than its peak-to-peak limit and crosses zero
+  (with a hysteresis of a quarter of that limit) at least ``min_crossings`` times;
 - ``saturation``: a thruster saturated in more than ``share`` of the ticks of ``window_s``.
 
 Every monitor costs O(1) per tick: timers, running counters, fixed ring buffers allocated
@@ -37,26 +37,27 @@ import numpy as np
 from station.estimator import EstimatedState
 
 AXES = ("surge", "sway", "heave", "yaw")
+OSC_AXES = AXES + ("roll", "pitch")  # the errors of the four controlled axes, and the two levelled angles
 ACTIONS = ("neutral", "hold_depth", "surface", "warn", "off")
 
 
 @dataclass(frozen=True, slots=True)
 class AttitudeLimit:
     limit_deg: float = 35.0
-    duration_s: float = 0.5
+    duration_s: float = 0.3
     action: str = "neutral"
 
 
 @dataclass(frozen=True, slots=True)
 class SpinLimit:
-    limit_deg_s: float = 60.0
+    limit_deg_s: float = 120.0
     duration_s: float = 1.0
     action: str = "neutral"
 
 
 @dataclass(frozen=True, slots=True)
 class DepthLimit:
-    max_m: float = 10.0
+    max_m: float = 5.0
     floor_m: float | None = None  # the bottom (pool floor), m below the surface; None: not known
     floor_margin_m: float = 0.3
     duration_s: float = 0.2
@@ -67,18 +68,19 @@ class DepthLimit:
 class TrackingLimit:
     """Limits per axis on the controller's position error: (surge m, sway m, heave m, yaw deg)."""
 
-    limits: tuple[float, float, float, float] = (2.0, 2.0, 1.0, 45.0)
+    limits: tuple[float, float, float, float] = (3.0, 3.0, 1.0, 90.0)
     duration_s: float = 5.0
     action: str = "hold_depth"
 
 
 @dataclass(frozen=True, slots=True)
 class OscillationLimit:
-    """Peak-to-peak limits per axis (surge m, sway m, heave m, yaw deg) over ``window_s``."""
+    """Peak-to-peak limits per axis (surge m, sway m, heave m, yaw deg, roll deg, pitch deg)
+    over ``window_s``."""
 
-    peak_to_peak: tuple[float, float, float, float] = (1.0, 1.0, 0.6, 30.0)
+    peak_to_peak: tuple[float, float, float, float, float, float] = (1.0, 1.0, 1.0, 30.0, 25.0, 25.0)
     window_s: float = 10.0
-    min_crossings: int = 4
+    min_crossings: int = 3
     action: str = "neutral"
 
 
@@ -100,12 +102,12 @@ class OutcomeSettings:
 
 
 def _axis_scale(i: int) -> float:
-    """Settings units -> radians for yaw, metres otherwise."""
-    return math.radians(1.0) if i == 3 else 1.0
+    """Settings units -> radians for yaw, roll and pitch (index 3 and up), metres otherwise."""
+    return math.radians(1.0) if i >= 3 else 1.0
 
 
 def _axis_text(i: int, value: float) -> str:
-    return f"{math.degrees(value):.1f} deg" if i == 3 else f"{value:.2f} m"
+    return f"{math.degrees(value):.1f} deg" if i >= 3 else f"{value:.2f} m"
 
 
 class Persist:
@@ -130,17 +132,17 @@ class Persist:
 
 
 class WindowStats:
-    """Peak-to-peak and mean crossings of one signal over a sliding window, O(1) per sample.
+    """Peak-to-peak and zero crossings of one error signal over a sliding window, O(1) per
+    sample (amortised: the window's figures are refreshed once per block).
 
-    The window is ``n_blocks`` blocks of ``block_len`` samples; each block keeps its min, max,
-    sum and count of crossings, and the window's figures are those of the last ``n_blocks``
-    completed blocks plus the one being filled. Crossings are of the mean of the completed
-    blocks, with a hysteresis of ``hysteresis`` (a crossing counts when the signal goes from
-    above mean + h to below mean - h, or back)."""
+    The window is ``n_blocks`` blocks of ``block_len`` samples; each block keeps its min, max
+    and count of crossings, and the window's figures are those of the last ``n_blocks``
+    completed blocks plus the one being filled. A crossing counts when the error goes from
+    above +``hysteresis`` to below -``hysteresis``, or back: a tracking error swings about
+    zero in a limit cycle, while a step response crosses it once or twice."""
 
-    __slots__ = ("block_len", "n_blocks", "hysteresis", "_min", "_max", "_sum", "_cross", "_head", "_filled",
-                 "_cur_min", "_cur_max", "_cur_sum", "_cur_cross", "_cur_n", "_win_min", "_win_max",
-                 "_win_cross", "_mean", "_side")
+    __slots__ = ("block_len", "n_blocks", "hysteresis", "_min", "_max", "_cross", "_head", "_filled",
+                 "_cur_min", "_cur_max", "_cur_cross", "_cur_n", "_win_min", "_win_max", "_win_cross", "_side")
 
     def __init__(self, window_samples: int, hysteresis: float, n_blocks: int = 10) -> None:
         self.n_blocks = max(1, min(n_blocks, window_samples))
@@ -148,17 +150,15 @@ class WindowStats:
         self.hysteresis = hysteresis
         self._min = [0.0] * self.n_blocks
         self._max = [0.0] * self.n_blocks
-        self._sum = [0.0] * self.n_blocks
         self._cross = [0] * self.n_blocks
         self.reset()
 
     def reset(self) -> None:
         self._head = 0
         self._filled = 0
-        self._cur_min, self._cur_max, self._cur_sum, self._cur_cross, self._cur_n = math.inf, -math.inf, 0.0, 0, 0
+        self._cur_min, self._cur_max, self._cur_cross, self._cur_n = math.inf, -math.inf, 0, 0
         self._win_min, self._win_max, self._win_cross = math.inf, -math.inf, 0
-        self._mean = math.nan
-        self._side = 0  # +1 above mean + h, -1 below mean - h, 0 not yet known
+        self._side = 0  # +1 above +h, -1 below -h, 0 not yet known
 
     @property
     def full(self) -> bool:
@@ -178,13 +178,11 @@ class WindowStats:
             self._cur_min = x
         if x > self._cur_max:
             self._cur_max = x
-        self._cur_sum += x
-        mean = self._mean if not math.isnan(self._mean) else self._cur_sum / (self._cur_n + 1)
-        if x > mean + self.hysteresis:
+        if x > self.hysteresis:
             if self._side < 0:
                 self._cur_cross += 1
             self._side = 1
-        elif x < mean - self.hysteresis:
+        elif x < -self.hysteresis:
             if self._side > 0:
                 self._cur_cross += 1
             self._side = -1
@@ -194,8 +192,7 @@ class WindowStats:
 
     def _close_block(self) -> None:
         i = self._head
-        self._min[i], self._max[i], self._sum[i], self._cross[i] = (
-            self._cur_min, self._cur_max, self._cur_sum, self._cur_cross)
+        self._min[i], self._max[i], self._cross[i] = self._cur_min, self._cur_max, self._cur_cross
         self._head = (i + 1) % self.n_blocks
         self._filled += 1
         k = min(self._filled, self.n_blocks)
@@ -203,8 +200,7 @@ class WindowStats:
         self._win_min = min(self._min[j] for j in blocks)
         self._win_max = max(self._max[j] for j in blocks)
         self._win_cross = sum(self._cross[j] for j in blocks)
-        self._mean = sum(self._sum[j] for j in blocks) / (k * self.block_len)
-        self._cur_min, self._cur_max, self._cur_sum, self._cur_cross, self._cur_n = math.inf, -math.inf, 0.0, 0, 0
+        self._cur_min, self._cur_max, self._cur_cross, self._cur_n = math.inf, -math.inf, 0, 0
 
 
 class ShareWindow:
@@ -258,9 +254,9 @@ class OutcomeMonitor:
         self._depth = Persist(s.depth.duration_s)
         self._tracking = [Persist(s.tracking.duration_s) for _ in AXES]
         self._track_limits = tuple(s.tracking.limits[i] * _axis_scale(i) for i in range(4))
-        self._ptp_limits = tuple(s.oscillation.peak_to_peak[i] * _axis_scale(i) for i in range(4))
+        self._ptp_limits = tuple(s.oscillation.peak_to_peak[i] * _axis_scale(i) for i in range(len(OSC_AXES)))
         n_window = max(1, int(round(s.oscillation.window_s / period_s)))
-        self._osc = [WindowStats(n_window, self._ptp_limits[i] / 4.0) for i in range(4)]
+        self._osc = [WindowStats(n_window, limit / 4.0) for limit in self._ptp_limits]
         self._sat = ShareWindow(int(round(s.saturation.window_s / period_s)))
         self._warned: set[str] = set()  # kinds whose "warn" was already given (until they clear)
         self.peaks: dict[str, float] = {}
@@ -277,7 +273,7 @@ class OutcomeMonitor:
         self._sat.reset()
         self._warned.clear()
         self.peaks = {"attitude": 0.0, "spin": 0.0, "depth": 0.0, "saturation": 0.0,
-                      **{f"tracking.{a}": 0.0 for a in AXES}, **{f"oscillation.{a}": 0.0 for a in AXES}}
+                      **{f"tracking.{a}": 0.0 for a in AXES}, **{f"oscillation.{a}": 0.0 for a in OSC_AXES}}
 
     # -- per tick ------------------------------------------------------------------------
     def update(
@@ -331,6 +327,9 @@ class OutcomeMonitor:
                 trips.append((text, d.action))
         if tracking and e1 is not None:
             self._watch_errors(t_s, e1, trips)
+        if tracking and s.oscillation.action != "off":
+            self._watch_cycle(4, state.roll_rad, trips)
+            self._watch_cycle(5, state.pitch_rad, trips)
         if tracking:
             sat = s.saturation
             if sat.action != "off":
@@ -361,16 +360,25 @@ class OutcomeMonitor:
                     trips.append((f"tracking: {name} error {_axis_text(i, mag)} beyond "
                                   f"{_axis_text(i, self._track_limits[i])} for {tr.duration_s:g} s", tr.action))
             if osc.action != "off":
-                w = self._osc[i]
-                w.add(e)
-                ptp = w.peak_to_peak
-                key = f"oscillation.{name}"
-                if w.crossings >= osc.min_crossings and ptp > peaks[key]:
-                    peaks[key] = ptp
-                if ptp > self._ptp_limits[i] and w.crossings >= osc.min_crossings:
-                    trips.append((f"oscillation: {name} limit cycle, {_axis_text(i, ptp)} peak to peak with "
-                                  f"{w.crossings} crossings in {osc.window_s:g} s (limit "
-                                  f"{_axis_text(i, self._ptp_limits[i])})", osc.action))
+                self._watch_cycle(i, e, trips)
+
+    def _watch_cycle(self, i: int, x: float, trips: list[tuple[str, str]]) -> None:
+        """One sample of axis ``i`` (OSC_AXES) into its window; a limit cycle trips."""
+        if not math.isfinite(x):
+            return
+        osc = self.settings.oscillation
+        w = self._osc[i]
+        w.add(x)
+        ptp = w.peak_to_peak
+        if w.crossings < osc.min_crossings:
+            return
+        key = f"oscillation.{OSC_AXES[i]}"
+        if ptp > self.peaks[key]:
+            self.peaks[key] = ptp
+        if ptp > self._ptp_limits[i]:
+            trips.append((f"oscillation: {OSC_AXES[i]} limit cycle, {_axis_text(i, ptp)} peak to peak with "
+                          f"{w.crossings} crossings in {osc.window_s:g} s (limit "
+                          f"{_axis_text(i, self._ptp_limits[i])})", osc.action))
 
     def _filter_warnings(self, trips: list[tuple[str, str]]) -> list[tuple[str, str]]:
         """A ``warn`` is given once per kind until that kind stops tripping."""

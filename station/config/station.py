@@ -39,14 +39,14 @@ class AttitudeOutcome(ConfigModel):
     """[safety.attitude]: roll or pitch beyond limit_deg for duration_s."""
 
     limit_deg: float = Field(default=35.0, gt=0.0, le=180.0)
-    duration_s: float = Field(default=0.5, ge=0.0, le=60.0)
+    duration_s: float = Field(default=0.3, ge=0.0, le=60.0)
     action: OutcomeAction = "neutral"
 
 
 class SpinOutcome(ConfigModel):
     """[safety.spin]: heading rate beyond limit_deg_s for duration_s."""
 
-    limit_deg_s: float = Field(default=60.0, gt=0.0, le=3600.0)
+    limit_deg_s: float = Field(default=120.0, gt=0.0, le=3600.0)
     duration_s: float = Field(default=1.0, ge=0.0, le=60.0)
     action: OutcomeAction = "neutral"
 
@@ -55,7 +55,7 @@ class DepthOutcome(ConfigModel):
     """[safety.depth]: deeper than max_m, or within floor_margin_m of floor_m (the bottom, when
     known), for duration_s."""
 
-    max_m: float = Field(default=10.0, gt=0.0, le=1000.0)
+    max_m: float = Field(default=5.0, gt=0.0, le=1000.0)  # a pool; set it for open water
     floor_m: float | None = Field(default=None, gt=0.0, le=1000.0)
     floor_margin_m: float = Field(default=0.3, ge=0.0, le=100.0)
     duration_s: float = Field(default=0.2, ge=0.0, le=60.0)
@@ -65,24 +65,27 @@ class DepthOutcome(ConfigModel):
 class TrackingOutcome(ConfigModel):
     """[safety.tracking]: a position error beyond its limit for duration_s (body frame)."""
 
-    surge_m: float = Field(default=2.0, gt=0.0)
-    sway_m: float = Field(default=2.0, gt=0.0)
+    surge_m: float = Field(default=3.0, gt=0.0)
+    sway_m: float = Field(default=3.0, gt=0.0)
     heave_m: float = Field(default=1.0, gt=0.0)
-    yaw_deg: float = Field(default=45.0, gt=0.0, le=180.0)
+    yaw_deg: float = Field(default=90.0, gt=0.0, le=180.0)
     duration_s: float = Field(default=5.0, ge=0.0, le=600.0)
     action: OutcomeAction = "hold_depth"
 
 
 class OscillationOutcome(ConfigModel):
-    """[safety.oscillation]: a limit cycle: over window_s an axis's error spans more than its
-    peak-to-peak limit and crosses its mean at least min_crossings times."""
+    """[safety.oscillation]: a limit cycle: over window_s an axis's error (surge, sway, heave,
+    yaw) or the roll or pitch angle spans more than its peak-to-peak limit and crosses zero
+    (hysteresis: a quarter of the limit) at least min_crossings times."""
 
     surge_m: float = Field(default=1.0, gt=0.0)
     sway_m: float = Field(default=1.0, gt=0.0)
-    heave_m: float = Field(default=0.6, gt=0.0)
+    heave_m: float = Field(default=1.0, gt=0.0)
     yaw_deg: float = Field(default=30.0, gt=0.0, le=360.0)
+    roll_deg: float = Field(default=25.0, gt=0.0, le=360.0)
+    pitch_deg: float = Field(default=25.0, gt=0.0, le=360.0)
     window_s: float = Field(default=10.0, gt=0.0, le=600.0)
-    min_crossings: int = Field(default=4, ge=2, le=1000)
+    min_crossings: int = Field(default=3, ge=2, le=1000)
     action: OutcomeAction = "neutral"
 
 
@@ -120,8 +123,8 @@ class SafetySection(ConfigModel):
             spin=SpinLimit(sp.limit_deg_s, sp.duration_s, sp.action),
             depth=DepthLimit(d.max_m, d.floor_m, d.floor_margin_m, d.duration_s, d.action),
             tracking=TrackingLimit((t.surge_m, t.sway_m, t.heave_m, t.yaw_deg), t.duration_s, t.action),
-            oscillation=OscillationLimit((o.surge_m, o.sway_m, o.heave_m, o.yaw_deg), o.window_s, o.min_crossings,
-                                         o.action),
+            oscillation=OscillationLimit((o.surge_m, o.sway_m, o.heave_m, o.yaw_deg, o.roll_deg, o.pitch_deg),
+                                         o.window_s, o.min_crossings, o.action),
             saturation=SaturationLimit(sat.share, sat.window_s, sat.action),
         )
 
