@@ -71,12 +71,17 @@ def test_commands_refused_or_unanswered_are_clear_errors(vehicle_thread, heavy) 
     with driver:
         driver.arm()  # COMMAND_LONG is not filtered by sender in ArduSub: it arms ...
         down = ThrusterCommands((0.0,) * 8, (1500,) * 8, wrench=(0.0, 0.0, 30.0, 0.0, 0.0, 0.0))
-        end = time.monotonic() + 0.6
-        while time.monotonic() < end:
+        # keep pushing down until the vehicle has reported its servos after 0.3 s of it (a
+        # condition with a deadline: a busy machine may delay the report, never fail the test)
+        start, sent = now(), 0
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not (sent >= 30 and driver.status().servo_time_s > start + 0.3):
             driver.write(down)
+            sent += 1
             time.sleep(0.02)
         status = driver.status()
-        assert status.servo_us[4:8] == (1500,) * 4 and status.servo_time_s > now() - 0.3  # ... and the thrusters stay at 1500
+        assert status.servo_time_s > start + 0.3, "no SERVO_OUTPUT_RAW while pushing"
+        assert status.servo_us[4:8] == (1500,) * 4  # ... and the thrusters stay at 1500
         with pytest.raises(DriverError, match="mode GUIDED refused by the vehicle: COMMAND_ACK MAV_RESULT_FAILED"):
             driver.commands.set_mode("GUIDED")
     assert vt.vehicle.counters["rx_control_refused"] > 10
