@@ -7,17 +7,19 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from drivers import Driver, ThrusterCommands
+from drivers import Driver, Measurement, ThrusterCommands
 from drivers.sim_driver import SimDriver
 from station.clock import Clock
 from station.logging.schemas import THRUSTERS
 from station.logging.writer import RunLog
+from station.motor_verdict import OPPOSITE, Sample, Verdict, judge
 from station.thruster_map import PWM_NEUTRAL_US, ThrusterMap
 from vehicle.params import VehicleParams
 
@@ -28,6 +30,9 @@ RESEND_PERIOD_S = 0.02  # commands re-sent this often (an ArduSub RC override la
 SERVO_SEEN_US = 10  # a reported servo output this far from 1500 us counts as driven
 ARM_WORDS_M = 0.1  # moment arms (m) at least this long are named in the description
 SIGNAL_REASON = "stopped by signal (Ctrl-C or SIGTERM)"
+SETTLE_MAX_S = 30.0
+CALM_YAW_RATE_RAD_S = math.radians(3.0)  # calm enough to start the next spin
+BASELINE_S = 0.5  # the trend before a spin is fitted over this long
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,9 +44,10 @@ class MotorTestSettings:
     seconds: float = 1.5
     pause_s: float = 1.0
     period_s: float = RESEND_PERIOD_S
+    settle_s: float = 3.0  # at most this much longer before a spin, until the vehicle turns no more
 
 
-def check_settings(thrust_fraction: float, seconds: float, pause_s: float) -> MotorTestSettings:
+def check_settings(thrust_fraction: float, seconds: float, pause_s: float, settle_s: float = 3.0) -> MotorTestSettings:
     """The settings, or ValueError naming the command-line option and its allowed range."""
     if not (math.isfinite(thrust_fraction) and 0.0 < thrust_fraction <= THRUST_FRACTION_MAX):
         raise ValueError(f"--thrust-fraction {thrust_fraction}: expected a fraction of full forward thrust "
@@ -50,7 +56,10 @@ def check_settings(thrust_fraction: float, seconds: float, pause_s: float) -> Mo
         raise ValueError(f"--seconds {seconds}: expected seconds of spin per thruster in (0, {SECONDS_MAX:g}]")
     if not (math.isfinite(pause_s) and 0.0 <= pause_s <= PAUSE_MAX_S):
         raise ValueError(f"--pause {pause_s}: expected seconds of neutral between thrusters in [0, {PAUSE_MAX_S:g}]")
-    return MotorTestSettings(thrust_fraction, seconds, pause_s)
+    if not (math.isfinite(settle_s) and 0.0 <= settle_s <= SETTLE_MAX_S):
+        raise ValueError(f"--settle {settle_s}: expected at most this many seconds of waiting for the vehicle to "
+                         f"stop turning before each spin, in [0, {SETTLE_MAX_S:g}]")
+    return MotorTestSettings(thrust_fraction, seconds, pause_s, settle_s=settle_s)
 
 
 def select_thrusters(params: VehicleParams, selectors: Sequence[str]) -> list[int]:
@@ -125,6 +134,16 @@ class ThrusterResult:
     sim_others_max_n: float | None = None  # largest |thrust| of the others at the end of the spin
     sim_wrench: tuple[float, ...] | None = None
     servo_us: dict[int, int] | None = None
+    verdict: Verdict | None = None  # what the vehicle's own measurements say (None: not judged)
+    reversed: bool = False  # the file's flag
+
+    @property
+    def opposite(self) -> bool:
+        return self.verdict is not None and self.verdict.verdict == OPPOSITE
+
+    @property
+    def corrected_line(self) -> str:
+        return f"{self.name}: reversed = {'false' if self.reversed else 'true'}"
 
     def line(self) -> str:
         head = (f"{self.name}: {'done' if self.completed else 'stopped'} after {self.spun_s:.2f} s at "
@@ -137,6 +156,8 @@ class ThrusterResult:
         if self.servo_us is not None:
             driven = ", ".join(f"SERVO{s} {us} us" for s, us in sorted(self.servo_us.items()))
             head += f"; vehicle reported {driven or 'no servo output away from 1500 us'}"
+        if self.verdict is not None:
+            head += f"; verdict: {self.verdict.text}"
         return head
 
 
@@ -193,6 +214,8 @@ class MotorTest:
         self._neutral = ThrusterCommands.neutral(params.n_thrusters)
         self._sim = driver if isinstance(driver, SimDriver) else None
         self._status = getattr(driver, "status", None)  # MAVLink: what the vehicle reports
+        self._spin_end_s = -math.inf
+        self._samples: deque[Sample] = deque(maxlen=int((SECONDS_MAX + 2 * BASELINE_S) / settings.period_s) + 64)
 
     def request_stop(self, reason: str) -> None:
         if self.stop_reason is None:
@@ -209,23 +232,44 @@ class MotorTest:
         self.event("info", "armed")
 
     def run(self, indices: Sequence[int]) -> list[ThrusterResult]:
-        """Spin each thruster, then pause; stops early once ``stop_reason`` is set."""
+        """Spin each thruster, then pause; stops early once ``stop_reason`` is set. Before each
+        spin the vehicle gets up to ``settle_s`` more of neutral to stop turning (the first spin
+        at least min(BASELINE_S, settle_s)), and the last BASELINE_S of neutral is the baseline
+        its response is judged against (``settle_s`` 0: no wait, and no baseline for the first)."""
         results = []
-        for index in indices:
+        for number, index in enumerate(indices):
+            if self.stop_reason is not None:
+                break
+            if number == 0 and self.settings.settle_s > 0.0:  # a baseline for the first thruster
+                self._phase(self._neutral, min(BASELINE_S, self.settings.settle_s), None)
+            self._settle()
             if self.stop_reason is not None:
                 break
             text = describe(self.params, index)
             self.echo(text)
             self.event("info", text)
             commands = single_thruster_commands(self.params, self.map, index, self.thrust_n)
+            start = self.clock.now()
+            since = max(start - BASELINE_S, self._spin_end_s)  # neutral samples only
+            baseline = [x for x in self._samples if since < x.t_s < start]
             sends, spun_s, watch = self._phase(commands, self.settings.seconds, index)
-            result = self._result(index, commands, sends, spun_s, watch)
+            spin = [x for x in self._samples if x.t_s >= start]
+            self._spin_end_s = self.clock.now()
+            verdict = judge(self.params.allocation_array()[:, index].tolist(), baseline, spin, spun_s) if spin else None
+            result = self._result(index, commands, sends, spun_s, watch, verdict)
             results.append(result)
             self.echo(result.line())
-            self.event("info" if result.completed else "warning", result.line())
+            self.event("info" if result.completed and not result.opposite else "warning", result.line())
             if self.stop_reason is None:
                 self._phase(self._neutral, self.settings.pause_s, None)
         return results
+
+    def _settle(self) -> None:
+        """Neutral until the vehicle turns slower than CALM_YAW_RATE_RAD_S, at most settle_s."""
+        if self.settings.settle_s <= 0.0:
+            return
+        self._phase(self._neutral, self.settings.settle_s, None,
+                    until=lambda m: math.isfinite(m.yaw_rate_rad_s) and abs(m.yaw_rate_rad_s) < CALM_YAW_RATE_RAD_S)
 
     def finish(self) -> list[str]:
         """Neutral, disarm (if arming was tried), neutral: the last commands sent, whatever
@@ -251,8 +295,10 @@ class MotorTest:
         if self.log is not None:
             self.log.commands(stamped, thrust_n or (0.0,) * self.params.n_thrusters)
 
-    def _phase(self, commands: ThrusterCommands, duration_s: float, index: int | None) -> tuple[int, float, _Watch]:
-        """Send ``commands`` every period for ``duration_s``, watching health; (sends, s, watch)."""
+    def _phase(self, commands: ThrusterCommands, duration_s: float, index: int | None,
+               until: Callable[[Measurement], bool] | None = None) -> tuple[int, float, _Watch]:
+        """Send ``commands`` every period for ``duration_s`` (or until ``until(measurement)``),
+        watching health and keeping the samples; (sends, s, watch)."""
         clock, driver, period = self.clock, self.driver, self.settings.period_s
         thrust = [0.0] * self.params.n_thrusters
         if index is not None:
@@ -262,7 +308,10 @@ class MotorTest:
         next_t = start
         while self.stop_reason is None and clock.now() - start < duration_s:
             now = clock.now()
-            driver.read(now)
+            measurement = driver.read(now)
+            self._samples.append(Sample.of(measurement, now))
+            if until is not None and until(measurement):
+                break
             health = driver.health(now)
             if not health.ok:
                 faults = ", ".join(health.faults) or "not ok"
@@ -275,7 +324,8 @@ class MotorTest:
             next_t = max(next_t + period, clock.now())
             clock.sleep_until(next_t)
         if index is not None and self.stop_reason is None:
-            driver.read(clock.now())
+            now = clock.now()
+            self._samples.append(Sample.of(driver.read(now), now))
             self._observe(index, watch)  # what the whole spin produced
         return sends, clock.now() - start, watch
 
@@ -295,9 +345,11 @@ class MotorTest:
                 if us > 0 and deviation >= SERVO_SEEN_US and deviation > abs(best - PWM_NEUTRAL_US):  # 0: unused output
                     watch.servo_dev[number] = int(us)
 
-    def _result(self, index: int, commands: ThrusterCommands, sends: int, spun_s: float, watch: _Watch) -> ThrusterResult:
+    def _result(self, index: int, commands: ThrusterCommands, sends: int, spun_s: float, watch: _Watch,
+                verdict: Verdict | None = None) -> ThrusterResult:
         sim = self._sim is not None
         return ThrusterResult(
+            verdict=verdict, reversed=self.params.thrusters[index].reversed,
             name=self.params.thrusters[index].name, thrust_n=self.thrust_n, command=commands.normalised[index],
             pwm_us=commands.pwm_us[index], sends=sends, spun_s=spun_s,
             completed=self.stop_reason is None and spun_s >= self.settings.seconds,

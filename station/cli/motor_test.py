@@ -8,8 +8,14 @@ other thruster is neutral; commands are re-sent every 20 ms (ArduSub's RC overri
 all are neutral for ``--pause``. An unhealthy driver, Ctrl-C, SIGTERM or any error stops the
 test; neutral, disarm and neutral again are always the last commands.
 
-What the vehicle did is reported only where it is measured: the simulator's thrust and body
-wrench with the sim driver, the servo outputs a MAVLink vehicle reports (SERVO_OUTPUT_RAW).
+What the vehicle did is reported where it is measured: the simulator's thrust and body wrench
+with the sim driver, the servo outputs a MAVLink vehicle reports (SERVO_OUTPUT_RAW), and for
+every driver a verdict from the vehicle's own response (:mod:`station.motor_verdict`: yaw, roll,
+pitch, depth and DVL velocity against the file's prediction): "as the file says", "opposite" or
+"unclear". Any "opposite" makes the exit code 1; ``--suggest`` prints the corrected ``reversed``
+lines. Before each spin the vehicle gets up to ``--settle`` seconds more of neutral to stop
+turning. With a MAVLink vehicle the parameter check of ``vehicle-params`` is printed first, as a
+warning: the motor test is how a wrong file is confirmed in the water.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from station.motor_test import (
     MotorTest,
     MotorTestLog,
     MotorTestSettings,
+    ThrusterResult,
     check_settings,
     select_thrusters,
 )
@@ -62,13 +69,16 @@ def motor_test_command(
         "--thrust-fraction", help=f"Fraction of full forward thrust, (0, {THRUST_FRACTION_MAX}].")] = 0.1,
     seconds: Annotated[float, typer.Option("--seconds", help="Seconds of spin per thruster.")] = 1.5,
     pause: Annotated[float, typer.Option("--pause", help="Seconds of neutral after each thruster.")] = 1.0,
+    settle: Annotated[float, typer.Option(
+        "--settle", help="At most this many more seconds of neutral before a spin, until the vehicle stops turning.")] = 3.0,
+    suggest: Annotated[bool, typer.Option("--suggest", help="Print the corrected `reversed` lines of every 'opposite'.")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Log the test to this MCAP file.")] = None,
     yes: Annotated[bool, typer.Option("--yes", help="Do not ask before spinning.")] = False,
 ) -> None:
     """Spin one thruster at a time at low thrust, through the station's driver: checks wiring and
     the vehicle file's `reversed` flags before a dive."""
     try:
-        settings = check_settings(thrust_fraction, seconds, pause)
+        settings = check_settings(thrust_fraction, seconds, pause, settle)
     except ValueError as exc:
         raise bad_input(str(exc)) from None
     try:
@@ -102,13 +112,14 @@ def motor_test_command(
                 "pause_s": str(settings.pause_s)})
         except OSError as exc:
             raise bad_input(f"--out {out}: {exc}") from None
-    code = _run(driver, clock, params, settings, indices, log, f"spin thrusters on {params.name} via {label}?", yes)
+    code = _run(driver, clock, params, settings, indices, log, f"spin thrusters on {params.name} via {label}?", yes,
+                suggest=str(resolved.vehicle_path) if suggest else None)
     if code != EXIT_OK:
         raise typer.Exit(code)
 
 
 def _run(driver: Driver, clock: Clock, params: VehicleParams, settings: MotorTestSettings, indices: list[int],
-         log: MotorTestLog | None, question: str, yes: bool) -> int:
+         log: MotorTestLog | None, question: str, yes: bool, suggest: str | None = None) -> int:
     """Open, ask, arm, spin, and always neutral, disarm, close; returns the exit code."""
     test = MotorTest(driver, clock, params, settings, log=log)
     waiting = [True]  # a signal while connecting or asking interrupts the wait at once
@@ -126,6 +137,7 @@ def _run(driver: Driver, clock: Clock, params: VehicleParams, settings: MotorTes
             typer.echo(f"rov-station: could not connect: {exc}", err=True)
             return EXIT_FAILURE
         opened[0] = True
+        _warn_vehicle_check(driver, clock)
         names = ", ".join(params.thrusters[i].name for i in indices)
         typer.echo(f"motor test: {names} at {test.thrust_n:.1f} N ({settings.thrust_fraction:g} of full forward "
                    f"thrust), {settings.seconds:g} s each, {settings.pause_s:g} s neutral after each")
@@ -139,10 +151,11 @@ def _run(driver: Driver, clock: Clock, params: VehicleParams, settings: MotorTes
         except DriverError as exc:
             typer.echo(f"rov-station: arming failed: {exc}", err=True)
             return EXIT_FAILURE
-        test.run(indices)
+        results[:] = test.run(indices)
         return EXIT_OK
 
     code, problems = EXIT_FAILURE, []
+    results: list[ThrusterResult] = []
     with stop_on_signals(on_signal):  # also through the clean-up: a second Ctrl-C cannot cut it short
         try:
             code = session()
@@ -158,7 +171,36 @@ def _run(driver: Driver, clock: Clock, params: VehicleParams, settings: MotorTes
             finally:
                 if log is not None:
                     log.close()
-    return _report(test, problems, code)
+    code = _report(test, problems, code)
+    return _verdicts(results, code, suggest)
+
+
+def _warn_vehicle_check(driver: Driver, clock: Clock) -> None:
+    """A MAVLink vehicle's parameters against the file, as a warning (the station would refuse to arm)."""
+    wait = getattr(driver, "wait_params", None)
+    if not callable(wait):
+        return
+    wait(5.0)
+    for blocker in driver.health(clock.now()).arm_blockers:
+        typer.echo(f"warning: the station would refuse to arm: {blocker}", err=True)
+
+
+def _verdicts(results: list[ThrusterResult], code: int, suggest: str | None) -> int:
+    """The verdict of each thruster, the corrected lines with --suggest; 1 on any "opposite"."""
+    judged = [r for r in results if r.verdict is not None]
+    if not judged:
+        return code
+    typer.echo("verdicts: " + ", ".join(f"{r.name} {r.verdict.verdict}" for r in judged if r.verdict is not None))
+    opposite = [r for r in judged if r.opposite]
+    if opposite:
+        typer.echo(f"rov-station: {len(opposite)} thruster(s) pushed opposite to the vehicle file: "
+                   + ", ".join(r.name for r in opposite), err=True)
+        if suggest is not None:
+            typer.echo(f"suggested [[thrusters]] lines for {suggest}:")
+            for r in opposite:
+                typer.echo(f"  {r.corrected_line}")
+        return EXIT_FAILURE
+    return code
 
 
 def _report(test: MotorTest, problems: list[str], code: int) -> int:

@@ -37,7 +37,7 @@ from station.logging.schemas import validate
 from station.paths import shipped
 from station.thruster_map import ThrusterMap
 
-FAST = ("--seconds", "0.2", "--pause", "0.1")
+FAST = ("--seconds", "0.2", "--pause", "0.1", "--settle", "0")
 HEAVY = load_vehicle(shipped("vehicles", "bluerov2_heavy")).to_params()
 NAMES = [t.name for t in HEAVY.thrusters]
 HEAVY_ARDUSUB = load_vehicle(shipped("vehicles", "bluerov2_heavy_ardusub")).to_params()  # mavlink_sim's vehicle
