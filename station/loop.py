@@ -15,7 +15,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -80,6 +80,39 @@ class TickResult:
     compute_s: float
     lateness_s: float
     overrun: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Actuation:
+    """What the control steps of one tick produced: for the driver (``commands``; None until
+    the thrust gate has decided) and for the log (the wrench asked for and achieved, N and
+    N m; thrust per thruster, N; saturation; the allocator's scale)."""
+
+    output: AxisOutput | None
+    tau: np.ndarray
+    achieved: np.ndarray
+    thrust_n: np.ndarray
+    saturated: np.ndarray
+    scale: float
+    commands: ThrusterCommands | None
+
+
+@dataclass(frozen=True, slots=True)
+class Gated:
+    """An :class:`Actuation` after the thrust gate: ``commands`` is what is to go out."""
+
+    output: AxisOutput | None
+    tau: np.ndarray
+    achieved: np.ndarray
+    thrust_n: np.ndarray
+    saturated: np.ndarray
+    scale: float
+    commands: ThrusterCommands
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 class ControlLoop:
@@ -147,6 +180,11 @@ class ControlLoop:
         self.stop_requested = threading.Event()
         self._zero_output = np.zeros(4)
         self._neutral = ThrusterCommands.neutral(self.n_thrusters)
+        # shared read-only zeros: a tick without thrust allocates nothing for them
+        self._zero_wrench = _frozen(np.zeros(6))
+        self._zero_thrust = _frozen(np.zeros(self.n_thrusters))
+        self._no_saturation = _frozen(np.zeros(self.n_thrusters, dtype=bool))
+        self._idle = Actuation(None, self._zero_wrench, self._zero_wrench, self._zero_thrust, self._no_saturation, 1.0, None)
 
     # -- operator side (any thread) ------------------------------------------------------
     def submit(self, req: Request) -> Ticket:
@@ -178,118 +216,166 @@ class ControlLoop:
 
     # -- the tick ------------------------------------------------------------------------
     def tick(self) -> TickResult:
+        """One period, step by step as in docs/architecture.md ("One tick")."""
+        planned, start, lateness = self._wait_for_period()
+        wall0 = time.perf_counter()
+        self._begin_causes()
+        measurement, health = self._read(start)
+        state = self.estimator.update(measurement, start)
+        self._apply_requests(start, state, health)
+        self._supervise(start, state, health, measurement)
+        reference, source = self._reference(start, state)
+        computed = self._control(start, state, reference)
+        if self.outcomes is not None:
+            self._watch_outcomes(start, state, computed.output, computed.saturated)
+        act = self._thrust_gate(start, computed)
+        commands = self._write(start, act.commands)
+        compute, overrun = self._account(wall0, lateness)
+        self._publish_events(start)
+        if self.logger is not None:
+            self._log(start, planned, compute, lateness, overrun, measurement, state, health,
+                      reference, source, act.output, act.tau, act.achieved, act.scale, act.thrust_n,
+                      commands, act.saturated)
+        return self._finish_tick(start, state, reference, act.output, commands, compute, lateness, overrun)
+
+    # -- the tick's steps (each testable alone) ---------------------------------------------
+    def _wait_for_period(self) -> tuple[float, float, float]:
+        """Sleep to this tick's planned time; (planned, start, lateness) in clock seconds
+        (lateness is 0 in lockstep, where the clock jumps to the plan)."""
         if self._t_start is None:
             self._t_start = self.clock.now()
         planned = self._t_start + self._tick * self.period_s
         self.clock.sleep_until(planned)
         start = self.clock.now()
-        lateness = max(0.0, start - planned) if self.clock.realtime else 0.0
-        wall0 = time.perf_counter()
-        sup = self.supervisor
+        return planned, start, max(0.0, start - planned) if self.clock.realtime else 0.0
+
+    def _begin_causes(self) -> None:
+        """The failsafe causes of the previous tick become the last ones; this tick's start empty."""
         self._last_causes, self._tick_causes = tuple(self._tick_causes), []
 
-        # read
-        health: Health | None = None
+    def _read(self, t_s: float) -> tuple[Measurement, Health | None]:
+        """The driver's latest values and health; a driver that throws is a failsafe cause
+        (empty measurement, no health), never a crash."""
         try:
-            measurement = self.driver.read(start)
-            health = self.driver.health(start)
-        except Exception as exc:  # a driver that throws is a failsafe, never a crash
-            measurement = Measurement()
-            self._fault(start, f"driver_error: read: {exc}")
-        # estimate
-        state = self.estimator.update(measurement, start)
-        self._apply_requests(start, state, health)
+            measurement = self.driver.read(t_s)
+            health = self.driver.health(t_s)
+        except Exception as exc:
+            self._fault(t_s, f"driver_error: read: {exc}")
+            return Measurement(), None
+        return measurement, health
+
+    def _supervise(self, t_s: float, state: EstimatedState, health: Health | None, measurement: Measurement) -> None:
+        """The supervisor's checks (stale/NaN signals, driver faults, the previous tick's
+        overrun: this tick's compute is not known yet); no health is itself a failsafe; the
+        manual input's own watchdog."""
+        sup = self.supervisor
         if health is not None:
-            # Overrun of the previous tick: this tick's compute is not known yet.
-            self._tick_causes.extend(sup.check(start, state, health, overrun=self._last_overrun))
+            self._tick_causes.extend(sup.check(t_s, state, health, overrun=self._last_overrun))
         else:
             self._tick_causes.append("driver_error: no health")
             if sup.state not in (SafetyState.FAILSAFE, SafetyState.ESTOP, SafetyState.DISARMED):
-                sup.trip(start, "driver_error: no health")
-        self._check_manual_input(start)
+                sup.trip(t_s, "driver_error: no health")
+        self._check_manual_input(t_s)
         self.last_health = health
         self.last_measurement = measurement
 
-        # reference
-        reference, source = self._reference(start, state)
-        # control -> allocate -> thruster map
-        output: AxisOutput | None = None
-        commands = self._neutral
-        tau = np.zeros(6)
-        achieved = tau
-        thrust = np.zeros(self.n_thrusters)
-        saturated = np.zeros(self.n_thrusters, dtype=bool)
-        scale = 1.0
-        if sup.armed and state.is_finite():
-            axis_state = AxisState(position=np.array(state.position), velocity=np.array(state.velocity))
-            output = self.controller.update(axis_state, reference, self.period_s)
-            force = output.force
-            if sup.state == SafetyState.FAILSAFE:
-                force = force * HORIZONTAL
-            elif sup.state == SafetyState.MANUAL:
-                force = self._manual_force(force)
-            if not np.all(np.isfinite(force)):
-                sup.trip(start, "nan: non-finite control output")
-            else:
-                k_level, m_level = (0.0, 0.0) if self.level_gains is None else level_moments(
-                    self.level_gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s,
-                    state.pitch_rate_rad_s)
-                tau = np.array([force[0], force[1], force[2], k_level, m_level, force[3]])
-                alloc = self.allocator.allocate(tau)
-                thrust, achieved, saturated = alloc.thrust_n, alloc.achieved, alloc.saturated
-                scale = float(np.min(alloc.scale))
-                normalised = self.thruster_map.normalised(thrust)
-                pwm = self.thruster_map.pwm_us(normalised)
-                w = tau.tolist()
-                commands = ThrusterCommands(
-                    normalised=tuple(normalised.tolist()),
-                    pwm_us=tuple(int(p) for p in pwm.tolist()),
-                    wrench=(w[0], w[1], w[2], w[3], w[4], w[5]),
-                    time_s=start,
-                )
-        if self.outcomes is not None:
-            self._watch_outcomes(start, state, output, saturated)
+    def _control(self, t_s: float, state: EstimatedState, reference: AxisReference) -> Actuation:
+        """controller (the pilot's axes in MANUAL) -> leveller -> allocator -> thruster map,
+        when armed on a finite state; ``commands`` is None when nothing could be computed
+        (the gate sends neutral then)."""
+        sup = self.supervisor
+        if not (sup.armed and state.is_finite()):
+            return self._idle
+        axis_state = AxisState(position=np.array(state.position), velocity=np.array(state.velocity))
+        output = self.controller.update(axis_state, reference, self.period_s)
+        force = output.force
+        if sup.state == SafetyState.FAILSAFE:
+            force = force * HORIZONTAL  # hold depth and heading, no surge/sway force
+        elif sup.state == SafetyState.MANUAL:
+            force = self._manual_force(force)
+        if not np.all(np.isfinite(force)):
+            sup.trip(t_s, "nan: non-finite control output")
+            return replace(self._idle, output=output)
+        return self._allocate(t_s, state, output, force)
+
+    def _allocate(self, t_s: float, state: EstimatedState, output: AxisOutput, force: np.ndarray) -> Actuation:
+        """The wrench [X, Y, Z, K, M, N] (roll and pitch from the leveller) through the
+        allocator and the thruster map into thruster commands."""
+        k_level, m_level = (0.0, 0.0) if self.level_gains is None else level_moments(
+            self.level_gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s, state.pitch_rate_rad_s)
+        tau = np.array([force[0], force[1], force[2], k_level, m_level, force[3]])
+        alloc = self.allocator.allocate(tau)
+        normalised = self.thruster_map.normalised(alloc.thrust_n)
+        pwm = self.thruster_map.pwm_us(normalised)
+        w = tau.tolist()
+        commands = ThrusterCommands(
+            normalised=tuple(normalised.tolist()),
+            pwm_us=tuple(int(p) for p in pwm.tolist()),
+            wrench=(w[0], w[1], w[2], w[3], w[4], w[5]),
+            time_s=t_s,
+        )
+        return Actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated, float(np.min(alloc.scale)),
+                         commands)
+
+    def _thrust_gate(self, t_s: float, act: Actuation) -> Gated:
+        """The one place that decides whether this tick's thrust goes out, else neutral.
+
+        - disarmed (by request, e-stop or a failsafe that disarms): neutral, and nothing is
+          reported as thrust;
+        - armed, the driver is brought to armed first (a vehicle must be armed before its
+          first thrust; in real time that runs on a worker thread), and until it is (or
+          while an arm or disarm is in flight, or when the driver refused) neutral: the
+          computed thrust is still reported, it is what would have gone out;
+        - armed and nothing computed (non-finite state or control output): neutral.
+        """
+        sup = self.supervisor
         if not sup.armed:
-            commands = ThrusterCommands.neutral(self.n_thrusters, start)
-            thrust = np.zeros(self.n_thrusters)
-            saturated = np.zeros(self.n_thrusters, dtype=bool)
-            tau = achieved = np.zeros(6)
-        # write: arming happens before the first thrust is sent, disarming after the neutral
-        # command has gone out (a real vehicle may take a while to acknowledge either)
-        if sup.armed:
-            self._sync_driver_arming(start)
-            if not (sup.armed and self._driver_armed and self._driver_request is None):
-                # still arming (or disarming), or the driver refused
-                commands = ThrusterCommands.neutral(self.n_thrusters, start)
+            return Gated(act.output, self._zero_wrench, self._zero_wrench, self._zero_thrust, self._no_saturation,
+                         act.scale, ThrusterCommands.neutral(self.n_thrusters, t_s))
+        self._sync_driver_arming(t_s)
+        if not (sup.armed and self._driver_armed and self._driver_request is None):
+            commands = ThrusterCommands.neutral(self.n_thrusters, t_s)
+        else:
+            commands = self._neutral if act.commands is None else act.commands
+        return Gated(act.output, act.tau, act.achieved, act.thrust_n, act.saturated, act.scale, commands)
+
+    def _write(self, t_s: float, commands: ThrusterCommands) -> ThrusterCommands:
+        """Send the gated commands; returns what went out (a failed write is a failsafe cause
+        and counts as neutral). Then a disarm reaches the driver (after the neutral command
+        went out) and the vehicle's arming acknowledgements are settled."""
         try:
             self.driver.write(commands)
         except Exception as exc:
-            self._fault(start, f"driver_error: write: {exc}")
-            commands = ThrusterCommands.neutral(self.n_thrusters, start)
-        if not sup.armed:
-            self._sync_driver_arming(start)
-        self._settle_acks(start)
+            self._fault(t_s, f"driver_error: write: {exc}")
+            commands = ThrusterCommands.neutral(self.n_thrusters, t_s)
+        if not self.supervisor.armed:
+            self._sync_driver_arming(t_s)
+        self._settle_acks(t_s)
         self._last_command = commands
+        return commands
+
+    def _account(self, wall0: float, lateness: float) -> tuple[float, bool]:
+        """This tick's compute time (read to write, s) and whether it overran its period."""
         compute = time.perf_counter() - wall0
         overrun = compute > self.period_s or lateness > self.period_s
         self._last_overrun = overrun
         if overrun:
             self.stats.overruns += 1
+        return compute, overrun
 
-        # log
-        self._publish_events(start)
-        if self.logger is not None:
-            self._log(start, planned, compute, lateness, overrun, measurement, state, health,
-                      reference, source, output, tau, achieved, scale, thrust, commands, saturated)
+    def _finish_tick(self, t_s: float, state: EstimatedState, reference: AxisReference, output: AxisOutput | None,
+                     commands: ThrusterCommands, compute: float, lateness: float, overrun: bool) -> TickResult:
+        """Statistics, the result, and the next tick's number (re-anchored after whole missed periods)."""
         self.stats.ticks += 1
         self.stats.compute_s.append(compute)
         self.stats.lateness_s.append(lateness)
-        result = TickResult(self._tick, start, state, reference, output, commands, sup.state,
+        result = TickResult(self._tick, t_s, state, reference, output, commands, self.supervisor.state,
                             compute, lateness, overrun)
         self.last_result = result
         self._tick += 1
         if self.clock.realtime and lateness > self.period_s:
             # Missed whole periods: re-anchor instead of bursting to catch up.
+            assert self._t_start is not None
             self._tick = int(math.ceil((self.clock.now() - self._t_start) / self.period_s))
         return result
 
