@@ -66,10 +66,14 @@ class ReferenceShaper:
 
     def hold_at(self, position: Sequence[float]) -> None:
         """Freeze the reference at ``position`` [north, east, depth, heading] (e.g. the vehicle's
-        estimated pose when an operator presses hold), at rest."""
+        estimated pose when an operator presses hold), at rest. An axis whose value is not
+        finite (a signal lost at that moment) is frozen where its reference is: a NaN taken
+        in here would stay in the heading for good (it is unwrapped against itself)."""
         for i in range(4):
             value = float(position[i])
-            if i == 3:
+            if not math.isfinite(value):
+                value = self._x[i]
+            elif i == 3:
                 value = self._x[3] + _wrap(value - self._x[3])
             self._x[i] = value
             self.target[i] = value

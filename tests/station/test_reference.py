@@ -89,3 +89,14 @@ def test_mission_player_reports_finished():
     assert not player.finished
     player.update(1.0, DT)
     assert player.finished
+
+
+def test_hold_at_an_unknown_axis_keeps_its_reference_and_a_later_hold_recovers():
+    """A hold taken while the heading is NaN (a clear during a heading fault) must not poison
+    the shaper: the heading was unwrapped against the stored one, so one NaN stayed for good."""
+    shaper = ReferenceShaper([0.0, 0.0, 1.0, 1.0], LIMITS)
+    shaper.hold_at([1.0, 2.0, 3.0, math.nan])
+    ref = shaper.update(0.02)
+    assert ref.position.tolist() == [1.0, 2.0, 3.0, 1.0]
+    shaper.hold_at([1.0, 2.0, 3.0, 0.5])
+    assert shaper.update(0.02).position[3] == 0.5
