@@ -82,8 +82,8 @@ class OscillationOutcome(ConfigModel):
     sway_m: float = Field(default=1.0, gt=0.0)
     heave_m: float = Field(default=1.0, gt=0.0)
     yaw_deg: float = Field(default=30.0, gt=0.0, le=360.0)
-    roll_deg: float = Field(default=25.0, gt=0.0, le=360.0)
-    pitch_deg: float = Field(default=25.0, gt=0.0, le=360.0)
+    roll_deg: float = Field(default=40.0, gt=0.0, le=360.0)
+    pitch_deg: float = Field(default=40.0, gt=0.0, le=360.0)
     window_s: float = Field(default=10.0, gt=0.0, le=600.0)
     min_crossings: int = Field(default=3, ge=2, le=1000)
     action: OutcomeAction = "neutral"

@@ -96,7 +96,8 @@ def steps_scenario(station):
 def check_steps(results):
     at_end = [r for r in results if r.safety_state == SafetyState.MISSION]
     assert at_end, "never reached MISSION"
-    assert not any(r.safety_state == SafetyState.FAILSAFE for r in results)
+    failsafe = [r for r in results if r.safety_state == SafetyState.FAILSAFE]
+    assert not failsafe, f"failsafe at {failsafe[0].t_s - results[0].t_s:.2f} s"
     last = at_end[-1]
     assert last.state.depth_m == pytest.approx(1.0, abs=0.08)
     assert math.degrees(last.state.heading_rad) == pytest.approx(30.0, abs=3.0)
