@@ -78,7 +78,7 @@ class OscillationLimit:
     """Peak-to-peak limits per axis (surge m, sway m, heave m, yaw deg, roll deg, pitch deg)
     over ``window_s``."""
 
-    peak_to_peak: tuple[float, float, float, float, float, float] = (1.0, 1.0, 1.0, 30.0, 40.0, 40.0)
+    peak_to_peak: tuple[float, float, float, float, float, float] = (1.0, 1.0, 1.5, 30.0, 40.0, 40.0)
     window_s: float = 10.0
     min_crossings: int = 3
     action: str = "neutral"

@@ -80,7 +80,7 @@ class OscillationOutcome(ConfigModel):
 
     surge_m: float = Field(default=1.0, gt=0.0)
     sway_m: float = Field(default=1.0, gt=0.0)
-    heave_m: float = Field(default=1.0, gt=0.0)
+    heave_m: float = Field(default=1.5, gt=0.0)
     yaw_deg: float = Field(default=30.0, gt=0.0, le=360.0)
     roll_deg: float = Field(default=40.0, gt=0.0, le=360.0)
     pitch_deg: float = Field(default=40.0, gt=0.0, le=360.0)

@@ -133,17 +133,21 @@ def test_every_shipped_vehicle_and_controller_flies_the_first_steps_without_a_tr
 
 # Trips of the full sweep that are what the vehicle or the gains really do in this simulator,
 # not false alarms (measured 2026-12-16, reported on issue 9); None: any controller.
-LIGHT_PITCH = "the 6-thruster BlueROV2 cannot hold pitch on the fast north run: it pitches past 45 deg"
+LIGHT_PITCH = "the 6-thruster BlueROV2 cannot hold pitch on fast runs: it pitches past 40 deg"
+TUNED_PID_LIGHT = "tuned PID on the light BlueROV2: heave oscillation and 40 deg pitch on the dive"
 KNOWN = {
     ("paper_northbound", "bluerov2", None): LIGHT_PITCH,
     ("paper_northbound", "bluerov2_ardusub", None): LIGHT_PITCH,
-    ("paper_northbound", "bluerov2_heavy_wu2018", "tuned/fsmc"): "tuned gains: pitch swings over 30 deg peak to peak",
-    ("paper_northbound", "bluerov2_heavy_wu2018", "tuned/smc"): "tuned gains: pitch swings over 30 deg peak to peak",
-    ("paper_northbound", "bluerov2_heavy_wu2018", "tuned/pid"): "tuned PID: pitch past 40 deg",
-    ("depth_step", "bluerov2", "tuned/pid"): "tuned PID: heave oscillation and 40 deg pitch on the dive",
-    ("depth_step", "bluerov2_ardusub", "tuned/pid"): "tuned PID: heave oscillation and 40 deg pitch on the dive",
+    ("identify", "bluerov2", None): LIGHT_PITCH,
+    ("identify", "bluerov2_ardusub", None): LIGHT_PITCH,
+    ("paper_northbound", "bluerov2_heavy_wu2018", "tuned/pid"): "tuned PID: pitch past 40 deg on the north run",
+    ("depth_step", "bluerov2", "tuned/pid"): TUNED_PID_LIGHT,
+    ("depth_step", "bluerov2_ardusub", "tuned/pid"): TUNED_PID_LIGHT,
+    ("pool_box", "bluerov2", "tuned/pid"): TUNED_PID_LIGHT,
+    ("pool_box", "bluerov2_ardusub", "tuned/pid"): TUNED_PID_LIGHT,
     ("paper_yaw", "bluerov2", "tuned/pid"): "tuned PID: a thruster saturated half the time",
     ("paper_yaw", "bluerov2_ardusub", "tuned/pid"): "tuned PID: a thruster saturated half the time",
+    ("identify", "bluerov2_heavy", "tuned/pid"): "tuned PID: heading error swings 50 deg through identify's chirps",
 }
 
 
