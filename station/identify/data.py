@@ -42,10 +42,6 @@ class Series:
         return int(self.t_s.shape[0])
 
 
-def _empty(width: int = 0) -> Series:
-    return Series(np.zeros(0), np.zeros((0, width)) if width else np.zeros(0))
-
-
 @dataclass(frozen=True)
 class IdentLog:
     """One log, ready for identification. Angles in radians, NED/FRD, SI units.

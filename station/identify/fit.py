@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.signal import savgol_filter
 
 from station.identify.prepare import AXES, DOF, ROTATION, GridSettings, Prepared
 from station.identify.signals import runs
@@ -154,8 +155,6 @@ def smoothed_wrench(prep: Prepared, vehicle: object, tc_s: float, settings: Grid
                     tau: np.ndarray | None = None) -> np.ndarray:
     """The thruster force of ``axis`` on the grid, smoothed like the velocity (``tau``: the
     wrench (T, 6) already computed for this time constant, if at hand)."""
-    from scipy.signal import savgol_filter
-
     if tau is None:
         tau = wrench(prep.log.commands, vehicle, tc_s, prep.t_s)  # type: ignore[arg-type]
     column = tau[:, DOF[axis]]

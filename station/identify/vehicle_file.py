@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -166,6 +165,3 @@ def write_vehicle(path: Path, config: VehicleConfig, found: list[Change], header
     path.write_text(text, encoding="utf-8")
     return path
 
-
-def prior_values(prior: VehicleConfig) -> Mapping[str, float]:
-    return {c: v for c, v in json.loads(prior.model_dump_json()).items() if isinstance(v, float)}
