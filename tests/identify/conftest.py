@@ -16,6 +16,7 @@ import pytest
 from sim.params import VehicleParams
 from station.config.vehicle import load_vehicle
 from station.identify.record import record_sim_log
+from station.logging.reader import read_run
 
 
 def hidden_vehicle() -> VehicleParams:
@@ -38,5 +39,9 @@ def hidden_logs(tmp_path_factory: pytest.TempPathFactory) -> dict[float, Path]:
         path = base / f"hidden_{speed:g}.mcap"
         record_sim_log(path, true_vehicle=hidden_vehicle(), controller="pid",
                        current_ned_m_s=(0.6 * speed, 0.8 * speed, 0.0), seed=3)
+        run = read_run(path, topics=("/safety", "/events"))
+        states = {m["state"] for _, m in run.on("/safety")}
+        # the whole mission flown: no failsafe cut the excitation short
+        assert "FAILSAFE" not in states, [m.get("message") for _, m in run.on("/events")]
         out[speed] = path
     return out
