@@ -34,7 +34,7 @@ class CanVehicleSettings:
     command_timeout_s: float = 0.5
     heartbeat_timeout_s: float = 1.0
     status_period_s: float | None = None  # None: the DBC's cycle time of VEHICLE_STATUS
-    status_delay_s: float = 0.0  # the first status this long after start (a slow-booting controller)
+    status_delay_s: float = 0.0  # > 0: the first status this long after the station is first heard (a slow boot)
     thruster_input: Literal["dbc", "dronecan"] = "dbc"
     esc_index: tuple[int, ...] | None = None  # dronecan: ESC index per thruster
     battery_v: float = 16.0  # open-circuit pack voltage
@@ -69,7 +69,8 @@ class CanVehicle:
             cycle = db.get_message_by_name(p.STATUS).cycle_time
             period = cycle / 1000.0 if cycle else 0.1
         self._status_period_s = period
-        self._next_status_s = plant.time_s + settings.status_delay_s
+        # with a status delay, no status until the station is heard (then the delay runs)
+        self._next_status_s = math.inf if settings.status_delay_s > 0 else 0.0
         self._lock = threading.Lock()
         self._tx_lock = threading.Lock()
         self._cmd = np.zeros(n)
@@ -133,6 +134,8 @@ class CanVehicle:
         self.plant.set_commands(commands)
         self.plant.step(dt_s)
         frames = [f for sample in self.plant.poll_sensors() for f in self._sensors.frames(sample)]
+        if math.isinf(self._next_status_s) and self.counts["rx_frames"] > 0:
+            self._next_status_s = self.plant.time_s + s.status_delay_s
         if self.plant.time_s + 1e-9 >= self._next_status_s:
             self._next_status_s = max(self._next_status_s + self._status_period_s, self.plant.time_s)
             frames.append(self._status_frame())

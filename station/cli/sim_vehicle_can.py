@@ -84,7 +84,7 @@ def can_vehicle(
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
     status_delay: Annotated[
-        float, typer.Option("--status-delay", help="First VEHICLE_STATUS this long after start (s): a slow boot.")
+        float, typer.Option("--status-delay", help="First VEHICLE_STATUS this long after the station is first heard (s): a slow boot.")
     ] = 0.0,
 ) -> None:
     """A CAN-bus ROV behind rov.dbc, served over socketcand (TCP)."""
