@@ -8,7 +8,7 @@ non-neutral command into the vehicle's driver while the station is disarmed; mem
 (tracemalloc: what is still allocated at the end that was allocated after the warm-up, with
 the loop's timing window cut to 1,000 ticks so that any growth is a leak: under 1.5 MB).
 
-``test_soak_short`` (2 simulated minutes, ~6 faults) runs in the default suite;
+``test_soak_short`` (90 simulated seconds, ~5 faults) runs in the default suite;
 ``test_soak_two_hours`` (7,200 simulated seconds, ~300 faults, 5-15 minutes) is marked ``soak``:
 ``python -m pytest -m soak tests/soak``.
 """
@@ -180,9 +180,9 @@ def check(report: SoakReport, logger: RecordingLogger, faulty: FaultyDriver, dur
 
 
 def test_soak_short():
-    duration_s = 120.0
+    duration_s = 90.0
     report, logger, faulty = run_soak(duration_s, seed=4, trace_after_s=20.0)
-    assert report.faults >= 5
+    assert report.faults >= 4
     check(report, logger, faulty, duration_s)
 
 

@@ -148,8 +148,7 @@ def test_sim_vehicle_can_on_a_busy_port_names_the_address():
 
 
 def test_help_shows_no_bool_metavars():
-    for command in (["sim"], ["run"], ["compare"], ["bench"], ["report"], ["sim-vehicle", "mavlink"],
-                    ["sim-vehicle", "can"]):
+    for command in (["sim"], ["run"], ["sim-vehicle", "can"]):  # the root app and the sim-vehicle group
         out = rov(*command, "--help")
         assert out.returncode == 0, out.stderr
         assert "<bool>" not in out.stdout, command

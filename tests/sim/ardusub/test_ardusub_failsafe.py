@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from sim.ardusub.failsafe import Action, FailsafeSettings, Failsafes
+from sim.ardusub.failsafe import Action, Failsafes, FailsafeSettings
 
 
 def actions(events: list) -> list[Action]:
