@@ -50,3 +50,31 @@ def test_keys_refusals_and_the_space_bar_stop(tmp_path):
     assert after and all(th["pwm_us"] == 1500 for m in after for th in m["thrusters"])
     events = [m["message"] for _, m in run.messages["/events"]]
     assert any(e.startswith("console: accepted: estop") for e in events)
+
+
+def test_link_lost_every_cause_is_printed_and_clear_and_arm_are_refused_with_the_reason(tmp_path):
+    faults = tmp_path / "link.toml"
+    faults.write_text('[faults]\n[[faults.fault]]\nkind = "link_down"\nstart_s = 3.0\nduration_s = 120.0\n')
+    child = pexpect.spawn(EXE, ["run", "--config", "sim", "--duration", "60", "--out", str(tmp_path / "link.mcap"),
+                                "--faults", str(faults)],
+                          encoding="utf-8", timeout=20, dimensions=(40, 200))
+    try:
+        child.expect("space E-STOP")
+        child.send("a")
+        child.expect(r"acked: arm: vehicle armed")
+        # the link goes down 3 s into the run: the first cause, then each new one, as it comes
+        child.expect(r"safety: ARMED -> FAILSAFE \((depth|heading)_stale")
+        child.expect(r"fault: new cause: (depth|heading)_stale")
+        child.expect(r"fault: driver fault: link_lost")
+        child.send("c")
+        child.expect(r"refused: clear: cause remains: .*link_lost")
+        child.send("a")
+        child.expect(r"refused: arm: cannot arm: in failsafe \(.*\); clear it first")
+        child.send(" ")
+        child.expect(r"accepted: estop: ESTOP latched")
+        child.send("q")
+        child.expect("stopped: ")
+        child.expect(pexpect.EOF)
+    finally:
+        child.close(force=True)
+    assert child.exitstatus == 0
