@@ -233,20 +233,27 @@ def test_the_live_view_in_studio_shows_the_same_channels(tmp_path: Path) -> None
             s.wait_for(lambda: s.tab(_tabs()[0][0]).count() > 0, 30, "the imported layout")
             s.click_title("Layouts")
             s.dismiss_hints()
-            s.page.wait_for_timeout(8000)  # live data accumulating in the plots
             s.page.mouse.move(5, VIEWPORT_HEIGHT - 5)
+            configs = _layout()["configById"]
+
+            def undrawn() -> list[str]:
+                """Tracking plots with no series drawn yet (live data accumulates)."""
+                out = []
+                for panel_id in _tabs()[0][1]:
+                    image = s.png(s.panel(panel_id))
+                    counts = {p["label"]: hue_pixels(image, p["color"]) for p in configs[panel_id]["paths"]}
+                    if max(counts.values()) < MIN_LINE_PIXELS:
+                        out.append(f"{panel_id} {counts}")
+                return out
+
+            deadline = time.monotonic() + 120
+            while undrawn() and time.monotonic() < deadline:
+                s.page.wait_for_timeout(1000)
             s.page.screenshot(path=str(FIGURES / "live.png"))
             problems = [line for line in s.console if re.search(r"Player problem|Error in topic|without prior channel info", line)]
             assert problems == [], problems[:5]
             assert relay.clients >= 1
-            configs = _layout()["configById"]
-            empty = []
-            for panel_id in _tabs()[0][1]:
-                cfg = configs[panel_id]
-                counts = {p["label"]: hue_pixels(s.png(s.panel(panel_id)), p["color"]) for p in cfg["paths"]}
-                if max(counts.values()) < MIN_LINE_PIXELS:
-                    empty.append(f"{panel_id} {counts}")
-            assert empty == []
+            assert undrawn() == []
             image = s.png(s.panel("3D!vehicle"))
             from tests.viewer.studio import hue_mask
 
