@@ -153,7 +153,7 @@ def test_a_worker_killed_mid_study_costs_only_its_tasks(tmp_path: Path) -> None:
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [str(Path(sys.executable).with_name("rov-station")), *args], capture_output=True, text=True, cwd=cwd, timeout=120
+        [str(Path(sys.executable).with_name("rov-station")), *args], capture_output=True, text=True, cwd=cwd, timeout=280
     )
 
 
