@@ -24,6 +24,7 @@ from station.control.types import AXES
 from station.paths import shipped
 from station.review import plots
 from station.review.batch import BatchSettings, monte_carlo_cases, nominal_case, run_batch
+from station.review.ensemble import EnsembleSpread, ensemble_cases
 from station.review.evaluate import (
     AXIS_METRICS,
     RUN_METRICS,
@@ -80,6 +81,7 @@ class CompareSettings:
     duration_s: float | None = None
     batch: BatchSettings = field(default_factory=BatchSettings)
     metrics: MetricSettings = field(default_factory=MetricSettings)
+    spread: EnsembleSpread | None = None  # Monte Carlo over this ensemble instead of +-perturb
 
     def __post_init__(self) -> None:
         if self.runs < 1:
@@ -140,6 +142,8 @@ def compare(
     flown = vehicle if sim_vehicle is None else sim_vehicle
     if settings.runs == 1:
         cases = [nominal_case(flown, current_m_s=settings.current_m_s, seed=settings.seed)]
+    elif settings.spread is not None:
+        cases = ensemble_cases(flown, settings.runs, settings.spread, seed=settings.seed)
     else:
         cases = monte_carlo_cases(
             flown, settings.runs, perturb=settings.perturb, current_m_s=settings.current_m_s, seed=settings.seed
@@ -223,7 +227,8 @@ def scenario(result: CompareResult) -> dict[str, Any]:
         "vehicle": result.vehicle_name,
         "sim_vehicle": result.sim_vehicle_name or result.vehicle_name,
         "runs": s.runs,
-        "perturb": s.perturb if s.runs > 1 else 0.0,
+        "perturb": s.perturb if s.runs > 1 and s.spread is None else 0.0,
+        "ensemble": s.spread.describe() if s.runs > 1 and s.spread is not None else None,
         "current_m_s": s.current_m_s,
         "seed": s.seed,
         "rate_hz": s.batch.rate_hz,

@@ -1,15 +1,20 @@
 """``python -m station.review.results``: regenerate docs/results.md, its figures and the
 tuned controller files, from nothing but the shipped configuration.
 
-1. tune FSMC, SMC and PID by the same procedure (:mod:`station.review.tuning`) and write
-   ``configs/controllers/tuned/<kind>.toml``;
+1. with ``--tune``: tune FSMC, SMC and PID over the ensemble by the same procedure
+   (:mod:`station.review.tuning`), starting from and rewriting the shipped
+   ``configs/controllers/<kind>.toml`` (``--tune-only``: that and stop); without it the page
+   judges the shipped files as they are, with the record of their tuning
+   (docs/figures/tuning.json);
 2. fly paper_northbound, paper_yaw and depth_step with the tuned controllers on the nominal
    vehicle and as a Monte Carlo batch (``rov-station compare``'s code), writing each
    comparison's compare.json, compare.md and figures under ``docs/figures/<mission>/``;
 3. sgn(s) against the boundary layer (chattering), on the nominal vehicle;
 4. cross-check the batch against the station's own loop (``rov-station sim`` and
    ``rov-station report`` on paper_yaw);
-5. write ``docs/results.md`` (station.review.results_page).
+5. off-design vehicle, the alternative vehicle files, the fuzzy adapter against a fixed k,
+   the dead-band study;
+6. write ``docs/results.md`` (station.review.results_page).
 """
 
 from __future__ import annotations
@@ -25,13 +30,15 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
+from sim.perturb import VehicleScale, scale_vehicle
 from station.config.controller import controller_from_data, load_controller
 from station.config.mission import MissionConfig, load_mission
 from station.config.vehicle import load_vehicle
 from station.paths import REPO_ROOT, shipped
 from station.plant import simulated_vehicle
-from station.review.batch import BatchSettings
+from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
 from station.review.compare import CompareResult, CompareSettings, ControllerSpec, compare, write_compare
+from station.review.evaluate import MetricSettings, evaluate
 from station.review.report import report
 from station.review.results_model import COMMAND, CROSSCHECK_MISSION, KINDS, MISSIONS, Results, ResultsConfig
 from station.review.results_page import write_page
@@ -54,10 +61,13 @@ def tune_all(
 ) -> dict[str, Any]:
     """Tune every controller, write its file and figures/tuning.json; returns that JSON."""
     by_axis = {axis: missions[name] for axis, name in AXIS_MISSIONS.items()}
-    doc: dict[str, Any] = {"settings": asdict(cfg.tuning), "budget_per_axis": cfg.tuning.budget, "controllers": {}}
+    budget = {k: cfg.tuning.budget(k) for k in KINDS}
+    doc: dict[str, Any] = {"settings": asdict(cfg.tuning), "budget_per_axis": budget, "controllers": {}}
     for kind in KINDS:
         start = time.perf_counter()
-        result = tune_controller(load_controller(kind), vehicle, batch, cfg.tuning, missions=by_axis, progress=log)
+        current = cfg.tuned_dir / f"{kind}.toml"
+        start_from = load_controller(current if current.is_file() else kind)
+        result = tune_controller(start_from, vehicle, batch, cfg.tuning, missions=by_axis, progress=log)
         path = write_tuned(result, cfg.tuned_dir / f"{kind}.toml", cfg.tuning, COMMAND)
         doc["controllers"][kind] = {
             "file": _rel(path),
@@ -71,14 +81,14 @@ def tune_all(
 
 
 def load_tuning(cfg: ResultsConfig) -> dict[str, Any]:
-    """The record of the last tuning (figures/tuning.json), for --skip-tuning."""
+    """The record of the last tuning (figures/tuning.json), when the page is made without --tune."""
     path = cfg.figures / "tuning.json"
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: no tuning record: run {COMMAND} without --skip-tuning first")
+        raise FileNotFoundError(f"{path}: no tuning record: run {COMMAND} --tune first")
     record: dict[str, Any] = json.loads(path.read_text())
     for kind in KINDS:
         if not (cfg.tuned_dir / f"{kind}.toml").is_file():
-            raise FileNotFoundError(f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run without --skip-tuning")
+            raise FileNotFoundError(f"{cfg.tuned_dir / (kind + '.toml')}: no tuned {kind} file: run with --tune")
     return record
 
 
@@ -158,7 +168,7 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
     for name, mission in missions.items():
         scenarios = {
             "nominal": CompareSettings(runs=1, seed=cfg.seed, batch=batch),
-            "monte_carlo": CompareSettings(runs=cfg.runs, perturb=cfg.perturb, current_m_s=cfg.current_m_s, seed=cfg.seed, batch=batch),
+            "monte_carlo": CompareSettings(runs=cfg.runs, seed=cfg.seed, batch=batch, spread=cfg.spread),
         }
         comparisons[name] = {}
         for label, settings in scenarios.items():
@@ -171,21 +181,150 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
     chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed, flown)
     write_compare(chatter, cfg.figures / "chattering")
     check = crosscheck(cfg, specs[0].source, log) if cfg.crosscheck else None
-    return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall)
+    start = time.perf_counter()
+    off = off_design(cfg, specs, missions, vehicle, batch, log)
+    alternatives = alternative_vehicles(cfg, specs, missions, batch, log)
+    fixed = fixed_k_study(cfg, specs, missions, vehicle, batch, flown, log)
+    deadband = deadband_study(cfg, specs, missions["depth_step"], vehicle, batch, log)
+    wall["studies"] = time.perf_counter() - start
+    return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall, off, alternatives, fixed, deadband)
+
+
+def off_design(
+    cfg: ResultsConfig,
+    specs: list[ControllerSpec],
+    missions: dict[str, MissionConfig],
+    vehicle: Any,
+    batch: BatchSettings,
+    log: Callable[[str], None],
+) -> dict[str, CompareResult]:
+    """Every controller and mission on one vehicle unlike its file: damping and mass scaled
+    (cfg.off_design), a current across the north leg (flowing east); the station's model is
+    the file's."""
+    damping, mass, current = cfg.off_design
+    plant = scale_vehicle(vehicle, VehicleScale(damping=damping, mass=mass))
+    out = {}
+    for name, mission in missions.items():
+        log(f"off-design {name}")
+        settings = CompareSettings(runs=1, current_m_s=current, seed=cfg.seed, batch=batch)
+        out[name] = compare(specs, mission, vehicle, settings, sim_vehicle=plant)
+        write_compare(out[name], cfg.figures / "off_design" / name)
+    return out
+
+
+def alternative_vehicles(
+    cfg: ResultsConfig,
+    specs: list[ControllerSpec],
+    missions: dict[str, MissionConfig],
+    batch: BatchSettings,
+    log: Callable[[str], None],
+) -> dict[str, dict[str, CompareResult]]:
+    """The shipped gains on the other shipped vehicle files (station model = plant = that file)."""
+    out: dict[str, dict[str, CompareResult]] = {}
+    for name in cfg.alternatives:
+        params = load_vehicle(shipped("vehicles", name)).to_params()
+        out[name] = {}
+        for mission_name, mission in missions.items():
+            log(f"vehicle {name}: {mission_name}")
+            result = compare(specs, mission, params, CompareSettings(runs=1, seed=cfg.seed, batch=batch))
+            write_compare(result, cfg.figures / "vehicles" / name / mission_name)
+            out[name][mission_name] = result
+    return out
+
+
+def fixed_k_spec(fsmc: ControllerSpec) -> ControllerSpec:
+    """The shipped FSMC's surface, reaching rate, boundary layer and integral with a fixed k =
+    sqrt(k_min k_max) per axis: what the fuzzy adapter is judged against."""
+    data = fsmc.config.model_dump(mode="json")
+    data["kind"] = "smc"
+    for axis in ("surge", "sway", "heave", "yaw"):
+        table = data[axis]
+        table["k"] = float(f"{(table.pop('k_min') * table.pop('k_max')) ** 0.5:.4g}")
+        table.pop("slope_e")
+        table.pop("slope_de")
+    return ControllerSpec("fixed-k", controller_from_data(data, "<fsmc with fixed k>"), fsmc.source + " (k fixed)")
+
+
+def fixed_k_study(
+    cfg: ResultsConfig,
+    specs: list[ControllerSpec],
+    missions: dict[str, MissionConfig],
+    vehicle: Any,
+    batch: BatchSettings,
+    flown: Any,
+    log: Callable[[str], None],
+) -> dict[str, CompareResult]:
+    """FSMC against the same surface with a fixed k, Monte Carlo over the ensemble."""
+    fsmc = next(s for s in specs if s.label == "fsmc")
+    pair = [fsmc, fixed_k_spec(fsmc)]
+    out = {}
+    for name, mission in missions.items():
+        log(f"fuzzy vs fixed k {name} ({cfg.fixed_k_runs} vehicles)")
+        settings = CompareSettings(runs=cfg.fixed_k_runs, seed=cfg.seed + 1, batch=batch, spread=cfg.spread)
+        out[name] = compare(pair, mission, vehicle, settings, sim_vehicle=flown)
+        write_compare(out[name], cfg.figures / "fixed_k" / name)
+    return out
+
+
+DEADBAND_VARIANTS = ((0.0, 0.0), (0.0, 0.5), (0.0, 1.5), (2.0, 0.0))  # (null bias N, hysteresis N); + shipped
+
+
+def deadband_study(
+    cfg: ResultsConfig,
+    specs: list[ControllerSpec],
+    mission: MissionConfig,
+    vehicle: Any,
+    batch: BatchSettings,
+    log: Callable[[str], None],
+) -> list[dict[str, Any]]:
+    """Holding depth (after the step, from 20 s) in a 0.1 m/s current, 6 vehicles of the
+    nominal file: neutral flips, chattering split and the depth error, for each controller
+    without dead-band handling, with the hysteresis alone, the bias alone and the shipped pair."""
+    cases = monte_carlo_cases(vehicle, 6, perturb=0.0, current_m_s=0.1, seed=cfg.seed + 2)
+    variants = [*DEADBAND_VARIANTS, (batch.null_bias_n, batch.deadband_hysteresis_n)]
+    rows = []
+    for spec in specs:
+        for bias, hysteresis in variants:
+            log(f"dead band: {spec.label} bias {bias:g} N, hysteresis {hysteresis:g} N")
+            settings = replace(batch, null_bias_n=bias, deadband_hysteresis_n=hysteresis)
+            result = run_batch(mission, spec.config, cases, settings, nominal=vehicle)
+            ev = evaluate(result.signals(), MetricSettings(start_s=min(20.0, mission.duration_s / 2)))
+            rows.append(
+                {
+                    "controller": spec.label,
+                    "null_bias_n": bias,
+                    "hysteresis_n": hysteresis,
+                    "shipped": (bias, hysteresis) == (batch.null_bias_n, batch.deadband_hysteresis_n),
+                    "crossings_max_per_s": float(ev.run["neutral_crossings_max_per_s"].max()),
+                    "chatter_tv_per_s": float(ev.run["chatter_tv_per_s"].mean()),
+                    "chatter_deadband_tv_per_s": float(ev.run["chatter_deadband_tv_per_s"].mean()),
+                    "chatter_free_tv_per_s": float(ev.run["chatter_free_tv_per_s"].mean()),
+                    "depth_iae": float(ev.axes["iae"][:, 2].mean()),
+                    "heading_iae": float(ev.axes["iae"][:, 3].mean()),
+                }
+            )
+    cfg.figures.mkdir(parents=True, exist_ok=True)
+    (cfg.figures / "deadband.json").write_text(json.dumps(rows, indent=2) + "\n")
+    return rows
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     parser.add_argument("--docs", type=Path, default=ResultsConfig.docs, help="docs folder to write (default docs/)")
     parser.add_argument("--tuned-dir", type=Path, default=None, help="where the tuned controller files go")
-    parser.add_argument("--runs", type=int, default=1000, help="Monte Carlo vehicles per controller")
+    parser.add_argument("--runs", type=int, default=ResultsConfig.runs, help="Monte Carlo vehicles per controller")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
         "--sim-vehicle",
         default=None,
         help="vehicle file or shipped name the simulator flies (the station's model and gains stay the Heavy's)",
     )
-    parser.add_argument("--skip-tuning", action="store_true", help="use the tuned files already written")
+    parser.add_argument(
+        "--tune",
+        action="store_true",
+        help="re-tune every controller over the ensemble first, starting from and rewriting configs/controllers/*.toml",
+    )
+    parser.add_argument("--tune-only", action="store_true", help="tune (as --tune) and stop: no page")
     parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
     parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
     parser.add_argument(
@@ -198,7 +337,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         docs=args.docs,
         runs=args.runs,
         seed=args.seed,
-        tune=not args.skip_tuning,
+        tune=args.tune or args.tune_only,
         duration_s=args.duration,
         crosscheck=not args.no_crosscheck,
         sim_vehicle=args.sim_vehicle,
@@ -207,14 +346,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         cfg = replace(
             cfg,
             runs=min(args.runs, 10),
+            fixed_k_runs=4,
             duration_s=args.duration or 15.0,
-            tuning=replace(cfg.tuning, random_candidates=4, refine_candidates=2),
+            tuning=replace(cfg.tuning, random_per_gain=1, refine_per_gain=1, max_widenings=0, vehicles=2),
         )
     if args.tuned_dir is not None:
         cfg = replace(cfg, tuned_dir=args.tuned_dir)
 
     start = time.perf_counter()
-    results = run_all(cfg, log=lambda text: print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr))
+
+    def log(text: str) -> None:
+        print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr, flush=True)
+
+    if args.tune_only:
+        vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
+        doc = tune_all(cfg, vehicle, BatchSettings.from_station(cfg.station), _missions(replace(cfg, duration_s=None)), log)
+        doc["wall_s"] = time.perf_counter() - start
+        (cfg.figures / "tuning.json").write_text(json.dumps(doc, indent=2) + "\n")
+        return 0
+    results = run_all(cfg, log=log)
     results.wall_s["total"] = time.perf_counter() - start
     path = write_page(results)
     print(path)

@@ -10,6 +10,7 @@ from typing import Any
 from station.paths import REPO_ROOT, config_dir
 from station.review.batch import BatchSettings
 from station.review.compare import CompareResult, ControllerSpec
+from station.review.ensemble import EnsembleSpread
 from station.review.tuning import TuningSettings
 
 COMMAND = "python -m station.review.results"
@@ -24,16 +25,20 @@ class ResultsConfig:
     the committed page uses the missions' own durations)."""
 
     docs: Path = REPO_ROOT / "docs"
-    tuned_dir: Path = field(default_factory=lambda: config_dir() / "controllers" / "tuned")
+    tuned_dir: Path = field(default_factory=lambda: config_dir() / "controllers")  # the shipped files
     vehicle: str = "bluerov2_heavy"
     sim_vehicle: str | None = None  # what the plant flies (None: ``vehicle``); the station's model stays ``vehicle``
     station: str = "sim"
-    runs: int = 1000
+    runs: int = 200
     perturb: float = 0.3
     current_m_s: float = 0.1
+    spread: EnsembleSpread = field(default_factory=EnsembleSpread)
+    off_design: tuple[float, float, float] = (0.6, 1.3, 0.2)  # damping factor, mass factor, current m/s
+    alternatives: tuple[str, ...] = ("bluerov2_heavy_wu2018", "bluerov2")
+    fixed_k_runs: int = 100
     seed: int = 1
-    tune: bool = True
-    tuning: TuningSettings = TuningSettings(range_factor=10.0)
+    tune: bool = False
+    tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, vehicles=8)
     duration_s: float | None = None
     crosscheck: bool = True
 
@@ -54,3 +59,7 @@ class Results:
     chattering: CompareResult | None
     crosscheck: dict[str, Any] | None
     wall_s: dict[str, float]
+    off_design: dict[str, CompareResult] = field(default_factory=dict)  # mission -> result
+    alternatives: dict[str, dict[str, CompareResult]] = field(default_factory=dict)  # vehicle -> mission -> result
+    fixed_k: dict[str, CompareResult] = field(default_factory=dict)  # mission -> fsmc vs the same surface, fixed k
+    deadband: list[dict[str, Any]] = field(default_factory=list)

@@ -17,7 +17,7 @@ from station.review.results_model import COMMAND, CROSSCHECK_MISSION, Results
 from station.review.verdict import ABS_TOL, Verdict, paired_verdict
 
 AXIS_KEYS = ("iae", "overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error", "effort")
-RUN_KEYS = ("chatter_tv_per_s", "chatter_hf_share", "saturation_fraction")
+RUN_KEYS = ("chatter_tv_per_s", "chatter_free_tv_per_s", "neutral_crossings_max_per_s", "chatter_hf_share", "saturation_fraction")
 LABELS = {
     "iae": "IAE",
     "overshoot_pct": "overshoot (%)",
@@ -26,6 +26,8 @@ LABELS = {
     "steady_state_error": "steady-state error",
     "effort": "effort (int F^2)",
     "chatter_tv_per_s": "command TV (1/s)",
+    "chatter_free_tv_per_s": "dead-band-free TV (1/s)",
+    "neutral_crossings_max_per_s": "neutral flips, worst thruster (1/s)",
     "chatter_hf_share": "power > 2 Hz (share)",
     "saturation_fraction": "time saturated (share)",
 }
@@ -141,26 +143,40 @@ def _claims(results: Results) -> list[str]:
 def _tuning(results: Results) -> list[str]:
     t = results.tuning
     s = t["settings"]
+    spread = s.get("spread", {})
     box = f"[1/{s['range_factor']:g}, {s['range_factor']:g}]"
+    per_gain = s["random_per_gain"] + s["refine_per_gain"]
+    budget = ", ".join(f"{k} {v}" for k, v in t["budget_per_axis"].items())
     lines = [
-        f"Seeded search (seed {s['seed']}), the same for every controller: per axis {t['budget_per_axis']} candidates "
-        f"(the shipped gains, {s['random_candidates']} log-uniform in {box} times each shipped gain, then "
-        f"{s['refine_candidates']} log-normal around the best, spread {s['refine_spread']:g}), each flown on the "
-        f"nominal vehicle in the same {s['vehicles']} realisations of sensor noise and a current of "
-        f"0..{s['current_m_s']:g} m/s; cost J = mean over them of IAE / |step| + {s['chatter_weight_s2']:g} s^2 x "
-        "mean thruster command TV per second (inf if any diverged); each axis on its own mission (surge: "
-        "paper_northbound, heave: depth_step, yaw: paper_yaw; sway flies surge's candidates, holding station, "
-        "during the surge search). Procedure: `station/review/tuning.py`; record: "
-        "[figures/tuning.json](figures/tuning.json).",
+        f"Seeded search (seed {s['seed']}), the same for every controller and the same budget per tuned gain: per axis "
+        f"the starting gains plus {per_gain} candidates per tuned gain ({s['random_per_gain']} log-uniform in {box} "
+        f"times each starting gain, {s['refine_per_gain']} log-normal around the best, spread {s['refine_spread']:g}; "
+        f"{budget} candidates per axis), then up to {s['max_widenings']} widening rounds of {s['refine_per_gain']} per "
+        "gain while a gain of the best candidate sits on its box's edge (that side of the box widened by the same "
+        f"factor). Every candidate flies the same {s['vehicles']} vehicles of the ensemble (damping x"
+        f"{1 - spread.get('damping', 0):g}..{1 + spread.get('damping', 0):g}, mass x{1 - spread.get('mass', 0):g}.."
+        f"{1 + spread.get('mass', 0):g}, added mass x{1 - spread.get('added_mass', 0):g}..{1 + spread.get('added_mass', 0):g}, "
+        f"current 0..{spread.get('current_m_s', 0):g} m/s from any direction, own sensor noise; the station's model "
+        f"the nominal file); cost J = mean over them of IAE / |step| + {s['chatter_weight_s2']:g} s^2 x dead-band-free "
+        f"command TV per second + {s['limit_cycle_weight_s']:g} s x peak-to-peak / limit-cycle bound, 100 s for a "
+        "vehicle that diverged; each axis on its own mission (surge: paper_northbound, heave: depth_step, yaw: "
+        "paper_yaw; sway flies surge's candidates, holding station, during the surge search). The winners are the "
+        "shipped `configs/controllers/<kind>.toml` (one set). Procedure: `station/review/tuning.py` "
+        "(`tune_ensemble`); record: [figures/tuning.json](figures/tuning.json)"
+        + (f"; it took {_duration(t['wall_s'])} on this shared machine (2 cores, 8 jobs)" if "wall_s" in t else "")
+        + ".",
         "",
-        "| controller | axis | mission | J shipped | J tuned | tuned gains | file |",
-        "|---|---|---|---|---|---|---|",
+        "| controller | axis | mission | J start | J tuned | candidates | widenings | on the box edge | tuned gains |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for kind, doc in t["controllers"].items():
         for axis, a in doc["axes"].items():
             gains = ", ".join(f"{k} {v:.3g}" for k, v in a["gains"].items())
             costs = f"{a['shipped_cost']:.4g} | {a['tuned_cost']:.4g}"
-            lines.append(f"| {kind} | {axis} | {a['mission']} | {costs} | {gains} | `{doc['file']}` |")
+            edge = ", ".join(a.get("on_edge", ())) or "none"
+            lines.append(
+                f"| {kind} | {axis} | {a['mission']} | {costs} | {a['evaluations']} | {a.get('widenings', 0)} | {edge} | {gains} |"
+            )
     return lines
 
 
@@ -234,6 +250,243 @@ def _mission_section(name: str, pair: dict[str, CompareResult], runs: int) -> li
     return lines
 
 
+ATTITUDE_NAMES = ("roll", "pitch")
+
+
+def _p95(v: np.ndarray) -> float:
+    finite = v[np.isfinite(v)]
+    return float(np.percentile(finite, 95)) if finite.size else math.nan
+
+
+def _every_axis(results: Results) -> list[str]:
+    """FSMC against SMC and PID on IAE of every axis (Monte Carlo, paired), with each
+    controller's p95 steady-state error and limit-cycle peak-to-peak, and roll/pitch."""
+    lines = [
+        "Every controlled axis, not only the stepped one (Monte Carlo, paired; p95 over the vehicles). Steady-state "
+        "error and peak-to-peak are over the last 5 s; heading in degrees.",
+        "",
+        "| mission | axis | IAE FSMC vs SMC | IAE FSMC vs PID | steady-state p95 fsmc / smc / pid "
+        "| peak-to-peak p95 fsmc / smc / pid |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, pair in results.comparisons.items():
+        mc = pair["monte_carlo"]
+        by = {o.spec.label: o for o in mc.outcomes}
+        for axis, axis_name in enumerate(AXES):
+            scale = math.degrees(1.0) if axis == 3 else 1.0
+            unit = "deg" if axis == 3 else "m"
+            cells = []
+            for other in ("smc", "pid"):
+                v = paired_verdict(values(by["fsmc"], "iae", axis), values(by[other], "iae", axis), ABS_TOL.get("iae", 0.0))
+                cells.append(v.text())
+            ss = " / ".join(_fmt(scale * _p95(values(by[k], "steady_state_error", axis))) for k in ("fsmc", "smc", "pid"))
+            p2p = " / ".join(_fmt(scale * _p95(values(by[k], "limit_cycle_p2p", axis))) for k in ("fsmc", "smc", "pid"))
+            lines.append(f"| {name} | {axis_name} | {cells[0]} | {cells[1]} | {ss} {unit} | {p2p} {unit} |")
+        for i, att in enumerate(ATTITUDE_NAMES):
+            worst = []
+            for k in ("fsmc", "smc", "pid"):
+                a = by[k].evaluation.attitude
+                worst.append(_fmt(math.degrees(_p95(np.atleast_2d(a["max_abs"])[:, i]))) if a else "-")
+            lines.append(f"| {name} | {att} (largest, p95) | | | {' / '.join(worst)} deg | |")
+    return lines
+
+
+def _counts(result: CompareResult, label: str) -> tuple[int, int]:
+    o = next(o for o in result.outcomes if o.spec.label == label)
+    ev = o.evaluation
+    return int(np.sum(np.atleast_1d(ev.run["diverged"]) > 0)), int(np.sum(np.atleast_1d(ev.run["limit_cycle"]) > 0))
+
+
+def _targets(results: Results) -> list[str]:
+    """Issue 11's numbers, each reached or not, from the Monte Carlo."""
+    runs = results.config.runs
+    lines = [
+        f"Issue 11 asks these of a 1,000-vehicle Monte Carlo over the ensemble; this page flies **{runs}** vehicles "
+        "per controller and mission (the machine is shared: see Setup). Each line says whether it is reached here.",
+        "",
+        "| target | fsmc | smc | pid |",
+        "|---|---|---|---|",
+    ]
+    cells = {}
+    for k in ("fsmc", "smc", "pid"):
+        div = lc = 0
+        for pair in results.comparisons.values():
+            d, c = _counts(pair["monte_carlo"], k)
+            div, lc = div + d, lc + c
+        cells[k] = (
+            f"{'reached' if div == 0 and lc == 0 else 'NOT reached'}: {div} diverged, {lc} limit-cycling "
+            f"of {runs * len(results.comparisons)}"
+        )
+    lines.append(
+        "| no divergence, no limit cycle above 5 cm / 2 deg (all missions) | "
+        + " | ".join(cells[k] for k in ("fsmc", "smc", "pid"))
+        + " |"
+    )
+    # steady state on the held axes at p95 (the ensemble's currents reach 0.25 m/s)
+    ss_cells = {}
+    for k in ("fsmc", "smc", "pid"):
+        worst_pos = worst_yaw = 0.0
+        for pair in results.comparisons.values():
+            o = next(o for o in pair["monte_carlo"].outcomes if o.spec.label == k)
+            for axis in range(4):
+                p95 = _p95(values(o, "steady_state_error", axis))
+                if axis == 3:
+                    worst_yaw = max(worst_yaw, math.degrees(p95))
+                else:
+                    worst_pos = max(worst_pos, p95)
+        ok = worst_pos <= 0.02 and worst_yaw <= 1.0
+        ss_cells[k] = f"{'reached' if ok else 'NOT reached'}: worst p95 {100 * worst_pos:.2g} cm, {worst_yaw:.2g} deg"
+    lines.append(
+        "| steady state within 2 cm and 1 deg at p95 (every axis, every mission; currents up to the ensemble's) | "
+        + " | ".join(ss_cells[k] for k in ("fsmc", "smc", "pid"))
+        + " |"
+    )
+    iae_lines = []
+    chatter_lines = []
+    for name, pair in results.comparisons.items():
+        mc = pair["monte_carlo"]
+        by = {o.spec.label: o for o in mc.outcomes}
+        for axis, axis_name in enumerate(AXES):
+            vs = paired_verdict(values(by["fsmc"], "iae", axis), values(by["smc"], "iae", axis), ABS_TOL.get("iae", 0.0))
+            vp = paired_verdict(values(by["fsmc"], "iae", axis), values(by["pid"], "iae", axis), ABS_TOL.get("iae", 0.0))
+            if vs.word == "worse" or vp.word != "better":
+                iae_lines.append(f"{name} {axis_name} (vs SMC {vs.word}, vs PID {vp.word})")
+        for other in ("smc", "pid"):
+            v = paired_verdict(values(by["fsmc"], "chatter_free_tv_per_s", 0), values(by[other], "chatter_free_tv_per_s", 0), 0.005)
+            if v.word != "better":
+                chatter_lines.append(f"{name} vs {other.upper()} ({v.text()})")
+    lines.append(
+        "| FSMC at least equal to SMC and better than PID on IAE of every axis | "
+        + ("reached" if not iae_lines else "NOT reached: " + "; ".join(iae_lines))
+        + " | | |"
+    )
+    lines.append(
+        "| FSMC lower than both on dead-band-free chattering | "
+        + ("reached" if not chatter_lines else "NOT reached: " + "; ".join(chatter_lines))
+        + " | | |"
+    )
+    return lines
+
+
+def _brief_row(o: ControllerOutcome, stepped: int) -> str:
+    ev = o.evaluation
+
+    def one(key: str, axis: int, scale: float = 1.0) -> str:
+        return _fmt(scale * float(np.atleast_1d(ev.axes[key][..., axis])[0]))
+
+    ss = ", ".join(one("steady_state_error", a, math.degrees(1.0) if a == 3 else 1.0) for a in range(4))
+    p2p = ", ".join(one("limit_cycle_p2p", a, math.degrees(1.0) if a == 3 else 1.0) for a in range(4))
+    worst_heading = one("max_abs_error", 3, math.degrees(1.0))
+    run = ev.run
+    flags = []
+    if float(np.atleast_1d(run["diverged"])[0]) > 0:
+        flags.append("diverged")
+    if float(np.atleast_1d(run["limit_cycle"])[0]) > 0:
+        flags.append("limit cycle")
+    att = ev.attitude
+    tilt = _fmt(math.degrees(float(np.max(np.atleast_2d(att["max_abs"])[0])))) if att else "-"
+    return (
+        f"| {o.spec.label} | {one('iae', stepped)} | {ss} | {p2p} | {worst_heading} | {tilt} | "
+        f"{_fmt(float(np.atleast_1d(run['chatter_free_tv_per_s'])[0]))} | {', '.join(flags) or 'ok'} |"
+    )
+
+
+BRIEF_HEAD = [
+    "| controller | IAE stepped axis | steady-state error surge, sway, heave (m), yaw (deg) | peak-to-peak last 5 s "
+    "(same units) | worst heading error (deg) | worst roll/pitch (deg) | dead-band-free TV (1/s) | verdict |",
+    "|---|---|---|---|---|---|---|---|",
+]
+
+
+def _off_design(results: Results) -> list[str]:
+    if not results.off_design:
+        return ["(skipped)"]
+    damping, mass, current = results.config.off_design
+    lines = [
+        f"The simulated vehicle has damping x{damping:g} and mass x{mass:g} (inertia; added mass as filed) and flies in a "
+        f"{current:g} m/s current flowing east (across the north leg); the station's model and gains are the nominal "
+        "file's and the shipped files'. One vehicle, seed as the nominal runs "
+        "([figures/off_design](figures/off_design)).",
+        "",
+    ]
+    for name, result in results.off_design.items():
+        lines += [f"**{name}**", "", *BRIEF_HEAD]
+        axis = stepped_axis(result)
+        lines += [_brief_row(o, axis) for o in result.outcomes]
+        lines.append("")
+    return lines
+
+
+def _alternatives(results: Results) -> list[str]:
+    if not results.alternatives:
+        return ["(skipped)"]
+    lines = [
+        "The shipped gains on the other vehicle files, the station's model and the simulator both that file "
+        "(nominal vehicle, no current; [figures/vehicles](figures/vehicles)). Issue 11 found both losing about 90 "
+        "degrees of heading on paper_northbound; the cause was the Munk moment, which the nominal model now carries "
+        "(station/control/model.py). The 6-thruster `bluerov2` has its two vertical thrusters on the pitch axis "
+        "(no pitch authority): horizontal thrust 8.5 cm below the centre against a 2 cm BG pitches it over on a fast "
+        "run, which no 4-DOF law can hold.",
+        "",
+    ]
+    for vehicle, by_mission in results.alternatives.items():
+        for name, result in by_mission.items():
+            lines += [f"**{vehicle}, {name}**", "", *BRIEF_HEAD]
+            axis = stepped_axis(result)
+            lines += [_brief_row(o, axis) for o in result.outcomes]
+            lines.append("")
+    return lines
+
+
+def _fixed_k(results: Results) -> list[str]:
+    if not results.fixed_k:
+        return ["(skipped)"]
+    runs = results.config.fixed_k_runs
+    lines = [
+        "The shipped FSMC against the same surface, reaching rate, boundary layer and integral with k fixed at "
+        f"sqrt(k_min k_max) per axis (`fixed-k`), Monte Carlo over {runs} ensemble vehicles, paired "
+        "([figures/fixed_k](figures/fixed_k)). Does the adaptation earn its place?",
+        "",
+        "| mission | IAE (stepped axis) | steady-state error | overshoot (%) | dead-band-free TV (1/s) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, result in results.fixed_k.items():
+        axis = stepped_axis(result)
+        by = {o.spec.label: o for o in result.outcomes}
+        cells = []
+        for key in ("iae", "steady_state_error", "overshoot_pct", "chatter_free_tv_per_s"):
+            cells.append(
+                paired_verdict(values(by["fsmc"], key, axis), values(by["fixed-k"], key, axis), ABS_TOL.get(key, 0.005)).text()
+            )
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", "Verdict words are FSMC's (better: the adapter helps)."]
+    return lines
+
+
+def _deadband(results: Results) -> list[str]:
+    rows = results.deadband
+    if not rows:
+        return ["(skipped)"]
+    lines = [
+        "Holding depth after depth_step's dive (window from 20 s) in a 0.1 m/s current, 6 nominal vehicles with their "
+        "own sensor noise, for each controller: no dead-band handling, the thruster map's branch hysteresis alone, "
+        "the allocator's null-space bias alone, and the shipped pair ([figures/deadband.json](figures/deadband.json)). "
+        "Issue 11: no neutral flip faster than 1 Hz while holding.",
+        "",
+        "| controller | null-space bias (N) | hysteresis (N) | neutral flips, worst thruster (1/s) | command TV (1/s) "
+        "| of it across the dead band | dead-band-free | depth IAE (m s) | heading IAE (rad s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        mark = " (shipped)" if r["shipped"] else ""
+        lines.append(
+            f"| {r['controller']}{mark} | {r['null_bias_n']:g} | {r['hysteresis_n']:g} | {_fmt(r['crossings_max_per_s'])} | "
+            f"{_fmt(r['chatter_tv_per_s'])} | {_fmt(r['chatter_deadband_tv_per_s'])} | {_fmt(r['chatter_free_tv_per_s'])} | "
+            f"{_fmt(r['depth_iae'])} | {_fmt(r['heading_iae'])} |"
+        )
+    return lines
+
+
 def render(results: Results) -> str:
     cfg = results.config
     b = results.batch
@@ -245,10 +498,19 @@ def render(results: Results) -> str:
     lines = [
         "# Results: FSMC against SMC and PID on the BlueROV2 Heavy",
         "",
-        f"Generated by `{COMMAND}` from a checkout ({_duration(results.wall_s.get('total', 0.0))} on this machine); "
-        "it tunes the three controllers, flies every scenario below and rewrites this page, `docs/figures/` and "
-        "`configs/controllers/tuned/`. Nothing on this page is typed in by hand. Metric definitions: "
-        "[metrics.md](metrics.md).",
+        f"Generated by `{COMMAND}` from a checkout ({_duration(results.wall_s.get('total', 0.0))} on this machine, "
+        f"shared); it flies every scenario below with the shipped `configs/controllers/*.toml` and rewrites this page "
+        f"and `docs/figures/`; `{COMMAND} --tune` first re-tunes the shipped files over the ensemble (Tuning below). "
+        "Nothing on this page is typed in by hand. Metric definitions: [metrics.md](metrics.md).",
+        "",
+        f"**Reduced budget.** Issue 11 asks for a Monte Carlo of 1,000 vehicles; this machine has 2 cores shared by "
+        f"8 jobs, so this page flies **{cfg.runs} vehicles** per controller and mission ({cfg.fixed_k_runs} for the "
+        "fuzzy-against-fixed-k study), and the tuning flew the budget stated under Tuning. Medians are stable at this "
+        "size; p95 values and counts of rare failures are less so.",
+        "",
+        "## Issue 11's targets",
+        "",
+        *_targets(results),
         "",
         "## In short",
         "",
@@ -257,7 +519,7 @@ def render(results: Results) -> str:
         for other in ("smc", "pid"):
             lines.append(
                 f"- {_sentence(name, other, verdicts(pair['monte_carlo'], other))}"
-                f" ({pair['monte_carlo'].settings.runs} perturbed vehicles, paired.)"
+                f" ({pair['monte_carlo'].settings.runs} ensemble vehicles, stepped axis, paired.)"
             )
     lines += [
         "",
@@ -277,15 +539,17 @@ def render(results: Results) -> str:
         "- The controllers see the vehicle file's sensors (rates, latency, bias, noise, dropouts, DVL loss near the "
         "surface and in its periodic-cycling gap) through the station estimator's rules, vectorised "
         "(station/review/sensing.py); the metrics judge the true simulated position.",
-        f"- Nominal: the nominal vehicle, no current, seed {cfg.seed}. Monte Carlo: {cfg.runs} vehicles with mass, "
-        f"added mass and damping each scaled uniformly in [1 - {cfg.perturb:g}, 1 + {cfg.perturb:g}], a current of "
-        f"0..{cfg.current_m_s:g} m/s in a random horizontal direction and their own sensor noise, seed {cfg.seed}; "
-        "every controller flies the same vehicles, one vectorised batch each.",
+        f"- Nominal: the nominal vehicle, no current, seed {cfg.seed}. Monte Carlo: {cfg.runs} vehicles of the "
+        f"ensemble ({cfg.spread.describe()}; station/review/ensemble.py), seed {cfg.seed}; the station's model is the "
+        "nominal file; every controller flies the same vehicles, one vectorised batch each.",
+        f"- Thrusters: the allocator's null-space bias ({b.null_bias_n:g} N) and the thruster map's dead-band "
+        f"hysteresis ({b.deadband_hysteresis_n:g} N), as in the station runtime (Dead band below).",
         f"- Missions: {', '.join(results.comparisons)} (configs/missions), whole mission as the window"
         + (f", truncated to {cfg.duration_s:g} s" if cfg.duration_s else "")
         + ".",
         f"- Batch speed in this run: {mc_steps:,} vehicle-steps in {mc_wall:.0f} s "
-        f"({mc_steps / max(mc_wall, 1e-9):,.0f} per second); paper_northbound at {north_mc.settings.runs} vehicles x "
+        f"({mc_steps / max(mc_wall, 1e-9):,.0f} per second, on a machine shared with other jobs); "
+        f"paper_northbound at {north_mc.settings.runs} vehicles x "
         f"{north_mc.t_s.size} ticks took {walls} ({labels}).",
         f"- rov-station {station.__version__}, Python {platform.python_version()}, numpy {np.__version__}.",
         "",
@@ -295,7 +559,29 @@ def render(results: Results) -> str:
         "",
         "## Verdicts",
         "",
+        "On each mission's stepped axis:",
+        "",
         *_verdict_rows(results),
+        "",
+        "### Every axis",
+        "",
+        *_every_axis(results),
+        "",
+        "## Off-design vehicle",
+        "",
+        *_off_design(results),
+        "",
+        "## The other vehicle files",
+        "",
+        *_alternatives(results),
+        "",
+        "## The fuzzy adapter against a fixed k",
+        "",
+        *_fixed_k(results),
+        "",
+        "## Dead band",
+        "",
+        *_deadband(results),
         "",
         "## Per mission",
         "",
@@ -324,8 +610,10 @@ def render(results: Results) -> str:
         "- Simulation only: the plant is the simulator's 6-DOF model of the vehicle file; no pool data.",
         "- The batch samples sensors on the control-tick grid (the simulator interpolates between physics steps) and "
         "has no safety supervisor; the cross-check above shows how close it comes to the station loop.",
-        "- Gains come from one seeded random search per controller and axis; another seed or budget can reorder close "
-        "results, and the search box limits some gains (factors at 1/10 or 10 in figures/tuning.json).",
+        "- Gains come from one seeded random search per controller and axis over a small ensemble (see Tuning); "
+        "another seed or budget can reorder close results. Gains still on their box's edge after the widening rounds "
+        "are listed in the Tuning table.",
+        f"- {cfg.runs} Monte Carlo vehicles, not the 1,000 issue 11 asks for (shared machine).",
         "- The paper gives no gains, membership shapes or vehicle data; every such number is ours "
         "(configs/controllers, station/control/fuzzy.py).",
         "- Reference shaping: the missions' own [shaping] limits; rise and settling times include the reference's travel.",

@@ -1,38 +1,51 @@
-"""The gain-tuning procedure: the same seeded search, budget and cost for every controller.
+"""The gain-tuning procedure: the same seeded search, budget per tuned gain and cost for
+every controller, over an ensemble of vehicles unlike their file.
 
-Per controller and per tuned axis, on the nominal vehicle in ``vehicles`` realisations of
-sensor noise and of a current up to ``current_m_s`` (random direction; the same
-realisations for every candidate and controller, and other seeds than the comparison's),
-over the mission that exercises the axis (surge: paper_northbound, heave:
-depth_step, yaw: paper_yaw; sway has no mission of its own: it flies surge's candidate
-factors in the surge search, holding its position while surge moves, and keeps them):
+Entry point for any vehicle and spread: :func:`tune_ensemble`; :func:`tune_controller` is the
+same with the batch settings given; :func:`tune_cases` is the search over any given list of
+vehicles (``rov-station tune`` flies it over an ensemble around an identified file).
 
-1. candidates are the shipped gains times a factor per gain, log-uniform in
-   [1/range_factor, range_factor]; candidate 0 is the shipped gains themselves;
-2. round 1 flies candidate 0 and ``random_candidates`` random ones as one batch;
-3. round 2 flies ``refine_candidates`` around the best so far (log-normal factors of spread
-   ``refine_spread``, kept inside the same box), as one batch;
-4. the lowest cost wins.
+Per controller and per tuned axis, over ``vehicles`` vehicles drawn from the ensemble
+(station.review.ensemble: damping, mass and added mass scaled around the file, a current
+from any direction, own sensor noise; the same vehicles for every candidate and controller,
+other seeds than the comparison's), flying the mission that exercises the axis (surge:
+paper_northbound, heave: depth_step, yaw: paper_yaw; sway has no mission of its own: it
+flies surge's candidate factors in the surge search, holding while surge moves, and keeps
+them). The controller's model is always the nominal file.
 
-Cost of a candidate on axis i (one number, lower is better): the mean over the realisations of
+1. candidates are the starting gains times a factor per gain, log-uniform in
+   [1/range_factor, range_factor]; candidate 0 is the starting gains themselves;
+2. round 1 flies candidate 0 and ``random_per_gain`` x (number of tuned gains) random ones;
+3. round 2 flies ``refine_per_gain`` x (number of tuned gains) around the best so far
+   (log-normal factors of spread ``refine_spread``, inside the box), as one batch;
+4. widening: while the best candidate has a gain within ``edge_margin`` (in natural log) of
+   its box's edge, that gain's box is widened by ``range_factor`` on that side and one more
+   refine round is flown around the best (at most ``max_widenings`` times; each round costs
+   ``refine_per_gain`` x gains more, so the budget stays the same per tuned gain for every
+   controller); gains still on an edge at the end are reported (``AxisTuning.on_edge``);
+5. the lowest cost wins.
 
-    J = IAE_i / |step_i| + chatter_weight_s2 * mean thruster command total variation per s
+Cost of a candidate on axis i (one number, lower is better): the mean over the vehicles of
 
-(seconds of full-step error, plus seconds squared times reversals per second); J = inf for a
-run that diverged or tripped a failsafe, so one such run rules the candidate out.
+    J = IAE_i / |step_i| + chatter_weight_s2 * mean dead-band-free command TV per s
+        + limit_cycle_weight_s * p2p_i / limit_i
 
-Tuned gains: SMC and FSMC share c, eps, phi; SMC adds k; FSMC adds k_min, k_max, slope_e,
-slope_de; PID tunes kp, ki, kd. Limits (force_limit, output_limit, integral_limit) and the
-switching function are structure, not gains, and are kept. Every controller gets the same
-budget: 1 + random + refine candidates per axis, each flown on the same ``vehicles``
-realisations.
+(seconds of full-step error, plus seconds squared times reversals per second, plus a second
+per limit-cycle bound of peak-to-peak error over the last 5 s); a vehicle that diverged or
+tripped a failsafe costs BAD_RUN_COST_S (100 s) instead, so any candidate with fewer such
+vehicles wins, and the search still ranks candidates when every one loses some vehicle.
+
+Tuned gains: SMC and FSMC share c, eps, phi, ki; SMC adds k; FSMC adds k_min, k_max, slope_e,
+slope_de; PID tunes kp, ki, kd. Limits (force_limit, output_limit, integral_limit), filters and
+the switching function are structure, not gains, and are kept. A gain at 0 stays 0 (a factor
+cannot move it): start integral action from a small positive ki.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,13 +54,14 @@ import numpy as np
 
 from station.config.controller import ControllerConfig, controller_from_data
 from station.config.mission import MissionConfig, load_mission
-from station.review.batch import BatchSettings, VehicleCase, monte_carlo_cases, run_batch
-from station.review.evaluate import Evaluation, evaluate
+from station.review.batch import BatchSettings, VehicleCase, run_batch
+from station.review.ensemble import EnsembleSpread, ensemble_cases
+from station.review.evaluate import Evaluation, MetricSettings, evaluate
 from vehicle.params import VehicleParams
 
 TUNED_GAINS: dict[str, tuple[str, ...]] = {
-    "fsmc": ("c", "eps", "phi", "k_min", "k_max", "slope_e", "slope_de"),
-    "smc": ("c", "eps", "phi", "k"),
+    "fsmc": ("c", "eps", "phi", "ki", "k_min", "k_max", "slope_e", "slope_de"),
+    "smc": ("c", "eps", "phi", "ki", "k"),
     "pid": ("kp", "ki", "kd"),
 }
 AXIS_MISSIONS: dict[str, str] = {"surge": "paper_northbound", "heave": "depth_step", "yaw": "paper_yaw"}
@@ -57,28 +71,33 @@ FOLLOWS = {"sway": "surge"}  # axes without their own mission take another axis'
 
 @dataclass(frozen=True, slots=True)
 class TuningSettings:
-    """The search: sizes of the two rounds, the factor box, the round-2 spread (natural log
-    of the factor's standard deviation), the cost's chattering weight (s^2), the number of
-    noise/current realisations each candidate flies and their current (m/s), the seed."""
+    """The search: candidates per tuned gain in round 1 (random) and in each refine round, the
+    starting factor box, the refine spread (natural log of the factor's standard deviation),
+    the widening rounds and the edge margin (natural log), the cost's weights (s^2 on the
+    chattering, s on the limit cycle), the ensemble (size and spread), the seed."""
 
-    random_candidates: int = 24
-    refine_candidates: int = 24
+    random_per_gain: int = 3
+    refine_per_gain: int = 3
     range_factor: float = 4.0
     refine_spread: float = 0.35
+    max_widenings: int = 2
+    edge_margin: float = 0.05
     chatter_weight_s2: float = 0.5
+    limit_cycle_weight_s: float = 1.0
     vehicles: int = 8
-    current_m_s: float = 0.1
+    spread: EnsembleSpread = field(default_factory=EnsembleSpread)
     seed: int = 0
 
-    @property
-    def budget(self) -> int:
-        return 1 + self.random_candidates + self.refine_candidates
+    def budget(self, kind: str) -> int:
+        """Candidates per axis without widening rounds: 1 + (random + refine) x gains."""
+        return 1 + (self.random_per_gain + self.refine_per_gain) * len(TUNED_GAINS[kind])
 
 
 @dataclass(frozen=True, slots=True)
 class AxisTuning:
-    """What the search found on one axis: the winning factors and gains, and the cost of
-    the shipped gains against the tuned ones."""
+    """What the search found on one axis: the winning factors and gains, the cost of the
+    starting gains against the tuned ones, the candidates flown, the final factor box per
+    gain (low, high), and the gains still on an edge of it."""
 
     axis: str
     mission: str
@@ -87,6 +106,10 @@ class AxisTuning:
     shipped_cost: float
     tuned_cost: float
     evaluations: int
+    box: dict[str, tuple[float, float]] = field(default_factory=dict)
+    on_edge: tuple[str, ...] = ()
+    widenings: int = 0
+    failed_runs: int = 0  # vehicles of the ensemble the winner lost (diverged or tripped)
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,35 +119,43 @@ class TuningResult:
     axes: dict[str, AxisTuning] = field(default_factory=dict)
 
 
-def run_cost(ev: Evaluation, axis: int, chatter_weight_s2: float) -> np.ndarray:
+COST_METRICS = MetricSettings()
+BAD_RUN_COST_S = 100.0
+
+
+def run_cost(ev: Evaluation, axis: int, chatter_weight_s2: float, limit_cycle_weight_s: float = 0.0) -> np.ndarray:
     """J per run (see the module docstring); shape (N,)."""
     amplitude = abs(float(ev.step_amplitude[axis]))
     if amplitude == 0.0:
         raise ValueError(f"axis {axis}: the tuning mission has no step on this axis")
-    j = ev.axes["iae"][..., axis] / amplitude + chatter_weight_s2 * ev.run["chatter_tv_per_s"]
+    j = ev.axes["iae"][..., axis] / amplitude + chatter_weight_s2 * ev.run["chatter_free_tv_per_s"]
+    if limit_cycle_weight_s:
+        limit = COST_METRICS.limit_cycle_limit[axis]
+        j = j + limit_cycle_weight_s * ev.axes["limit_cycle_p2p"][..., axis] / limit
     bad = (ev.run["diverged"] > 0) | (ev.run["failsafe_events"] > 0) | ~np.isfinite(j)
-    return np.where(bad, np.inf, j)
+    return np.where(bad, BAD_RUN_COST_S, j)
+
+
+Box = dict[str, tuple[float, float]]  # natural-log bounds of each gain's factor
 
 
 def _sample(
     keys: tuple[str, ...],
     rng: np.random.Generator,
     n: int,
-    settings: TuningSettings,
+    box: Box,
+    spread: float,
     centre: Mapping[str, float] | None = None,
 ) -> list[dict[str, float]]:
     """``n`` factor sets: log-uniform in the box, or log-normal around ``centre`` (clipped)."""
-    lim = math.log(settings.range_factor)
+    lo = np.array([box[k][0] for k in keys])
+    hi = np.array([box[k][1] for k in keys])
     out = []
     for _ in range(n):
         if centre is None:
-            logs = rng.uniform(-lim, lim, len(keys))
+            logs = rng.uniform(lo, hi)
         else:
-            logs = np.clip(
-                np.log([centre[k] for k in keys]) + settings.refine_spread * rng.standard_normal(len(keys)),
-                -lim,
-                lim,
-            )
+            logs = np.clip(np.log([centre[k] for k in keys]) + spread * rng.standard_normal(len(keys)), lo, hi)
         out.append({k: float(math.exp(v)) for k, v in zip(keys, logs, strict=True)})
     return out
 
@@ -153,13 +184,28 @@ def _fly(
     index: int,
     settings: TuningSettings,
     nominal: VehicleParams,
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """The cost of each factor set (applied to ``axes``): every candidate flies every case,
-    all as one batch (one block of rows per candidate); mean over the cases."""
+    all as one batch (one block of rows per candidate); mean over the cases. Also returns,
+    per candidate, how many cases diverged or tripped (cost BAD_RUN_COST_S)."""
     configs = [controller_from_data(_apply(data, axes, f), "<tuning>") for f in factor_sets]
     result = run_batch(mission, configs, cases * len(configs), batch, nominal=nominal)
-    cost = run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2)
-    return cost.reshape(len(configs), len(cases)).mean(axis=1)
+    cost = run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2, settings.limit_cycle_weight_s)
+    per = cost.reshape(len(configs), len(cases))
+    return per.mean(axis=1), (per >= BAD_RUN_COST_S).sum(axis=1)
+
+
+def _edges(factors: Mapping[str, float], box: Box, margin: float) -> dict[str, int]:
+    """Gains whose factor sits within ``margin`` (log) of a box edge: -1 low, +1 high."""
+    out = {}
+    for key, factor in factors.items():
+        log = math.log(factor)
+        lo, hi = box[key]
+        if log <= lo + margin:
+            out[key] = -1
+        elif log >= hi - margin:
+            out[key] = 1
+    return out
 
 
 def tune_controller(
@@ -171,33 +217,72 @@ def tune_controller(
     missions: Mapping[str, MissionConfig] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> TuningResult:
-    """Run the procedure on one controller; returns the tuned configuration."""
-    keys = TUNED_GAINS[config.kind]
+    """Run the procedure on one controller (starting from ``config``'s gains) for the
+    station's ``vehicle`` over the ensemble of ``settings``; returns the tuned configuration."""
+    cases = ensemble_cases(vehicle, settings.vehicles, settings.spread, seed=settings.seed)
+    return tune_cases(config, vehicle, cases, batch, settings, missions=missions, progress=progress)
+
+
+def tune_cases(
+    config: ControllerConfig,
+    nominal: VehicleParams,
+    cases: Sequence[VehicleCase],
+    batch: BatchSettings,
+    settings: TuningSettings = TuningSettings(),
+    *,
+    missions: Mapping[str, MissionConfig] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> TuningResult:
+    """The search itself over any given vehicles ``cases`` (the station's model: ``nominal``),
+    one axis at a time in the order of ``missions`` (default: AXIS_MISSIONS); ``settings``
+    gives the search and the cost (its ``vehicles`` and ``spread`` are not used here)."""
+    keys = tuple(k for k in TUNED_GAINS[config.kind])
     data = config.model_dump(mode="json")
     missions = missions or {axis: load_mission(name) for axis, name in AXIS_MISSIONS.items()}
     rng = np.random.default_rng([settings.seed, list(TUNED_GAINS).index(config.kind)])
-    cases = monte_carlo_cases(vehicle, settings.vehicles, perturb=0.0, current_m_s=settings.current_m_s, seed=settings.seed)
+    case_list = list(cases)
+    n_random = settings.random_per_gain * len(keys)
+    n_refine = settings.refine_per_gain * len(keys)
     results: dict[str, AxisTuning] = {}
     tuned = data
     for axis, mission in missions.items():
         followers = tuple(a for a, lead in FOLLOWS.items() if lead == axis)
         index = AXIS_INDEX[axis]
+        lim = math.log(settings.range_factor)
+        box: Box = dict.fromkeys(keys, (-lim, lim))
+        start = tuned
+        bad: list[int] = []
 
-        if progress is not None:
-            n_first = 1 + settings.random_candidates
-            progress(f"{config.kind} {axis}: round 1 ({n_first} candidates x {settings.vehicles})")
-        first = [dict.fromkeys(keys, 1.0)] + _sample(keys, rng, settings.random_candidates, settings)
-        costs = list(_fly(data, (axis, *followers), first, mission, cases, batch, index, settings, vehicle))
-        best = int(np.argmin(costs))
-        second = _sample(keys, rng, settings.refine_candidates, settings, centre=first[best])
-        if second:
+        def fly(factor_sets: list[dict[str, float]], what: str, start: dict[str, Any] = start, bad: list[int] = bad) -> list[float]:
             if progress is not None:
-                progress(f"{config.kind} {axis}: round 2 ({len(second)} candidates x {settings.vehicles})")
-            costs += list(_fly(data, (axis, *followers), second, mission, cases, batch, index, settings, vehicle))
-        candidates = first + second
+                progress(f"{config.kind} {axis}: {what} ({len(factor_sets)} candidates x {len(case_list)} vehicles)")
+            mean, failed = _fly(start, (axis, *followers), factor_sets, mission, case_list, batch, index, settings, nominal)
+            bad.extend(int(f) for f in failed)
+            return [float(m) for m in mean]
+
+        candidates = [dict.fromkeys(keys, 1.0)] + _sample(keys, rng, n_random, box, settings.refine_spread)
+        costs = fly(candidates, "round 1")
+        if n_refine:
+            best = int(np.argmin(costs))
+            second = _sample(keys, rng, n_refine, box, settings.refine_spread, centre=candidates[best])
+            costs += fly(second, "round 2")
+            candidates += second
+        widenings = 0
+        while n_refine and widenings < settings.max_widenings:
+            best = int(np.argmin(costs))
+            edges = _edges(candidates[best], box, settings.edge_margin)
+            if not edges:
+                break
+            for key, side in edges.items():
+                lo, hi = box[key]
+                box[key] = (lo - lim, hi) if side < 0 else (lo, hi + lim)
+            widenings += 1
+            extra = _sample(keys, rng, n_refine, box, 2.0 * settings.refine_spread, centre=candidates[best])
+            costs += fly(extra, f"widening {widenings} ({', '.join(sorted(edges))})")
+            candidates += extra
         best = int(np.argmin(costs))
         factors = candidates[best]
-        tuned = _apply(tuned, (axis, *followers), factors)
+        tuned = _apply(start, (axis, *followers), factors)
         results[axis] = AxisTuning(
             axis=axis,
             mission=mission.name,
@@ -206,8 +291,32 @@ def tune_controller(
             shipped_cost=float(costs[0]),
             tuned_cost=float(costs[best]),
             evaluations=len(candidates),
+            box={k: (math.exp(lo), math.exp(hi)) for k, (lo, hi) in box.items()},
+            on_edge=tuple(sorted(_edges(factors, box, settings.edge_margin))),
+            widenings=widenings,
+            failed_runs=bad[best],
         )
     return TuningResult(config.kind, controller_from_data(tuned, "<tuned>"), results)
+
+
+def tune_ensemble(
+    config: ControllerConfig,
+    vehicle: VehicleParams,
+    spread: EnsembleSpread = EnsembleSpread(),
+    settings: TuningSettings = TuningSettings(),
+    *,
+    batch: BatchSettings | None = None,
+    missions: Mapping[str, MissionConfig] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> TuningResult:
+    """Gains for ``vehicle`` (the station's file, any vehicle) that hold over ``spread``
+    (station.review.ensemble), starting from ``config``: :func:`tune_controller` with the
+    spread in the settings and the batch settings of the shipped sim station file by default.
+    Write the result with :func:`write_tuned`."""
+    from dataclasses import replace
+
+    chosen = replace(settings, spread=spread)
+    return tune_controller(config, vehicle, batch or BatchSettings.from_station("sim"), chosen, missions=missions, progress=progress)
 
 
 def _toml_value(value: Any) -> str:
@@ -239,15 +348,22 @@ def controller_toml(config: ControllerConfig, header: str = "") -> str:
 
 def write_tuned(result: TuningResult, path: Path, settings: TuningSettings, command: str) -> Path:
     """Write the tuned controller file with a header saying how it was made."""
+    per_gain = settings.random_per_gain + settings.refine_per_gain
     header = [
         f"Tuned {result.kind} gains: written by `{command}`; do not edit by hand.",
-        f"Procedure: station/review/tuning.py (seed {settings.seed}, {settings.budget} candidates per axis"
-        f" x {settings.vehicles} noise/current realisations,",
-        f"factors in [1/{settings.range_factor:g}, {settings.range_factor:g}] of the shipped gains,"
-        f" cost IAE/|step| + {settings.chatter_weight_s2:g} s^2 x command TV/s).",
+        f"Procedure: station/review/tuning.py (seed {settings.seed}, {per_gain} candidates per tuned gain and axis"
+        f" + 1, up to {settings.max_widenings} widening rounds,",
+        f"over {settings.vehicles} vehicles: {settings.spread.describe()};",
+        f"starting box [1/{settings.range_factor:g}, {settings.range_factor:g}] of the starting gains,"
+        f" cost IAE/|step| + {settings.chatter_weight_s2:g} s^2 x dead-band-free command TV/s"
+        f" + {settings.limit_cycle_weight_s:g} s x p2p/limit).",
     ]
     for tuning in result.axes.values():
-        header.append(f"{tuning.axis} on {tuning.mission}: cost {tuning.shipped_cost:.4g} (shipped) -> {tuning.tuned_cost:.4g} (tuned)")
+        edge = f", on the box edge: {', '.join(tuning.on_edge)}" if tuning.on_edge else ""
+        header.append(
+            f"{tuning.axis} on {tuning.mission}: cost {tuning.shipped_cost:.4g} (start) -> {tuning.tuned_cost:.4g}"
+            f" (tuned), {tuning.evaluations} candidates{edge}"
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(controller_toml(result.config, "\n".join(header)))
     return path

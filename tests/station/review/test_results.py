@@ -21,7 +21,10 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
         runs=3,
         duration_s=7.0,
         crosscheck=True,
-        tuning=TuningSettings(random_candidates=1, refine_candidates=1, range_factor=10.0),
+        tune=True,
+        fixed_k_runs=2,
+        alternatives=("bluerov2_heavy_wu2018",),
+        tuning=TuningSettings(random_per_gain=1, refine_per_gain=0, max_widenings=0, vehicles=1),
     )
     lines: list[str] = []
     results = run_all(cfg, log=lines.append)
@@ -32,6 +35,12 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
         "## Setup",
         "## Tuning",
         "## Verdicts",
+        "### Every axis",
+        "## Issue 11's targets",
+        "## Off-design vehicle",
+        "## The other vehicle files",
+        "## The fuzzy adapter against a fixed k",
+        "## Dead band",
         "## Per mission",
         "## Chattering",
         "## Batch against the station loop",
@@ -46,7 +55,11 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
     for kind in ("fsmc", "smc", "pid"):
         assert load_controller(tmp_path / "tuned" / f"{kind}.toml").kind == kind
     tuning = json.loads((tmp_path / "docs" / "figures" / "tuning.json").read_text())
-    assert tuning["budget_per_axis"] == 3
+    assert tuning["budget_per_axis"] == {"fsmc": 9, "smc": 6, "pid": 4}  # 1 + 1 per tuned gain
+    assert "Reduced budget" in page and "3 vehicles" in page
+    assert {r["controller"] for r in results.deadband} == {"fsmc", "smc", "pid"}
+    assert set(results.off_design) == set(results.fixed_k) == {"paper_northbound", "paper_yaw", "depth_step"}
+    assert "| fixed-k |" not in page and "fixed-k" in (tmp_path / "docs" / "figures" / "fixed_k" / "paper_yaw" / "compare.md").read_text()
     for mission in ("paper_northbound", "paper_yaw", "depth_step"):
         for scenario in ("nominal", "monte_carlo"):
             folder = tmp_path / "docs" / "figures" / mission / scenario
@@ -54,7 +67,7 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
             assert f"figures/{mission}/{scenario}/envelopes.png" in page
     assert (tmp_path / "docs" / "figures" / "crosscheck" / "summary.json").exists()
     assert any("crosscheck" in line for line in lines)
-    # --skip-tuning reads back the same record
+    # without --tune the record is read back
     assert load_tuning(replace(cfg, tune=False)) == tuning
-    with pytest.raises(FileNotFoundError, match="without --skip-tuning"):
+    with pytest.raises(FileNotFoundError, match="--tune"):
         load_tuning(replace(cfg, docs=tmp_path / "elsewhere"))

@@ -12,20 +12,23 @@ import pytest
 from station.config.controller import load_controller
 from station.config.mission import load_mission
 from station.config.vehicle import load_vehicle
-from station.review.batch import BatchSettings, monte_carlo_cases, nominal_case, run_batch
+from station.review.batch import BatchSettings, nominal_case, run_batch
+from station.review.ensemble import EnsembleSpread, ensemble_cases
 from station.review.evaluate import evaluate
 from station.review.tuning import (
+    BAD_RUN_COST_S,
     TUNED_GAINS,
     TuningSettings,
     _apply,
     controller_toml,
     run_cost,
     tune_controller,
+    tune_ensemble,
     write_tuned,
 )
 
 BATCH = BatchSettings(plant="4dof", physics_dt_s=0.01)
-SMALL = TuningSettings(random_candidates=2, refine_candidates=1, vehicles=2, seed=3)
+SMALL = TuningSettings(random_per_gain=1, refine_per_gain=1, max_widenings=1, vehicles=2, seed=3)
 
 
 @pytest.fixture(scope="module")
@@ -65,10 +68,12 @@ def test_run_cost_formula_and_failures(vehicle) -> None:  # type: ignore[no-unty
     result = run_batch(mission, load_controller("smc"), [nominal_case(vehicle)] * 2, BATCH)
     ev = evaluate(result.signals())
     cost = run_cost(ev, 3, 0.5)
-    expected = ev.axes["iae"][0, 3] / abs(ev.step_amplitude[3]) + 0.5 * ev.run["chatter_tv_per_s"][0]
+    expected = ev.axes["iae"][0, 3] / abs(ev.step_amplitude[3]) + 0.5 * ev.run["chatter_free_tv_per_s"][0]
     assert cost[0] == pytest.approx(expected)
+    with_lc = run_cost(ev, 3, 0.5, 1.0)
+    assert with_lc[0] == pytest.approx(expected + ev.axes["limit_cycle_p2p"][0, 3] / math.radians(2.0))
     ev.run["diverged"][1] = 1.0
-    assert math.isinf(run_cost(ev, 3, 0.5)[1])
+    assert run_cost(ev, 3, 0.5)[1] == BAD_RUN_COST_S
     with pytest.raises(ValueError, match="no step"):
         run_cost(ev, 0, 0.5)
 
@@ -79,23 +84,41 @@ def test_tuning_never_worse_than_shipped_and_repeatable(vehicle, short_missions)
     again = tune_controller(shipped, vehicle, BATCH, SMALL, missions=short_missions)
     assert first.config == again.config
     assert set(first.axes) == {"surge", "yaw"}
+    n_gains = len(TUNED_GAINS["smc"])
     for tuning in first.axes.values():
-        assert tuning.evaluations == SMALL.budget
+        # the same budget per tuned gain, plus one refine round per widening
+        assert tuning.evaluations == SMALL.budget("smc") + tuning.widenings * SMALL.refine_per_gain * n_gains
         assert tuning.tuned_cost <= tuning.shipped_cost
         assert set(tuning.factors) == set(TUNED_GAINS["smc"])
-        assert all(1 / SMALL.range_factor <= f <= SMALL.range_factor for f in tuning.factors.values())
+        for key, factor in tuning.factors.items():
+            lo, hi = tuning.box[key]
+            assert lo * (1 - 1e-9) <= factor <= hi * (1 + 1e-9)
+        widened = [k for k, (lo, hi) in tuning.box.items() if (lo, hi) != pytest.approx((1 / SMALL.range_factor, SMALL.range_factor))]
+        assert bool(widened) == (tuning.widenings > 0)
     # sway follows surge's factors; heave (no mission given) keeps its shipped gains
     for key in TUNED_GAINS["smc"]:
+        if getattr(shipped.surge, key) is None:
+            continue
         ratio_surge = getattr(first.config.surge, key) / getattr(shipped.surge, key)
         ratio_sway = getattr(first.config.sway, key) / getattr(shipped.sway, key)
         assert ratio_sway == pytest.approx(ratio_surge)
     assert first.config.heave == shipped.heave
-    # the shipped cost is the mean cost of flying the shipped gains on the tuning realisations
-    cases = monte_carlo_cases(vehicle, 2, perturb=0.0, current_m_s=SMALL.current_m_s, seed=SMALL.seed)
-    assert all(c.params == vehicle for c in cases) and cases[0].noise_seed != cases[1].noise_seed
-    direct = run_batch(short_missions["yaw"], shipped, cases, BATCH)
-    cost = run_cost(evaluate(direct.signals()), 3, SMALL.chatter_weight_s2).mean()
+    # the starting cost is the mean cost of flying the starting gains on the ensemble
+    cases = ensemble_cases(vehicle, 2, SMALL.spread, seed=SMALL.seed)
+    assert all(c.params != vehicle for c in cases) and cases[0].noise_seed != cases[1].noise_seed
+    direct = run_batch(short_missions["yaw"], shipped, cases, BATCH, nominal=vehicle)
+    cost = run_cost(evaluate(direct.signals()), 3, SMALL.chatter_weight_s2, SMALL.limit_cycle_weight_s).mean()
     assert first.axes["yaw"].shipped_cost == pytest.approx(cost, rel=1e-9)
+
+
+def test_tune_ensemble_takes_any_vehicle_and_spread(short_missions) -> None:  # type: ignore[no-untyped-def]
+    wu = load_vehicle("bluerov2_heavy_wu2018").to_params()
+    narrow = EnsembleSpread(damping=0.1, mass=0.1, added_mass=0.1, current_m_s=0.05)
+    tiny = TuningSettings(random_per_gain=1, refine_per_gain=0, max_widenings=0, vehicles=2, seed=1)
+    result = tune_ensemble(load_controller("pid"), wu, narrow, tiny, batch=BATCH, missions={"yaw": short_missions["yaw"]})
+    assert result.axes["yaw"].evaluations == tiny.budget("pid")
+    assert result.axes["yaw"].tuned_cost <= result.axes["yaw"].shipped_cost
+    assert result.config.kind == "pid"
 
 
 def test_write_tuned_names_the_procedure(vehicle, short_missions, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
@@ -105,4 +128,4 @@ def test_write_tuned_names_the_procedure(vehicle, short_missions, tmp_path: Path
     assert "python -m station.review.results" in text and "seed 3" in text and "yaw on paper_yaw" in text
     loaded = load_controller(path)
     assert loaded == result.config
-    assert np.isclose(loaded.yaw.kp / load_controller("pid").yaw.kp, result.axes["yaw"].factors["kp"])
+    assert np.isclose(loaded.yaw.kp / load_controller("pid").yaw.kp, result.axes["yaw"].factors["kp"], rtol=1e-3)  # 4 digits
