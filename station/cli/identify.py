@@ -94,8 +94,8 @@ def tune_command(
     controller: Annotated[str, typer.Option(help="Controller to start from: fsmc | smc | pid | a file.")] = "fsmc",
     axes: Annotated[str, typer.Option(help="Axes to tune, comma-separated (surge,heave,yaw; sway follows surge).")] = "surge,heave,yaw",
     members: Annotated[int, typer.Option(help="Vehicles in the ensemble.")] = 8,
-    random: Annotated[int, typer.Option(help="Random candidates per axis (round 1).")] = 24,
-    refine: Annotated[int, typer.Option(help="Refining candidates per axis (round 2).")] = 24,
+    random: Annotated[int, typer.Option(help="Random candidates per axis (round 1), spread over the tuned gains.")] = 24,
+    refine: Annotated[int, typer.Option(help="Refining candidates per axis (round 2, each widening round).")] = 24,
     current: Annotated[float, typer.Option(help="Largest current of the ensemble (m/s).")] = 0.1,
     seed: Annotated[int, typer.Option(help="Seed of the ensemble and the search.")] = 0,
 ) -> None:
@@ -104,7 +104,7 @@ def tune_command(
     from station.identify.tune import EnsembleSettings, ensemble, tune_over
     from station.identify.vehicle_file import intervals
     from station.review.batch import BatchSettings
-    from station.review.tuning import AXIS_MISSIONS, TuningSettings, write_tuned
+    from station.review.tuning import AXIS_MISSIONS, TUNED_GAINS, TuningSettings, write_tuned
 
     console = Console()
     try:
@@ -124,8 +124,10 @@ def tune_command(
     if not spread:
         console.print(f"{vehicle}: no 'identified +- H' interval in the file: the ensemble uses the default spread only")
     cases = ensemble(g, spread, EnsembleSettings(members=members, current_m_s=current, seed=seed))
-    settings = TuningSettings(random_candidates=random, refine_candidates=refine, vehicles=members,
-                              current_m_s=current, seed=seed)
+    # the same budget per tuned gain for every controller (station/review/tuning.py)
+    n_gains = len(TUNED_GAINS[base.kind])
+    settings = TuningSettings(random_per_gain=math.ceil(random / n_gains), refine_per_gain=math.ceil(refine / n_gains),
+                              vehicles=members, seed=seed)
     result = tune_over(base, g.to_params(), cases, BatchSettings.from_station("sim"), settings, chosen,
                        progress=console.print)
     for t in result.axes.values():
@@ -133,6 +135,6 @@ def tune_command(
     command = "rov-station tune " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     write_tuned(result, out, settings, command + f" (ensemble of {members} around {g.name}, {len(spread)} intervals)")
     console.print(f"controller file: {out}")
-    if any(not math.isfinite(t.tuned_cost) for t in result.axes.values()):
+    if any(t.failed_runs or not math.isfinite(t.tuned_cost) for t in result.axes.values()):
         typer.echo(f"rov-station: error: {out}: some axis has no candidate that held on every ensemble member", err=True)
         raise typer.Exit(EXIT_FAILURE)

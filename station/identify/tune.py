@@ -6,9 +6,10 @@ value +- H; every hydrodynamic value it does not mark (not identified: the prior
 the control issue's spread (damping x0.5..1.5, added mass x0.7..1.3); a horizontal current
 of uniform speed in [0, current_m_s] and direction; each member its own sensor-noise seed.
 
-The search is the project's tuning procedure (station/review/tuning.py: shipped gains times
-log-uniform factors, a random round and a refining round, the same cost), flown over this
-ensemble instead of the nominal vehicle; the controller's model is the identified file.
+The search is the project's tuning procedure (station/review/tuning.py, ``tune_cases``: the
+starting gains times log-uniform factors, a random round, a refining round and widening
+rounds with the same budget per tuned gain, the same cost), flown over this ensemble; the
+controller's model is the identified file.
 """
 
 from __future__ import annotations
@@ -23,22 +24,11 @@ import numpy as np
 
 from sim.params import VehicleParams
 from station.config.base import validate_data
-from station.config.controller import ControllerConfig, controller_from_data
+from station.config.controller import ControllerConfig
 from station.config.mission import load_mission
 from station.config.vehicle import VehicleConfig
 from station.review.batch import BatchSettings, VehicleCase
-from station.review.tuning import (
-    AXIS_INDEX,
-    AXIS_MISSIONS,
-    FOLLOWS,
-    TUNED_GAINS,
-    AxisTuning,
-    TuningResult,
-    TuningSettings,
-    _apply,
-    _fly,
-    _sample,
-)
+from station.review.tuning import AXIS_MISSIONS, TuningResult, TuningSettings, tune_cases
 
 UNIDENTIFIED_SPREAD = {"added_mass": 0.3, "linear_damping": 0.5, "quadratic_damping": 0.5}
 
@@ -90,34 +80,8 @@ def tune_over(
     axes: Sequence[str] = tuple(AXIS_MISSIONS),
     progress: Callable[[str], None] | None = None,
 ) -> TuningResult:
-    """The tuning procedure of station/review/tuning.py over ``cases`` (one axis at a time,
-    in the order given; sway follows surge)."""
-    keys = TUNED_GAINS[config.kind]
-    data = config.model_dump(mode="json")
-    rng = np.random.default_rng([settings.seed, list(TUNED_GAINS).index(config.kind)])
-    results: dict[str, AxisTuning] = {}
-    tuned = data
-    case_list = list(cases)
-    for axis in axes:
-        mission = load_mission(AXIS_MISSIONS[axis])
-        followers = tuple(a for a, lead in FOLLOWS.items() if lead == axis)
-        index = AXIS_INDEX[axis]
-        if progress is not None:
-            progress(f"{config.kind} {axis}: round 1 ({1 + settings.random_candidates} candidates x {len(case_list)})")
-        first = [dict.fromkeys(keys, 1.0)] + _sample(keys, rng, settings.random_candidates, settings)
-        costs = list(_fly(tuned, (axis, *followers), first, mission, case_list, batch, index, settings, nominal))
-        best = int(np.argmin(costs))
-        second = _sample(keys, rng, settings.refine_candidates, settings, centre=first[best])
-        if second:
-            if progress is not None:
-                progress(f"{config.kind} {axis}: round 2 ({len(second)} candidates x {len(case_list)})")
-            costs += list(_fly(tuned, (axis, *followers), second, mission, case_list, batch, index, settings, nominal))
-        candidates = first + second
-        best = int(np.argmin(costs))
-        tuned = _apply(tuned, (axis, *followers), candidates[best])
-        results[axis] = AxisTuning(
-            axis=axis, mission=mission.name, factors=candidates[best],
-            gains={k: tuned[axis][k] for k in keys if tuned[axis].get(k) is not None},
-            shipped_cost=float(costs[0]), tuned_cost=float(costs[best]), evaluations=len(candidates),
-        )
-    return TuningResult(config.kind, controller_from_data(tuned, "<tuned>"), results)
+    """The tuning procedure of station/review/tuning.py (:func:`tune_cases`: the same budget
+    per tuned gain, widening, cost) over ``cases``, one axis at a time in the order given;
+    sway follows surge."""
+    missions = {axis: load_mission(AXIS_MISSIONS[axis]) for axis in axes}
+    return tune_cases(config, nominal, cases, batch, settings, missions=missions, progress=progress)

@@ -234,8 +234,9 @@ def tune_cases(
     progress: Callable[[str], None] | None = None,
 ) -> TuningResult:
     """The search itself over any given vehicles ``cases`` (the station's model: ``nominal``),
-    one axis at a time in the order of ``missions`` (default: AXIS_MISSIONS); ``settings``
-    gives the search and the cost (its ``vehicles`` and ``spread`` are not used here)."""
+    one axis at a time in the order of ``missions`` (default: AXIS_MISSIONS), each flying with
+    the other axes at their starting gains; ``settings`` gives the search and the cost (its
+    ``vehicles`` and ``spread`` are not used here)."""
     keys = tuple(k for k in TUNED_GAINS[config.kind])
     data = config.model_dump(mode="json")
     missions = missions or {axis: load_mission(name) for axis, name in AXIS_MISSIONS.items()}
@@ -250,7 +251,7 @@ def tune_cases(
         index = AXIS_INDEX[axis]
         lim = math.log(settings.range_factor)
         box: Box = dict.fromkeys(keys, (-lim, lim))
-        start = tuned
+        start = data  # each axis flies with the other axes at their starting gains
         bad: list[int] = []
 
         def fly(factor_sets: list[dict[str, float]], what: str, start: dict[str, Any] = start, bad: list[int] = bad) -> list[float]:
@@ -282,7 +283,7 @@ def tune_cases(
             candidates += extra
         best = int(np.argmin(costs))
         factors = candidates[best]
-        tuned = _apply(start, (axis, *followers), factors)
+        tuned = _apply(tuned, (axis, *followers), factors)
         results[axis] = AxisTuning(
             axis=axis,
             mission=mission.name,

@@ -1,13 +1,16 @@
 """Done-when 3 of issue 12: identify, then tune, then fly the hidden vehicle with what came
-out: depth held within 2 cm, where the shipped file and gains are not."""
+out: depth held within 2 cm, where the shipped file without integral action is not (since
+issue 11 the shipped gains carry integral action, which also holds it)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from station.config.controller import controller_from_data, load_controller
 from station.config.vehicle import load_vehicle
 from station.identify.vehicle_file import Change, apply, vehicle_toml
 from station.logging.reader import read_run
+from station.review.tuning import controller_toml
 
 from .conftest import hidden_vehicle
 from .test_cli import rov
@@ -46,12 +49,23 @@ def test_identify_tune_fly_holds_depth(hidden_logs, tmp_path):
     res = rov("tune", "--vehicle", str(g), "--out", str(c), "--axes", "heave", "--members", "3",
               "--random", "3", "--refine", "3")
     assert res.returncode == 0, res.stderr
+    no_integral = tmp_path / "fsmc_no_integral.toml"
+    data = load_controller("fsmc").model_dump(mode="json")
+    for axis in ("surge", "sway", "heave", "yaw"):
+        data[axis]["ki"] = 0.0
+    no_integral.write_text(controller_toml(controller_from_data(data, "<fsmc, ki = 0>")))
     errors = {}
-    for name, vehicle, controller in (("shipped", "bluerov2_heavy", "fsmc"), ("identified", str(g), str(c))):
-        log = tmp_path / f"{name}.mcap"
+    runs = (
+        ("shipped", "bluerov2_heavy", "fsmc"),
+        ("shipped file, no integral", "bluerov2_heavy", str(no_integral)),
+        ("identified", str(g), str(c)),
+    )
+    for name, vehicle, controller in runs:
+        log = tmp_path / f"{name.replace(' ', '_').replace(',', '')}.mcap"
         res = rov("sim", "--sim-vehicle", str(true), "--vehicle", vehicle, "--controller", controller,
                   "--mission", "depth_step", "--out", str(log), "--no-progress")
         assert res.returncode == 0, res.stderr
         errors[name] = steady_depth_error(log)
     assert errors["identified"] < 0.02, errors
-    assert errors["shipped"] > 0.02, errors
+    assert errors["shipped file, no integral"] > 0.02, errors  # the file's trim error is real
+    assert errors["shipped"] < 0.02, errors  # the shipped integral action rides it out

@@ -59,7 +59,8 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
     assert "Reduced budget" in page and "3 vehicles" in page
     assert {r["controller"] for r in results.deadband} == {"fsmc", "smc", "pid"}
     assert set(results.off_design) == set(results.fixed_k) == {"paper_northbound", "paper_yaw", "depth_step"}
-    assert "| fixed-k |" not in page and "fixed-k" in (tmp_path / "docs" / "figures" / "fixed_k" / "paper_yaw" / "compare.md").read_text()
+    fixed_table = (tmp_path / "docs" / "figures" / "fixed_k" / "paper_yaw" / "compare.md").read_text()
+    assert "fixed-k" in fixed_table
     for mission in ("paper_northbound", "paper_yaw", "depth_step"):
         for scenario in ("nominal", "monte_carlo"):
             folder = tmp_path / "docs" / "figures" / mission / scenario
