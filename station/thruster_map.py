@@ -10,7 +10,7 @@ monotone branches with ``np.interp``:
 - thrust < 0 -> likewise from the lower deadband edge to full reverse;
 - beyond the curve's range -> the end command (+-1).
 
-Dead-band hysteresis (``hysteresis_n`` > 0, the station's default, DEADBAND_HYSTERESIS_N):
+Dead-band hysteresis (``hysteresis_n`` > 0; off in the station by default, DEADBAND_HYSTERESIS_N):
 the plain inverse maps any tiny thrust to a dead-band edge, so a demand that dithers around
 zero while holding (sensor noise through the law) flips the ESC between the two edges
 (1472 <-> 1528 us on the T200) several times a second. With hysteresis each thruster
@@ -39,13 +39,15 @@ PWM_NEUTRAL_US = 1500
 PWM_RANGE_US = 400
 PWM_MIN_US = 1100
 PWM_MAX_US = 1900
-# Chosen by measurement (docs/results.md, dead band): holding depth in a 0.1 m/s current without
-# the allocator's null-space bias, 0 / 0.5 / 1 / 1.5 / 2 N gave 15 / 4.3 / 1.3 / 0.2 / 0 neutral
-# flips per second at worst, but a band of 1.5 N is a 1.5 N dead zone per thruster (a pool_box
-# turn overshot by 40 degrees). The bias (station.allocation, 2 N) does the work on vehicles
-# with a null space (0.03 flips/s alone); this small band is the backstop for thrusters
-# outside one (the 6-thruster BlueROV2's vertical pair).
-DEADBAND_HYSTERESIS_N = 0.5
+# Off by default, by measurement: holding depth in a 0.1 m/s current without the allocator's
+# null-space bias, 0 / 0.5 / 1 / 1.5 / 2 N gave 15 / 4.3 / 1.3 / 0.2 / 0 neutral flips per second
+# at worst, but a band is a dead zone per thruster (1.5 N: a pool_box turn overshot by 40 deg),
+# and it holds the dead-band edge of the station's curve on the wrong side of zero: against the
+# simulated ArduSub in passthrough, whose ESCs are not exactly the file's, 0.5 N broke the
+# heading hold (tests/drivers/mavlink/test_mav_closed_loop.py). The null-space bias
+# (station.allocation, 2 N) does the work instead on vehicles with a null space; a vehicle
+# without one can set a band here (thruster_chain(hysteresis_n=...)).
+DEADBAND_HYSTERESIS_N = 0.0
 _TINY_N = 1e-9
 
 

@@ -266,7 +266,7 @@ def fixed_k_study(
     return out
 
 
-DEADBAND_VARIANTS = ((0.0, 0.0), (0.0, 0.5), (0.0, 1.5), (2.0, 0.0))  # (null bias N, hysteresis N); + shipped
+DEADBAND_VARIANTS = ((0.0, 0.0), (0.0, 0.5), (0.0, 1.5), (2.0, 0.5))  # (null bias N, hysteresis N); + shipped
 
 
 def deadband_study(

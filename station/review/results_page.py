@@ -470,8 +470,10 @@ def _deadband(results: Results) -> list[str]:
     lines = [
         "Holding depth after depth_step's dive (window from 20 s) in a 0.1 m/s current, 6 nominal vehicles with their "
         "own sensor noise, for each controller: no dead-band handling, the thruster map's branch hysteresis alone, "
-        "the allocator's null-space bias alone, and the shipped pair ([figures/deadband.json](figures/deadband.json)). "
-        "Issue 11: no neutral flip faster than 1 Hz while holding.",
+        "the bias with a hysteresis band, and the shipped setting (the allocator's null-space bias alone; the band is "
+        "off by default because it broke the heading hold against the simulated ArduSub in passthrough, see "
+        "station/thruster_map.py) ([figures/deadband.json](figures/deadband.json)). Issue 11: no neutral flip faster "
+        "than 1 Hz while holding.",
         "",
         "| controller | null-space bias (N) | hysteresis (N) | neutral flips, worst thruster (1/s) | command TV (1/s) "
         "| of it across the dead band | dead-band-free | depth IAE (m s) | heading IAE (rad s) |",
