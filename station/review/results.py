@@ -327,6 +327,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tune-only", action="store_true", help="tune (as --tune) and stop: no page")
     parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
     parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
+    parser.add_argument("--fixed-k-runs", type=int, default=ResultsConfig.fixed_k_runs, help="vehicles of the fixed-k study")
     parser.add_argument(
         "--quick",
         action="store_true",
@@ -341,6 +342,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         duration_s=args.duration,
         crosscheck=not args.no_crosscheck,
         sim_vehicle=args.sim_vehicle,
+        fixed_k_runs=args.fixed_k_runs,
     )
     if args.quick:
         cfg = replace(

@@ -2,8 +2,9 @@
 
 The hidden vehicle: the shipped bluerov2_heavy with damping x0.6, added mass x1.3 and
 weight minus buoyancy of the other sign (1 N buoyant instead of 1 N heavy). The station
-flies configs/missions/identify.toml with the PID controller (it does not cancel the
-file's drag, so it stays stable on a vehicle unlike the file; see docs/identify.md).
+flies configs/missions/identify.toml with a PID without model feed-forward (it does not
+cancel the file's drag, so it stays stable on a vehicle unlike the file; see docs/identify.md),
+frozen in excitation_pid.toml so that re-tuning the shipped gains does not move the logs.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from sim.params import VehicleParams
 from station.config.vehicle import load_vehicle
 from station.identify.record import record_sim_log
 from station.logging.reader import read_run
+
+EXCITATION_PID = Path(__file__).with_name("excitation_pid.toml")
 
 
 def hidden_vehicle() -> VehicleParams:
@@ -37,7 +40,7 @@ def hidden_logs(tmp_path_factory: pytest.TempPathFactory) -> dict[float, Path]:
     base = tmp_path_factory.mktemp("identify")
     for speed in (0.0, 0.1):
         path = base / f"hidden_{speed:g}.mcap"
-        record_sim_log(path, true_vehicle=hidden_vehicle(), controller="pid",
+        record_sim_log(path, true_vehicle=hidden_vehicle(), controller=str(EXCITATION_PID),
                        current_ned_m_s=(0.6 * speed, 0.8 * speed, 0.0), seed=3)
         run = read_run(path, topics=("/safety", "/events"))
         states = {m["state"] for _, m in run.on("/safety")}
