@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import signal
 import socket
 import subprocess
@@ -119,6 +120,33 @@ def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
         assert "Arming motors" in texts and "Disarming motors" in texts
         health = driver.health(station.loop.clock.now())
         assert health.ok and health.counters.get("rx_bad_crc", 0) == 0 and health.counters["rx_frames"] > 500
+    finally:
+        station.close()
+    assert "armed=False" in vp.stop()
+
+
+@pytest.mark.usefixtures("scaled_clock")
+def test_the_published_heavy_file_in_passthrough_is_refused_arming(vehicle_process, tmp_path: Path) -> None:
+    """Issue 9, incident 1: bluerov2_heavy's flags against ArduSub as it ships (MOT_n_DIRECTION +1)
+    would spin, roll and sink the vehicle; the pre-arm check refuses, naming the six thrusters."""
+    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(SPEED))
+    config = tmp_path / "published_heavy.toml"
+    text = Path(load_station("mavlink_sim").path).read_text()  # type: ignore[arg-type]
+    config.write_text(re.sub(r'^vehicle = "[^"]+"', 'vehicle = "bluerov2_heavy"', text, flags=re.M))
+    station = build(str(config), vp.port)
+    loop = station.loop
+    try:
+        ticket = loop.arm()
+        results: list = []
+        loop.run(duration_s=loop.arm_timeout_s + 2.0, on_tick=results.append)
+        assert ticket.outcome is not None and ticket.outcome.status == "refused", ticket.outcome
+        reason = ticket.outcome.text
+        for name in ("T1", "T2", "T3", "T4", "T5", "T8"):
+            assert f"{name} on RC{name[1]} -> SERVO{name[1]}: the file says" in reason
+            assert f"correct the file's [[thrusters]] {name}: reversed = true" in reason
+        assert "T6 on RC6" not in reason and "T7 on RC7" not in reason
+        assert all(r.safety_state != SafetyState.ARMED and r.commands.is_neutral for r in results)
+        assert not loop.driver.read(loop.clock.now()).armed
     finally:
         station.close()
     assert "armed=False" in vp.stop()
