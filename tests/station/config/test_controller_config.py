@@ -50,7 +50,9 @@ def test_shipped_files_load_by_name(name: str, cls: type) -> None:
 def test_shipped_fsmc_values() -> None:
     config = load_controller("fsmc")
     assert isinstance(config, FsmcConfig)
-    assert config.yaw.k_min == 0.8 and config.yaw.k_max == 3.0
+    # the ensemble-tuned gains (docs/results.md, Tuning): a k range, integral action, sat(s/phi)
+    assert 0 < config.yaw.k_min < config.yaw.k_max
+    assert all(getattr(config, axis).ki and getattr(config, axis).ki > 0 for axis in ("surge", "sway", "heave", "yaw"))
     assert config.heave.switching == "sat"
 
 
