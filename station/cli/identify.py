@@ -6,6 +6,8 @@ import math
 import shlex
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -18,6 +20,21 @@ from station.config.base import ConfigError
 from station.config.vehicle import load_vehicle
 from station.identify.data import IdentDataError
 from station.identify.prepare import AXES, ROTATION
+from station.sweep.engine import Executor, check_workers, open_executor
+
+CLUSTER_HELP = "Dask scheduler address (tcp://HOST:8786) to run on."
+WORKERS_HELP = "Run on a LocalCluster of this many worker processes (0: in this process). Default: in this process."
+
+
+@contextmanager
+def engine(cluster: str | None, workers: int | None, console: Console) -> Iterator[Executor | None]:
+    """No executor unless --cluster or --workers asks for one (the work then runs as tasks)."""
+    if cluster is None and workers is None:
+        yield None
+        return
+    with open_executor(cluster, workers) as executor:
+        console.print(f"running on {executor.description}" + (f"; dashboard {executor.dashboard}" if executor.dashboard else ""))
+        yield executor
 
 
 @app.command("identify")
@@ -26,6 +43,8 @@ def identify_command(
     vehicle: Annotated[str, typer.Option(help="Prior vehicle file or shipped name (what is not fitted is copied).")],
     out: Annotated[Path, typer.Option(help="Identified vehicle file to write.")],
     report: Annotated[Path | None, typer.Option(help="Directory for identify.md and its figures (default: out's).")] = None,
+    cluster: Annotated[str | None, typer.Option(help=CLUSTER_HELP + " (the validation replays)")] = None,
+    workers: Annotated[int | None, typer.Option(help=WORKERS_HELP)] = None,
 ) -> None:
     """Fit added mass, damping, net buoyancy and thruster lag per axis; validate by replay."""
     from station.identify.pipeline import identify
@@ -38,7 +57,12 @@ def identify_command(
     except ConfigError as exc:
         raise config_error(exc) from None
     try:
-        result = identify(logs, prior)
+        check_workers(workers)
+    except ValueError as exc:
+        raise bad_input(str(exc)) from None
+    try:
+        with engine(cluster, workers, console) as executor:
+            result = identify(logs, prior, executor=executor)
     except IdentDataError as exc:
         raise bad_input(str(exc)) from None
     command = "rov-station identify " + " ".join(shlex.quote(a) for a in sys.argv[2:])
@@ -98,8 +122,11 @@ def tune_command(
     refine: Annotated[int, typer.Option(help="Refining candidates per axis (round 2, each widening round).")] = 24,
     current: Annotated[float, typer.Option(help="Largest current of the ensemble (m/s).")] = 0.1,
     seed: Annotated[int, typer.Option(help="Seed of the ensemble and the search.")] = 0,
+    cluster: Annotated[str | None, typer.Option(help=CLUSTER_HELP)] = None,
+    workers: Annotated[int | None, typer.Option(help=WORKERS_HELP)] = None,
 ) -> None:
-    """Tune a controller over an ensemble around an identified vehicle (its intervals)."""
+    """Tune a controller over an ensemble around an identified vehicle (its intervals); the
+    candidates fly as tasks on Dask with --workers or --cluster (the same result)."""
     from station.config.controller import load_controller
     from station.identify.tune import EnsembleSettings, ensemble, tune_over
     from station.identify.vehicle_file import intervals
@@ -120,6 +147,10 @@ def tune_command(
         raise bad_input("--members must be >= 1 and --random/--refine >= 0")
     if not (math.isfinite(current) and current >= 0):
         raise bad_input(f"--current {current}: expected a speed >= 0 m/s")
+    try:
+        check_workers(workers)
+    except ValueError as exc:
+        raise bad_input(str(exc)) from None
     spread = intervals(vehicle)
     if not spread:
         console.print(f"{vehicle}: no 'identified +- H' interval in the file: the ensemble uses the default spread only")
@@ -128,8 +159,9 @@ def tune_command(
     n_gains = len(TUNED_GAINS[base.kind])
     settings = TuningSettings(random_per_gain=math.ceil(random / n_gains), refine_per_gain=math.ceil(refine / n_gains),
                               vehicles=members, seed=seed)
-    result = tune_over(base, g.to_params(), cases, BatchSettings.from_station("sim"), settings, chosen,
-                       progress=console.print)
+    with engine(cluster, workers, console) as executor:
+        result = tune_over(base, g.to_params(), cases, BatchSettings.from_station("sim"), settings, chosen,
+                           progress=console.print, executor=executor)
     for t in result.axes.values():
         console.print(f"{t.axis}: cost {t.shipped_cost:.4g} (start) -> {t.tuned_cost:.4g} (tuned)  {t.gains}")
     command = "rov-station tune " + " ".join(shlex.quote(a) for a in sys.argv[2:])

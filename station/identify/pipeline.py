@@ -23,6 +23,7 @@ from station.identify.fit import AxisPrior, FitSettings, Identification, identif
 from station.identify.prepare import AXES, DOF, ROTATION, Prepared, prepare
 from station.identify.replay import Replay, nrmse, replay
 from station.identify.vehicle_file import Change, apply, changes
+from station.sweep.engine import Executor
 
 
 def priors_of(cfg: VehicleConfig) -> dict[str, AxisPrior]:
@@ -126,11 +127,16 @@ class Result:
                 f"{', '.join(replayed)}: {word}")
 
 
+def _replay_job(job: tuple[Prepared, VehicleParams, tuple[float, float]]) -> Replay:
+    return replay(*job)
+
+
 def identify(
-    paths: Sequence[Path | str], prior: VehicleConfig, settings: FitSettings = FitSettings()
+    paths: Sequence[Path | str], prior: VehicleConfig, settings: FitSettings = FitSettings(),
+    *, executor: Executor | None = None,
 ) -> Result:
-    """Fit, build the identified file, replay both files. Raises IdentDataError for a log
-    that cannot be used."""
+    """Fit, build the identified file, replay both files (as tasks on ``executor`` when
+    given: one per log and file). Raises IdentDataError for a log that cannot be used."""
     if not paths:
         raise IdentDataError("no log given: expected at least one .mcap or .tlog file")
     params = prior.to_params()
@@ -144,8 +150,11 @@ def identify(
     g = apply(prior, found)
     g_params = g.to_params()
     current = ident.current_ne_m_s
-    rep_f = [replay(p, thrust_chain(params, log), current) for p, log in zip(preps, logs)]
-    rep_g = [replay(p, thrust_chain(g_params, log), current) for p, log in zip(preps, logs)]
+    jobs = {f"{which}-{i:04d}": (p, thrust_chain(vp, log), current)
+            for which, vp in (("prior", params), ("identified", g_params)) for i, (p, log) in enumerate(zip(preps, logs))}
+    done = dict(executor.map(_replay_job, jobs)) if executor is not None else {k: _replay_job(j) for k, j in jobs.items()}
+    rep_f = [done[f"prior-{i:04d}"] for i in range(len(preps))]
+    rep_g = [done[f"identified-{i:04d}"] for i in range(len(preps))]
     return Result(
         prior, g, ident, found, preps, rep_f, rep_g,
         {a: nrmse(preps, rep_f, a) for a in AXES},

@@ -29,6 +29,7 @@ from station.config.mission import load_mission
 from station.config.vehicle import VehicleConfig
 from station.review.batch import BatchSettings, VehicleCase
 from station.review.tuning import AXIS_MISSIONS, TuningResult, TuningSettings, tune_cases
+from station.sweep.engine import Executor
 
 UNIDENTIFIED_SPREAD = {"added_mass": 0.3, "linear_damping": 0.5, "quadratic_damping": 0.5}
 
@@ -79,9 +80,10 @@ def tune_over(
     settings: TuningSettings,
     axes: Sequence[str] = tuple(AXIS_MISSIONS),
     progress: Callable[[str], None] | None = None,
+    executor: Executor | None = None,
 ) -> TuningResult:
     """The tuning procedure of station/review/tuning.py (:func:`tune_cases`: the same budget
     per tuned gain, widening, cost) over ``cases``, one axis at a time in the order given;
     sway follows surge."""
     missions = {axis: load_mission(AXIS_MISSIONS[axis]) for axis in axes}
-    return tune_cases(config, nominal, cases, batch, settings, missions=missions, progress=progress)
+    return tune_cases(config, nominal, cases, batch, settings, missions=missions, progress=progress, executor=executor)

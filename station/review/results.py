@@ -26,6 +26,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,7 @@ from station.review.report import report
 from station.review.results_model import COMMAND, CROSSCHECK_MISSION, KINDS, MISSIONS, Results, ResultsConfig
 from station.review.results_page import write_page
 from station.review.tuning import AXIS_MISSIONS, tune_controller, write_tuned
+from station.sweep.engine import Executor, check_workers, open_executor
 
 
 def _missions(cfg: ResultsConfig) -> dict[str, MissionConfig]:
@@ -58,8 +60,10 @@ def tune_all(
     batch: BatchSettings,
     missions: dict[str, MissionConfig],
     log: Callable[[str], None],
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
-    """Tune every controller, write its file and figures/tuning.json; returns that JSON."""
+    """Tune every controller, write its file and figures/tuning.json; returns that JSON.
+    With an ``executor`` the candidates fly as its tasks (station.sweep)."""
     by_axis = {axis: missions[name] for axis, name in AXIS_MISSIONS.items()}
     budget = {k: cfg.tuning.budget(k) for k in KINDS}
     doc: dict[str, Any] = {"settings": asdict(cfg.tuning), "budget_per_axis": budget, "controllers": {}}
@@ -67,7 +71,7 @@ def tune_all(
         start = time.perf_counter()
         current = cfg.tuned_dir / f"{kind}.toml"
         start_from = load_controller(current if current.is_file() else kind)
-        result = tune_controller(start_from, vehicle, batch, cfg.tuning, missions=by_axis, progress=log)
+        result = tune_controller(start_from, vehicle, batch, cfg.tuning, missions=by_axis, progress=log, executor=executor)
         path = write_tuned(result, cfg.tuned_dir / f"{kind}.toml", cfg.tuning, COMMAND)
         doc["controllers"][kind] = {
             "file": _rel(path),
@@ -149,15 +153,17 @@ def crosscheck(cfg: ResultsConfig, fsmc_file: str, log: Callable[[str], None]) -
     return doc
 
 
-def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
-    """Every step above; returns what the page needs (the page itself: write_page)."""
+def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Executor | None = None) -> Results:
+    """Every step above; returns what the page needs (the page itself: write_page). With an
+    ``executor`` (station.sweep.engine) the tuning and the Monte Carlo comparisons, the
+    heavy parts, run as its tasks with the same numbers."""
     vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
     flown = simulated_vehicle(vehicle, cfg.sim_vehicle, None)
     batch = BatchSettings.from_station(cfg.station)
     missions = _missions(cfg)
     wall: dict[str, float] = {}
     start = time.perf_counter()
-    tuning = tune_all(cfg, vehicle, batch, missions, log) if cfg.tune else load_tuning(cfg)
+    tuning = tune_all(cfg, vehicle, batch, missions, log, executor) if cfg.tune else load_tuning(cfg)
     wall["tuning"] = time.perf_counter() - start
     specs = []
     for kind in KINDS:
@@ -174,7 +180,8 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
         for label, settings in scenarios.items():
             plural = "s" if settings.runs > 1 else ""
             log(f"{name}: {label} ({settings.runs} vehicle{plural} x {len(specs)} controllers)")
-            result = compare(specs, mission, vehicle, settings, sim_vehicle=flown)
+            on = executor if settings.runs > 1 else None  # one vehicle is not worth a task
+            result = compare(specs, mission, vehicle, settings, sim_vehicle=flown, executor=on)
             write_compare(result, cfg.figures / name / label)
             comparisons[name][label] = result
     wall["comparisons"] = time.perf_counter() - start
@@ -184,7 +191,7 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print) -> Results:
     start = time.perf_counter()
     off = off_design(cfg, specs, missions, vehicle, batch, log)
     alternatives = alternative_vehicles(cfg, specs, missions, batch, log)
-    fixed = fixed_k_study(cfg, specs, missions, vehicle, batch, flown, log)
+    fixed = fixed_k_study(cfg, specs, missions, vehicle, batch, flown, log, executor)
     deadband = deadband_study(cfg, specs, missions["depth_step"], vehicle, batch, log)
     wall["studies"] = time.perf_counter() - start
     return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall, off, alternatives, fixed, deadband)
@@ -253,6 +260,7 @@ def fixed_k_study(
     batch: BatchSettings,
     flown: Any,
     log: Callable[[str], None],
+    executor: Executor | None = None,
 ) -> dict[str, CompareResult]:
     """FSMC against the same surface with a fixed k, Monte Carlo over the ensemble."""
     fsmc = next(s for s in specs if s.label == "fsmc")
@@ -261,7 +269,7 @@ def fixed_k_study(
     for name, mission in missions.items():
         log(f"fuzzy vs fixed k {name} ({cfg.fixed_k_runs} vehicles)")
         settings = CompareSettings(runs=cfg.fixed_k_runs, seed=cfg.seed + 1, batch=batch, spread=cfg.spread)
-        out[name] = compare(pair, mission, vehicle, settings, sim_vehicle=flown)
+        out[name] = compare(pair, mission, vehicle, settings, sim_vehicle=flown, executor=executor)
         write_compare(out[name], cfg.figures / "fixed_k" / name)
     return out
 
@@ -333,7 +341,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="a smoke run: 10 vehicles, 7 flights per axis, missions cut to 15 s (not for the page)",
     )
+    parser.add_argument("--cluster", default=None, help="Dask scheduler address (tcp://HOST:8786) for tuning and Monte Carlo")
+    parser.add_argument("--workers", type=int, default=None, help="a LocalCluster of this many worker processes (0: here)")
     args = parser.parse_args(argv)
+    try:
+        check_workers(args.workers)
+    except ValueError as exc:
+        parser.error(str(exc))
     cfg = ResultsConfig(
         docs=args.docs,
         runs=args.runs,
@@ -360,13 +374,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     def log(text: str) -> None:
         print(f"[{time.perf_counter() - start:6.1f} s] {text}", file=sys.stderr, flush=True)
 
-    if args.tune_only:
-        vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
-        doc = tune_all(cfg, vehicle, BatchSettings.from_station(cfg.station), _missions(replace(cfg, duration_s=None)), log)
-        doc["wall_s"] = time.perf_counter() - start
-        (cfg.figures / "tuning.json").write_text(json.dumps(doc, indent=2) + "\n")
-        return 0
-    results = run_all(cfg, log=log)
+    with ExitStack() as stack:
+        executor = None
+        if args.cluster is not None or args.workers is not None:
+            executor = stack.enter_context(open_executor(args.cluster, args.workers))
+            log(f"running on {executor.description}" + (f"; dashboard {executor.dashboard}" if executor.dashboard else ""))
+        if args.tune_only:
+            vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
+            batch = BatchSettings.from_station(cfg.station)
+            doc = tune_all(cfg, vehicle, batch, _missions(replace(cfg, duration_s=None)), log, executor)
+            doc["wall_s"] = time.perf_counter() - start
+            (cfg.figures / "tuning.json").write_text(json.dumps(doc, indent=2) + "\n")
+            return 0
+        results = run_all(cfg, log=log, executor=executor)
     results.wall_s["total"] = time.perf_counter() - start
     path = write_page(results)
     print(path)

@@ -57,6 +57,7 @@ from station.config.mission import MissionConfig, load_mission
 from station.review.batch import BatchSettings, VehicleCase, run_batch
 from station.review.ensemble import EnsembleSpread, ensemble_cases
 from station.review.evaluate import Evaluation, MetricSettings, evaluate
+from station.sweep.engine import Executor
 from vehicle.params import VehicleParams
 
 TUNED_GAINS: dict[str, tuple[str, ...]] = {
@@ -174,6 +175,30 @@ def _apply(data: dict[str, Any], axes: tuple[str, ...], factors: Mapping[str, fl
     return new
 
 
+@dataclass(frozen=True, slots=True)
+class CandidateGroup:
+    """Some candidates of one search round, every one flying every case (one task)."""
+
+    configs: tuple[ControllerConfig, ...]
+    mission: MissionConfig
+    cases: tuple[VehicleCase, ...]
+    batch: BatchSettings
+    index: int
+    settings: TuningSettings
+    nominal: VehicleParams
+
+
+def fly_candidates(group: CandidateGroup) -> np.ndarray:
+    """Cost (n_candidates, n_cases) of a group: all of it as one batch, one block of rows per
+    candidate. A vehicle's run does not depend on its neighbours in the batch, so groups flown
+    apart give the same costs as one batch."""
+    configs, cases = list(group.configs), list(group.cases)
+    result = run_batch(group.mission, configs, cases * len(configs), group.batch, nominal=group.nominal)
+    s = group.settings
+    cost = run_cost(evaluate(result.signals()), group.index, s.chatter_weight_s2, s.limit_cycle_weight_s)
+    return cost.reshape(len(configs), len(cases))
+
+
 def _fly(
     data: dict[str, Any],
     axes: tuple[str, ...],
@@ -184,14 +209,24 @@ def _fly(
     index: int,
     settings: TuningSettings,
     nominal: VehicleParams,
+    executor: Executor | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The cost of each factor set (applied to ``axes``): every candidate flies every case,
     all as one batch (one block of rows per candidate); mean over the cases. Also returns,
-    per candidate, how many cases diverged or tripped (cost BAD_RUN_COST_S)."""
-    configs = [controller_from_data(_apply(data, axes, f), "<tuning>") for f in factor_sets]
-    result = run_batch(mission, configs, cases * len(configs), batch, nominal=nominal)
-    cost = run_cost(evaluate(result.signals()), index, settings.chatter_weight_s2, settings.limit_cycle_weight_s)
-    per = cost.reshape(len(configs), len(cases))
+    per candidate, how many cases diverged or tripped (cost BAD_RUN_COST_S). With an
+    ``executor`` (station.sweep.engine) the candidates fly in groups as its tasks, with the
+    same costs."""
+    configs = tuple(controller_from_data(_apply(data, axes, f), "<tuning>") for f in factor_sets)
+    if executor is None:
+        per = fly_candidates(CandidateGroup(configs, mission, tuple(cases), batch, index, settings, nominal))
+    else:
+        size = max(1, math.ceil(len(configs) / (2 * executor.workers)))  # two tasks a worker: balance
+        groups = {
+            f"{i:05d}": CandidateGroup(configs[i : i + size], mission, tuple(cases), batch, index, settings, nominal)
+            for i in range(0, len(configs), size)
+        }
+        done = dict(executor.map(fly_candidates, groups))
+        per = np.concatenate([done[k] for k in sorted(done)], axis=0)
     return per.mean(axis=1), (per >= BAD_RUN_COST_S).sum(axis=1)
 
 
@@ -216,11 +251,12 @@ def tune_controller(
     *,
     missions: Mapping[str, MissionConfig] | None = None,
     progress: Callable[[str], None] | None = None,
+    executor: Executor | None = None,
 ) -> TuningResult:
     """Run the procedure on one controller (starting from ``config``'s gains) for the
     station's ``vehicle`` over the ensemble of ``settings``; returns the tuned configuration."""
     cases = ensemble_cases(vehicle, settings.vehicles, settings.spread, seed=settings.seed)
-    return tune_cases(config, vehicle, cases, batch, settings, missions=missions, progress=progress)
+    return tune_cases(config, vehicle, cases, batch, settings, missions=missions, progress=progress, executor=executor)
 
 
 def tune_cases(
@@ -232,6 +268,7 @@ def tune_cases(
     *,
     missions: Mapping[str, MissionConfig] | None = None,
     progress: Callable[[str], None] | None = None,
+    executor: Executor | None = None,
 ) -> TuningResult:
     """The search itself over any given vehicles ``cases`` (the station's model: ``nominal``),
     one axis at a time in the order of ``missions`` (default: AXIS_MISSIONS), each flying with
@@ -257,7 +294,7 @@ def tune_cases(
         def fly(factor_sets: list[dict[str, float]], what: str, start: dict[str, Any] = start, bad: list[int] = bad) -> list[float]:
             if progress is not None:
                 progress(f"{config.kind} {axis}: {what} ({len(factor_sets)} candidates x {len(case_list)} vehicles)")
-            mean, failed = _fly(start, (axis, *followers), factor_sets, mission, case_list, batch, index, settings, nominal)
+            mean, failed = _fly(start, (axis, *followers), factor_sets, mission, case_list, batch, index, settings, nominal, executor)
             bad.extend(int(f) for f in failed)
             return [float(m) for m in mean]
 
@@ -309,6 +346,7 @@ def tune_ensemble(
     batch: BatchSettings | None = None,
     missions: Mapping[str, MissionConfig] | None = None,
     progress: Callable[[str], None] | None = None,
+    executor: Executor | None = None,
 ) -> TuningResult:
     """Gains for ``vehicle`` (the station's file, any vehicle) that hold over ``spread``
     (station.review.ensemble), starting from ``config``: :func:`tune_controller` with the
@@ -317,7 +355,8 @@ def tune_ensemble(
     from dataclasses import replace
 
     chosen = replace(settings, spread=spread)
-    return tune_controller(config, vehicle, batch or BatchSettings.from_station("sim"), chosen, missions=missions, progress=progress)
+    batch = batch or BatchSettings.from_station("sim")
+    return tune_controller(config, vehicle, batch, chosen, missions=missions, progress=progress, executor=executor)
 
 
 def _toml_value(value: Any) -> str:

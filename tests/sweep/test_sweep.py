@@ -243,3 +243,14 @@ def test_compare_monte_carlo_on_two_local_workers_matches_in_process(tmp_path: P
     assert load("here") == load("dask")
     bad = _cli(*args, "--out", str(tmp_path / "bad"), "--workers", "-2", cwd=tmp_path)
     assert bad.returncode == 2 and "--workers -2" in bad.stderr
+
+
+def test_results_generator_takes_the_engine_options(tmp_path: Path) -> None:
+    """`python -m station.review.results --cluster/--workers` are parsed and checked (a full
+    run takes minutes: the page's engine path is the compare/tuning one tested above)."""
+    from station.review.results import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--workers", "-3", "--docs", str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert not any(tmp_path.iterdir())

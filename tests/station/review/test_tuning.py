@@ -129,3 +129,27 @@ def test_write_tuned_names_the_procedure(vehicle, short_missions, tmp_path: Path
     loaded = load_controller(path)
     assert loaded == result.config
     assert np.isclose(loaded.yaw.kp / load_controller("pid").yaw.kp, result.axes["yaw"].factors["kp"], rtol=1e-3)  # 4 digits
+
+
+def test_the_search_on_an_executor_gives_the_same_gains(vehicle, short_missions) -> None:  # type: ignore[no-untyped-def]
+    """Candidates flown in groups as tasks (station.sweep) cost exactly what one batch costs."""
+    from station.sweep.engine import InProcessExecutor
+
+    class TwoWorkers(InProcessExecutor):
+        calls = 0
+
+        @property
+        def workers(self) -> int:
+            return 2
+
+        def map(self, fn, payloads):  # type: ignore[no-untyped-def, override]
+            TwoWorkers.calls += len(payloads)
+            return super().map(fn, payloads)
+
+    missions = {"yaw": short_missions["yaw"]}
+    alone = tune_controller(load_controller("smc"), vehicle, BATCH, SMALL, missions=missions)
+    spread = tune_controller(load_controller("smc"), vehicle, BATCH, SMALL, missions=missions, executor=TwoWorkers())
+    assert TwoWorkers.calls >= 4  # every round cut into groups
+    assert spread.config == alone.config
+    assert spread.axes["yaw"].tuned_cost == alone.axes["yaw"].tuned_cost
+    assert spread.axes["yaw"].shipped_cost == alone.axes["yaw"].shipped_cost
