@@ -15,6 +15,7 @@ retried ``retries`` times before the error reaches the caller.
 from __future__ import annotations
 
 import os
+import uuid
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any, Protocol, TypeVar
@@ -73,9 +74,11 @@ class DaskExecutor:
 
         if not payloads:
             return
-        name = getattr(fn, "__name__", "task")
+        # Dask keys are global to the scheduler: callers reuse their own keys across calls
+        # (every controller's chunk 0, every tuning round's group 0), so each call gets its own.
+        call = f"{getattr(fn, '__name__', 'task')}-{uuid.uuid4().hex[:12]}"
         futures = {
-            self.client.submit(fn, payload, key=f"{name}-{key}", retries=self.retries, pure=False): key
+            self.client.submit(fn, payload, key=f"{call}-{key}", retries=self.retries, pure=False): key
             for key, payload in payloads.items()
         }
         for future in as_completed(futures):

@@ -254,3 +254,12 @@ def test_results_generator_takes_the_engine_options(tmp_path: Path) -> None:
         main(["--workers", "-3", "--docs", str(tmp_path)])
     assert exit_info.value.code == 2
     assert not any(tmp_path.iterdir())
+
+
+def test_the_same_caller_keys_in_two_calls_never_share_a_result() -> None:
+    """Every controller's chunk 0 and every tuning round's group 0 reuse their keys: on Dask
+    (one scheduler for the whole run) each call must still get its own results."""
+    with open_executor(workers=1) as ex:
+        first = dict(ex.map(abs, {"000000": -1, "000001": -2}))
+        second = dict(ex.map(abs, {"000000": -7, "000001": -8}))
+    assert first == {"000000": 1, "000001": 2} and second == {"000000": 7, "000001": 8}
