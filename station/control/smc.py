@@ -31,6 +31,7 @@ it needs no acceleration estimate, so the noisy DVL does not enter it twice. Ant
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -170,7 +171,7 @@ def advance_integral(
     return np.minimum(np.maximum(candidate, -bound), bound)
 
 
-class _SlidingLaw:
+class _SlidingLaw(ABC):
     """What SMC and FSMC share: the law, its integral state and the reset."""
 
     def __init__(self, model: NominalModel, gains: SlidingGains) -> None:
@@ -184,8 +185,9 @@ class _SlidingLaw:
         """Integral z of s per axis (m, rad), None before the first step or without ki."""
         return self._integral
 
+    @abstractmethod
     def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        """The reaching gain k per axis (1/s): fixed (SMC) or fuzzy-adapted (FSMC)."""
 
     def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
         """One step of length dt_s (s): the time since the previous step (integral only)."""
