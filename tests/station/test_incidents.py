@@ -106,8 +106,7 @@ def test_c_the_same_latency_with_the_files_damping_flies_clean():
 # -- no false trips -------------------------------------------------------------------------
 MISSIONS = sorted(p.stem for p in (config_dir() / "missions").glob("*.toml"))
 VEHICLES = sorted(p.stem for p in (config_dir() / "vehicles").glob("*.toml"))
-CONTROLLERS = sorted([p.stem for p in (config_dir() / "controllers").glob("*.toml")]
-                     + [str(p) for p in (config_dir() / "controllers" / "tuned").glob("*.toml")])
+CONTROLLERS = sorted(p.stem for p in (config_dir() / "controllers").glob("*.toml"))
 
 
 def check_clean(results, loop):
@@ -140,14 +139,14 @@ KNOWN = {
     ("paper_northbound", "bluerov2_ardusub", None): LIGHT_PITCH,
     ("identify", "bluerov2", None): LIGHT_PITCH,
     ("identify", "bluerov2_ardusub", None): LIGHT_PITCH,
-    ("paper_northbound", "bluerov2_heavy_wu2018", "tuned/pid"): "tuned PID: pitch past 40 deg on the north run",
-    ("depth_step", "bluerov2", "tuned/pid"): TUNED_PID_LIGHT,
-    ("depth_step", "bluerov2_ardusub", "tuned/pid"): TUNED_PID_LIGHT,
-    ("pool_box", "bluerov2", "tuned/pid"): TUNED_PID_LIGHT,
-    ("pool_box", "bluerov2_ardusub", "tuned/pid"): TUNED_PID_LIGHT,
-    ("paper_yaw", "bluerov2", "tuned/pid"): "tuned PID: a thruster saturated half the time",
-    ("paper_yaw", "bluerov2_ardusub", "tuned/pid"): "tuned PID: a thruster saturated half the time",
-    ("identify", "bluerov2_heavy", "tuned/pid"): "tuned PID: heading error swings 50 deg through identify's chirps",
+    ("paper_northbound", "bluerov2_heavy_wu2018", "pid"): "tuned PID: pitch past 40 deg on the north run",
+    ("depth_step", "bluerov2", "pid"): TUNED_PID_LIGHT,
+    ("depth_step", "bluerov2_ardusub", "pid"): TUNED_PID_LIGHT,
+    ("pool_box", "bluerov2", "pid"): TUNED_PID_LIGHT,
+    ("pool_box", "bluerov2_ardusub", "pid"): TUNED_PID_LIGHT,
+    ("paper_yaw", "bluerov2", "pid"): "tuned PID: a thruster saturated half the time",
+    ("paper_yaw", "bluerov2_ardusub", "pid"): "tuned PID: a thruster saturated half the time",
+    ("identify", "bluerov2_heavy", "pid"): "tuned PID: heading error swings 50 deg through identify's chirps",
 }
 
 
