@@ -9,7 +9,7 @@ import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
@@ -18,6 +18,15 @@ from station.config.base import ConfigError
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
+
+# The options `run` and `sim` share, declared once.
+LiveOption = Annotated[str | None, typer.Option(
+    "--live", metavar="[HOST:]PORT",
+    help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")]
+GamepadOption = Annotated[int | None, typer.Option(
+    "--gamepad", metavar="INDEX", help="Fly with the gamepad at this joystick index (0 = the first).")]
+GamepadMapOption = Annotated[str, typer.Option(
+    "--gamepad-map", metavar="MAP", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")]
 
 
 def bad_input(message: str) -> typer.Exit:

@@ -22,6 +22,9 @@ from rich.console import Console
 from station.cli.app import app
 from station.cli.common import (
     EXIT_FAILURE,
+    GamepadMapOption,
+    GamepadOption,
+    LiveOption,
     bad_input,
     check_out_file,
     config_error,
@@ -53,13 +56,9 @@ def run_command(
     console_input: Annotated[bool, typer.Option("--console/--no-console", help="Read operator commands from stdin.")] = True,
     panel: Annotated[bool | None, typer.Option("--panel/--no-panel",
                                                help="Status panel and single keys (default: when stdin is a terminal).")] = None,
-    live: Annotated[str | None, typer.Option(
-        "--live", metavar="[HOST:]PORT",
-        help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")] = None,
-    gamepad: Annotated[int | None, typer.Option(
-        "--gamepad", metavar="INDEX", help="Fly with the gamepad at this joystick index (0 = the first).")] = None,
-    gamepad_map: Annotated[str, typer.Option(
-        "--gamepad-map", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")] = "xbox",
+    live: LiveOption = None,
+    gamepad: GamepadOption = None,
+    gamepad_map: GamepadMapOption = "xbox",
 ) -> None:
     """Run the station in real time against the vehicle its config names."""
     console = Console(stderr=True)

@@ -16,7 +16,10 @@ from rich.table import Table
 from station.cli.app import app
 from station.cli.common import (
     EXIT_FAILURE,
+    GamepadMapOption,
+    GamepadOption,
     Interrupted,
+    LiveOption,
     bad_input,
     check_out_file,
     config_error,
@@ -150,13 +153,9 @@ def sim_command(
         typer.Option(help="Constant current SPEED[@FROM_DEG]: m/s, coming from FROM_DEG (default 270: flowing east)."),
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
-    live: Annotated[str | None, typer.Option(
-        "--live", metavar="[HOST:]PORT",
-        help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")] = None,
-    gamepad: Annotated[int | None, typer.Option(
-        "--gamepad", metavar="INDEX", help="Fly with the gamepad at this joystick index (0 = the first).")] = None,
-    gamepad_map: Annotated[str, typer.Option(
-        "--gamepad-map", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")] = "xbox",
+    live: LiveOption = None,
+    gamepad: GamepadOption = None,
+    gamepad_map: GamepadMapOption = "xbox",
 ) -> None:
     """Run a mission against the simulated vehicle and write its MCAP log."""
     console = Console()
