@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from drivers.base import DriverBase
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
+from sim.floor import FloorParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample
 from sim.vehicle import SimVehicle
 from vehicle.params import CurrentParams, VehicleParams
@@ -35,6 +36,11 @@ class SimDriverSettings(BaseModel):
     start_depth_m: float = Field(0.0, ge=0.0)
     start_heading_deg: float = 0.0
     lockstep: bool = True  # the station's LockstepClock drives the physics
+    # an optional flat floor (sim.floor: a stiff spring-damper with friction, never a pass-through);
+    # None: no floor, the plant as before
+    floor_depth_m: float | None = Field(None, gt=0.0, le=11000.0)
+    floor_stiffness_n_m: float = Field(2.0e4, gt=0.0)
+    floor_friction: float = Field(0.5, ge=0.0, le=2.0)
 
 
 class SimDriver(DriverBase):
@@ -79,6 +85,11 @@ class SimDriver(DriverBase):
             velocity_ned_m_s=tuple(s.current_ned_m_s),  # type: ignore[arg-type]
             random_sd_m_s=s.current_random_sd_m_s,
         )
+        floor = (
+            None
+            if s.floor_depth_m is None
+            else FloorParams(depth_m=s.floor_depth_m, stiffness_n_m=s.floor_stiffness_n_m, friction=s.floor_friction)
+        )
         self.sim = SimVehicle(
             self.vehicle_params,
             seed=s.seed,
@@ -86,6 +97,7 @@ class SimDriver(DriverBase):
             physics_dt_s=s.physics_dt_s,
             model=s.plant,
             initial_eta=eta,
+            floor=floor,
         )
         self._offset_s = self._now() - self.sim.time_s
         self._open = True

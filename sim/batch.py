@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from sim.decoupled import DecoupledRhs
+from sim.floor import FloorContact, FloorParams, check_floor, heave_mass
 from sim.integrate import rk4_step, substeps
 from sim.rigid_body import RigidBody
 from sim.rigid_body_rhs import RigidBodyRhs
@@ -64,6 +65,7 @@ class BatchPlant:
         model: PlantModel = "6dof",
         initial_eta: np.ndarray | Sequence[float] | None = None,
         initial_nu: np.ndarray | Sequence[float] | None = None,
+        floor: FloorParams | None = None,
     ) -> None:
         check_model(model)
         check_physics_dt(physics_dt_s)
@@ -90,6 +92,10 @@ class BatchPlant:
         self.size = len(plist)
         self._body = RigidBody.from_params(plist)
         self._rhs = RigidBodyRhs(self._body) if model == "6dof" else DecoupledRhs(self._body)
+        if floor is not None:  # sim.floor: contact with a flat floor (off: the plain rhs)
+            m_z = heave_mass(self._body.mass, self._body.added[..., 2])
+            check_floor(floor, m_z, physics_dt_s)
+            self._rhs = FloorContact(self._rhs, floor, m_z, self._body.hull_height, batch=True)  # type: ignore[assignment]
         time_constants = np.array([[t.time_constant_s for t in p.thrusters] for p in plist])
         self._thrusters = ThrusterBank(
             first.thrusters,

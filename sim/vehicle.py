@@ -23,6 +23,7 @@ import numpy as np
 
 from sim.decoupled import DecoupledRhs
 from sim.environment import Current
+from sim.floor import FloorContact, FloorParams, check_floor, heave_mass
 from sim.integrate import rk4_step_floats, substeps
 from sim.rigid_body import RigidBody
 from sim.rigid_body_rhs import RigidBodyRhs
@@ -85,14 +86,20 @@ class SimVehicle:
         model: PlantModel = "6dof",
         initial_eta: Sequence[float] | np.ndarray | None = None,
         initial_nu: Sequence[float] | np.ndarray | None = None,
+        floor: FloorParams | None = None,
     ) -> None:
         check_model(model)
         check_physics_dt(physics_dt_s)
         self.params = params
+        self.floor = floor
         self.model = model
         self.physics_dt_s = physics_dt_s
         body = RigidBody.from_params(params)
         self._rhs = RigidBodyRhs(body) if model == "6dof" else DecoupledRhs(body)
+        if floor is not None:  # sim.floor: contact with a flat floor (off: the plain rhs)
+            m_z = heave_mass(body.mass, body.added[..., 2])
+            check_floor(floor, m_z, physics_dt_s)
+            self._rhs = FloorContact(self._rhs, floor, m_z, body.hull_height, batch=False)  # type: ignore[assignment]
         current_rng, depth_rng, ahrs_rng, dvl_rng = (
             np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
         )

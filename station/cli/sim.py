@@ -152,6 +152,13 @@ def sim_command(
         str | None,
         typer.Option(help="Constant current SPEED[@FROM_DEG]: m/s, coming from FROM_DEG (default 270: flowing east)."),
     ] = None,
+    floor_depth: Annotated[
+        float | None,
+        typer.Option(
+            "--floor-depth",
+            help="A flat floor at this depth (m): the hull rests on it (contact, friction), never passes through.",
+        ),
+    ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
     live: LiveOption = None,
     gamepad: GamepadOption = None,
@@ -178,6 +185,10 @@ def sim_command(
         "start_depth_m": start.depth_m,
         "start_heading_deg": start.heading_deg,
     }
+    if floor_depth is not None:
+        if not (0.0 < floor_depth <= 11000.0):
+            raise bad_input(f"--floor-depth {floor_depth!r}: expected a depth in (0, 11000] m")
+        overrides["floor_depth_m"] = floor_depth
     if plant is not None:
         if plant not in ("6dof", "4dof"):
             raise bad_input(f"--plant {plant!r}: expected 6dof or 4dof")

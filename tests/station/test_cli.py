@@ -54,6 +54,7 @@ def test_sim_flies_another_vehicle_in_a_current(tmp_path):
         (["--sim-scale", "drag=2"], "--sim-scale"),
         (["--sim-vehicle", "bluerov2"], "thrusters"),
         (["--sim-vehicle", "no_such_vehicle"], "no_such_vehicle"),
+        (["--floor-depth", "-1"], "--floor-depth"),
     ],
 )
 def test_sim_bad_plant_options_exit_2(tmp_path, args, needle):

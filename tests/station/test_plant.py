@@ -75,3 +75,29 @@ def test_build_station_flies_the_sim_vehicle_with_the_station_model() -> None:
     assert model.inertia[0] == pytest.approx(heavy.mass_kg - heavy.added_mass[0])
     _, eta_nominal = _fly(None)
     assert not np.allclose(eta_soft[:3], eta_nominal[:3], atol=1e-3)
+
+
+def test_the_station_dives_onto_a_floor_and_rests_on_it() -> None:
+    """A 2 m dive over a floor at 1.5 m: the hull stops on the floor (sim.floor), the station
+    sees its depth sensor stop short of the setpoint; without the floor it reaches 2 m."""
+    resolved = load_station("sim", mission="depth_step", controller="fsmc")
+    heavy = load_vehicle("bluerov2_heavy").to_params()
+    floors = {}
+    for floor in (1.5, None):
+        overrides = {"seed": 3} if floor is None else {"seed": 3, "floor_depth_m": floor}
+        station = build_station(resolved, lockstep=True, driver_overrides=overrides)
+        try:
+            loop = station.loop
+            loop.arm()
+            loop.start_mission(resolved.mission)
+            depths = []
+            for _ in range(15):
+                loop.run(1.0)
+                depths.append(loop.driver.sim.eta[2])  # type: ignore[attr-defined]
+            floors[floor] = np.array(depths)
+        finally:
+            station.close()
+    bottom = floors[1.5] + 0.5 * heavy.hull_height_m
+    assert bottom.max() < 1.5 + 0.03  # a few cm into the spring at full heave thrust at most
+    assert bottom[-1] > 1.5 - 0.01  # resting on it
+    assert floors[None][-1] > 1.95
