@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.batch import BatchPlant, perturbed
+from sim.floor import FloorParams
 from station.allocation import NULL_BIAS_N
 from station.config.controller import ControllerConfig
 from station.config.mission import MissionConfig
@@ -48,8 +49,9 @@ class BatchSettings:
     """How the batch is stepped: control rate (Hz), plant model and physics step (s),
     reference limits (used when the mission has no ``[shaping]``), allocation options, the
     roll/pitch leveller (None: off), the estimator's settings, whether the sensors are
-    noisy (False: true values at each sensor's rate and latency, no dropouts), and the
-    allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none)."""
+    noisy (False: true values at each sensor's rate and latency, no dropouts), the
+    allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none), and
+    an optional floor (sim.floor)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -62,6 +64,7 @@ class BatchSettings:
     sensor_noise: bool = True
     deadband_hysteresis_n: float = DEADBAND_HYSTERESIS_N
     null_bias_n: float = NULL_BIAS_N
+    floor: FloorParams | None = None  # sim.floor: a flat floor under every vehicle (None: none)
 
     @classmethod
     def from_station(cls, station: str = "sim", *, plant: str | None = None) -> BatchSettings:
@@ -88,12 +91,15 @@ class BatchSettings:
 
 @dataclass(frozen=True, slots=True)
 class VehicleCase:
-    """One vehicle of a batch: its parameters, a constant NED current (m/s), and the seed of
-    its sensor-noise stream."""
+    """One vehicle of a batch: its parameters, a constant NED current (m/s), the seed of
+    its sensor-noise stream, and an extra measurement latency (s, on top of the sensors' own:
+    everything the controller and leveller see arrives this much later, as the station's
+    ``latency`` fault does; rounded to whole control ticks)."""
 
     params: VehicleParams
     current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     noise_seed: int = 0
+    latency_s: float = 0.0
 
 
 def nominal_case(params: VehicleParams, *, current_m_s: float = 0.0, seed: int = 0) -> VehicleCase:
@@ -163,6 +169,34 @@ class BatchResult:
             self.failsafe_events,
             self.attitude,
         )
+
+
+class MeasurementDelay:
+    """Per-vehicle delay line of what the estimator gives the controller: row i sees the
+    output of ``round(latency_s[i] * rate_hz)`` ticks ago (the first tick's before that).
+    Without latency it passes the arrays through untouched."""
+
+    def __init__(self, latency_s: Sequence[float], rate_hz: float) -> None:
+        lat = np.asarray(latency_s, dtype=float)
+        if not np.all(np.isfinite(lat) & (lat >= 0.0)):
+            raise ValueError(f"latency_s: expected finite latencies >= 0 s, got {latency_s!r}")
+        self.lag = np.rint(lat * rate_hz).astype(int)
+        self.depth = int(self.lag.max()) + 1 if self.lag.size else 1
+        self._ring: list[np.ndarray] | None = None
+        self._rows = np.arange(self.lag.size)
+
+    def __call__(self, k: int, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+        if self.depth == 1:
+            return arrays
+        if self._ring is None:
+            self._ring = [np.empty((self.depth, *a.shape)) for a in arrays]
+        slot = k % self.depth
+        back = (k - np.minimum(self.lag, k)) % self.depth
+        out = []
+        for ring, a in zip(self._ring, arrays, strict=True):
+            ring[slot] = a
+            out.append(ring[back, self._rows])
+        return tuple(out)
 
 
 class _Blocks:
@@ -249,6 +283,7 @@ def run_batch(
         physics_dt_s=settings.physics_dt_s,
         model=settings.plant,  # type: ignore[arg-type]
         initial_eta=start_eta,
+        floor=settings.floor,
     )
     thruster_map, allocator = thruster_chain(
         nominal,
@@ -267,6 +302,7 @@ def run_batch(
         noise=settings.sensor_noise,
     )
 
+    delay = MeasurementDelay([c.latency_s for c in cases], settings.rate_hz)
     n_thr = nominal.n_thrusters
     rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
     commands_rec = np.empty((steps, n, n_thr), np.float32)
@@ -277,7 +313,7 @@ def run_batch(
     with np.errstate(all="ignore"):
         for k in range(steps):
             eta, nu = plant.eta, plant.nu
-            estimate, velocity, attitude = sensing.update(k, eta, nu)
+            estimate, velocity, attitude = delay(k, *sensing.update(k, eta, nu))
             reference = AxisReference(
                 np.broadcast_to(ref.position[k], (n, 4)),
                 np.broadcast_to(ref.velocity[k], (n, 4)),

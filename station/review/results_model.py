@@ -38,7 +38,7 @@ class ResultsConfig:
     fixed_k_runs: int = 100
     seed: int = 1
     tune: bool = False
-    tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, vehicles=8)
+    tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, max_widenings=5, vehicles=8)
     duration_s: float | None = None
     crosscheck: bool = True
 

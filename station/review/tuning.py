@@ -55,7 +55,7 @@ import numpy as np
 from station.config.controller import ControllerConfig, controller_from_data
 from station.config.mission import MissionConfig, load_mission
 from station.review.batch import BatchSettings, VehicleCase, run_batch
-from station.review.ensemble import EnsembleSpread, ensemble_cases
+from station.review.ensemble import TUNING_SPREAD, EnsembleSpread, ensemble_cases
 from station.review.evaluate import Evaluation, MetricSettings, evaluate
 from station.sweep.engine import Executor
 from vehicle.params import VehicleParams
@@ -86,7 +86,7 @@ class TuningSettings:
     chatter_weight_s2: float = 0.5
     limit_cycle_weight_s: float = 1.0
     vehicles: int = 8
-    spread: EnsembleSpread = field(default_factory=EnsembleSpread)
+    spread: EnsembleSpread = TUNING_SPREAD
     seed: int = 0
 
     def budget(self, kind: str) -> int:
@@ -340,7 +340,7 @@ def tune_cases(
 def tune_ensemble(
     config: ControllerConfig,
     vehicle: VehicleParams,
-    spread: EnsembleSpread = EnsembleSpread(),
+    spread: EnsembleSpread = TUNING_SPREAD,
     settings: TuningSettings = TuningSettings(),
     *,
     batch: BatchSettings | None = None,

@@ -125,3 +125,26 @@ def test_signals_judge_true_position(vehicle, mission) -> None:  # type: ignore[
     assert sig.position is result.position
     assert sig.reference.shape == (50, 4)
     assert result.t_s[1] - result.t_s[0] == pytest.approx(0.02)
+
+
+def test_measurement_latency_delays_what_the_controller_sees_per_row(vehicle, mission) -> None:  # type: ignore[no-untyped-def]
+    config = load_controller("fsmc")
+    base = nominal_case(vehicle)
+    late = dataclasses.replace(base, latency_s=0.1)  # 5 ticks at 50 Hz
+    both = run_batch(mission, config, [base, late], SETTINGS, nominal=vehicle, duration_s=DURATION_S)
+    alone = run_batch(mission, config, [base], SETTINGS, nominal=vehicle, duration_s=DURATION_S)
+    # the row without latency is untouched by its neighbour's
+    np.testing.assert_allclose(both.position[:, 0], alone.position[:, 0], rtol=1e-6, atol=1e-7)
+    # the late row is flown on a 5-tick-old estimate, so it moves differently after the step
+    assert np.abs(both.position[:, 1, 0] - both.position[:, 0, 0]).max() > 1e-3
+
+
+def test_measurement_delay_line() -> None:
+    delay = batch_mod.MeasurementDelay([0.0, 0.04, 1.0], rate_hz=50.0)  # 0, 2 and 50 ticks
+    seen = [delay(k, np.full((3, 1), float(k)))[0][:, 0] for k in range(6)]
+    np.testing.assert_array_equal(seen[5], [5.0, 3.0, 0.0])
+    np.testing.assert_array_equal(seen[1], [1.0, 0.0, 0.0])
+    x = np.ones((3, 2))
+    assert batch_mod.MeasurementDelay([0.0, 0.0, 0.0], 50.0)(0, x)[0] is x
+    with pytest.raises(ValueError, match="latency"):
+        batch_mod.MeasurementDelay([-0.1], 50.0)

@@ -153,3 +153,16 @@ def test_the_search_on_an_executor_gives_the_same_gains(vehicle, short_missions)
     assert spread.config == alone.config
     assert spread.axes["yaw"].tuned_cost == alone.axes["yaw"].tuned_cost
     assert spread.axes["yaw"].shipped_cost == alone.axes["yaw"].shipped_cost
+
+
+def test_tuning_ensemble_has_measurement_latency(vehicle) -> None:  # type: ignore[no-untyped-def]
+    from station.review.ensemble import TUNING_SPREAD, EnsembleSpread, ensemble_cases
+
+    assert TuningSettings().spread.latency_s == TUNING_SPREAD.latency_s == 0.15
+    late = ensemble_cases(vehicle, 20, TUNING_SPREAD, seed=2)
+    plain = ensemble_cases(vehicle, 20, EnsembleSpread(), seed=2)
+    assert all(0.0 <= c.latency_s <= 0.15 for c in late) and max(c.latency_s for c in late) > 0.1
+    assert all(c.latency_s == 0.0 for c in plain)
+    # latency is drawn from its own stream: the vehicles, currents and noise are the same
+    assert [(c.params, c.current_ned_m_s, c.noise_seed) for c in late] == [(c.params, c.current_ned_m_s, c.noise_seed) for c in plain]
+    assert "latency 0..0.15 s" in TUNING_SPREAD.describe()
