@@ -25,6 +25,9 @@ LiveOption = Annotated[str | None, typer.Option(
     help="Serve the run live to Foxglove on a WebSocket (host 127.0.0.1 unless named; port 0 = any free).")]
 GamepadOption = Annotated[int | None, typer.Option(
     "--gamepad", metavar="INDEX", help="Fly with the gamepad at this joystick index (0 = the first).")]
+SimScaleOption = Annotated[str | None, typer.Option(
+    "--sim-scale", metavar="SPEC",
+    help="Fly the vehicle file scaled: damping=F,mass=F,added_mass=F (e.g. damping=0.6,mass=1.3): a hull unlike its file.")]
 GamepadMapOption = Annotated[str, typer.Option(
     "--gamepad-map", metavar="MAP", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")]
 
@@ -189,3 +192,22 @@ def log_problem(log: object) -> str | None:
     if errors == 0:
         return None
     return f"{errors} write errors, the log is incomplete (last: {getattr(log, 'last_error', '')})"
+
+
+def flown_vehicle(vehicle: str, sim_scale: str | None) -> Any:
+    """The VehicleParams a simulated wire vehicle flies: the ``--vehicle`` file (or shipped
+    name), scaled by ``--sim-scale`` when given. A bad file or scale exits 2 naming it."""
+    from sim.perturb import parse_scale, scale_vehicle
+    from station.config.vehicle import load_vehicle
+    from station.paths import shipped
+
+    try:
+        params = load_vehicle(shipped("vehicles", vehicle)).to_params()
+    except ConfigError as exc:
+        raise config_error(exc) from None
+    if sim_scale is None:
+        return params
+    try:
+        return scale_vehicle(params, parse_scale(sim_scale))
+    except ValueError as exc:
+        raise bad_input(f"--sim-scale {sim_scale!r}: {exc}") from None

@@ -20,10 +20,14 @@ from typing import Annotated
 import typer
 
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, bad_input, config_error, positive_seconds, stop_on_signals
-from station.config.base import ConfigError
-from station.config.vehicle import load_vehicle
-from station.paths import shipped
+from station.cli.common import (
+    EXIT_FAILURE,
+    SimScaleOption,
+    bad_input,
+    flown_vehicle,
+    positive_seconds,
+    stop_on_signals,
+)
 
 sim_vehicle_app = typer.Typer(
     name="sim-vehicle",
@@ -82,6 +86,7 @@ def mavlink_vehicle(
     start_depth: Annotated[float, typer.Option("--start-depth", help="Initial depth (m).")] = 0.0,
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
     plant: Annotated[str, typer.Option("--plant", help="6dof or 4dof.")] = "6dof",
+    sim_scale: SimScaleOption = None,
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many sim seconds.")] = None,
 ) -> None:
     """An ArduSub-like vehicle (system 1, MAV_TYPE_SUBMARINE) on UDP, TCP or a serial port. Its
@@ -112,10 +117,7 @@ def mavlink_vehicle(
     positive_seconds("--duration", duration)
     if realtime and speed != 1.0:
         raise bad_input(f"--realtime with --speed {speed}: real time is speed 1")
-    try:
-        params = load_vehicle(shipped("vehicles", vehicle)).to_params()
-    except ConfigError as exc:
-        raise config_error(exc) from None
+    params = flown_vehicle(vehicle, sim_scale)
     n = params.n_thrusters
     frame = frame_config if frame_config is not None else (2 if n == 8 else 1)
     wiring = _int_list("--servo-thrusters", servo_thrusters)

@@ -23,11 +23,15 @@ from typing import Annotated
 
 import typer
 
-from station.cli.common import EXIT_FAILURE, bad_input, config_error, positive_seconds, stop_on_signals
+from station.cli.common import (
+    EXIT_FAILURE,
+    SimScaleOption,
+    bad_input,
+    flown_vehicle,
+    positive_seconds,
+    stop_on_signals,
+)
 from station.cli.sim_vehicle import sim_vehicle_app
-from station.config.base import ConfigError
-from station.config.vehicle import load_vehicle
-from station.paths import shipped
 
 
 def parse_serve(text: str) -> tuple[str, int] | None:
@@ -82,6 +86,7 @@ def can_vehicle(
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the simulator's random streams.")] = 0,
     start_depth: Annotated[float, typer.Option("--start-depth", help="Initial depth (m).")] = 0.0,
     start_heading_deg: Annotated[float, typer.Option("--start-heading-deg", help="Initial heading (deg).")] = 0.0,
+    sim_scale: SimScaleOption = None,
     duration: Annotated[float | None, typer.Option("--duration", help="Stop after this many seconds.")] = None,
     status_delay: Annotated[
         float, typer.Option("--status-delay", help="First VEHICLE_STATUS this long after the station is first heard (s): a slow boot.")
@@ -119,10 +124,7 @@ def can_vehicle(
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         reason = reason if reason.isprintable() and len(reason) <= 120 else type(exc).__name__
         raise bad_input(f"--dbc {dbc_path}: not a DBC file cantools can read ({reason})") from None
-    try:
-        params = load_vehicle(shipped("vehicles", vehicle)).to_params()
-    except ConfigError as exc:
-        raise config_error(exc) from None
+    params = flown_vehicle(vehicle, sim_scale)
     settings = CanVehicleSettings(dbc_path=dbc_path, command_timeout_s=command_timeout,
                                   heartbeat_timeout_s=heartbeat_timeout, thruster_input=esc,  # type: ignore[arg-type]
                                   status_delay_s=status_delay)

@@ -103,6 +103,8 @@ def test_values_typed_on_the_command_line_are_not_blamed_on_the_station_file(tmp
     (["sim-vehicle", "mavlink", "--vehicle", "bluerov2_heavy", "--duration", "-1"], "--duration"),
     (["sim-vehicle", "can", "--vehicle", "bluerov2_heavy", "--duration", "-1"], "--duration"),
     (["sim-vehicle", "can", "--vehicle", "bluerov2_heavy", "--seed", "-1"], "--seed"),
+    (["sim-vehicle", "mavlink", "--vehicle", "bluerov2_heavy", "--sim-scale", "damping=-1"], "--sim-scale"),
+    (["sim-vehicle", "can", "--vehicle", "bluerov2_heavy", "--sim-scale", "drag=0.5"], "--sim-scale"),
 ])
 def test_bad_option_values_exit_2_naming_the_option_and_leave_nothing(tmp_path, command, option):
     out_args = ["--out", str(tmp_path / ("x.mcap" if command[0] == "sim" else "cmp"))] if command[0] != "sim-vehicle" else []

@@ -101,7 +101,9 @@ def check_settled(station, results: list) -> None:
 
 @pytest.mark.usefixtures("scaled_clock")
 def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
-    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(SPEED))
+    # The simulated hull is not the station's file: less damped and heavier, as a real one can be.
+    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(SPEED),
+                         "--sim-scale", "damping=0.8,mass=1.1")
     station = build("mavlink_sim", vp.port)
     feed = station.loop.feed.subscribe()  # the loop hands the driver's events to the operator
     try:

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from sim.can_vehicle import CanVehicle, RealtimeRunner, virtual_channel
+from sim.perturb import VehicleScale, scale_vehicle
 from sim.vehicle import SimVehicle
 from station.config.station import load_station
 from station.loop import Request
@@ -27,6 +28,8 @@ pytestmark = pytest.mark.integration
 
 START_DEPTH_M = 0.6
 LINK_TIMEOUT_S = 0.3
+# The simulated hull is not the station's file: less damped and heavier, as a real one can be.
+TRUTH = VehicleScale(damping=0.8, mass=1.1)
 MISSION = f"""name = "can_steps"
 description = "depth and heading steps over CAN"
 duration_s = 8.0
@@ -118,7 +121,7 @@ def in_process_vehicle(request, params):
         channel = virtual_channel("closed-loop")
         bus = can.Bus(interface="virtual", channel=channel)
         overrides = {"interface": "virtual", "channel": channel}
-    vehicle = CanVehicle(SimVehicle(params, seed=5, initial_eta=(0, 0, START_DEPTH_M, 0, 0, 0)), bus)
+    vehicle = CanVehicle(SimVehicle(scale_vehicle(params, TRUTH), seed=5, initial_eta=(0, 0, START_DEPTH_M, 0, 0, 0)), bus)
     runner = RealtimeRunner(vehicle).start()
     yield vehicle, overrides
     runner.stop()
@@ -188,7 +191,7 @@ def test_silent_station_leaves_the_vehicle_neutral(in_process_vehicle):
 def vehicle_process():
     """``sim-vehicle can`` in its own process on an ephemeral loopback port."""
     cmd = [sys.executable, "-m", "station.cli.sim_vehicle_can", "can", "--vehicle", "bluerov2_heavy",
-           "--serve", "127.0.0.1:0", "--start-depth", str(START_DEPTH_M), "--seed", "5"]
+           "--serve", "127.0.0.1:0", "--start-depth", str(START_DEPTH_M), "--seed", "5", "--sim-scale", TRUTH.describe()]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     line = proc.stdout.readline()
