@@ -1,0 +1,270 @@
+"""Behaviour pinned across speed work (issue 14): the same seeded missions produce the same
+log contents, bit for bit, as they did before the hot path was rewritten.
+
+Each case flies a seeded lockstep mission (sim driver, the shipped vehicle and controller,
+full logging) and hashes every topic's messages, times made relative to the run's first
+message and the tick's compute time taken from a counter (so /loop is reproducible). The
+digests below were recorded on main before the plain-float tick, the precomputed plant
+right-hand side and the fused batch kernel (commit e37434e); a change to any logged float,
+down to its last bit, changes the digest of its topic. The batch case hashes the float64
+plant state and the recorded arrays of a small Monte Carlo.
+
+Bit-identical, not a tolerance: the rewritten paths do the same IEEE operations in the same
+order as the numpy ones they replaced (elementwise arithmetic, no reassociation; matrix
+products stay numpy calls). If a deliberate change of behaviour moves a digest, re-record
+with ``python tests/station/test_golden_run.py`` and say why in the commit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from station.config.station import load_station
+from station.logging.reader import read_run
+from station.runtime import build_station
+
+FAULTS: dict[str, Any] = {
+    "seed": 3,
+    "fault": [
+        {"kind": "stale", "signal": "depth", "start_s": 15.5, "duration_s": 1.0},
+        {"kind": "write_error", "start_s": 9.0, "duration_s": 0.3, "probability": 1.0},
+        {"kind": "read_error", "start_s": 11.0, "duration_s": 0.1, "probability": 1.0},
+        {"kind": "nan", "signal": "heading", "start_s": 13.0, "duration_s": 0.5},
+    ],
+}
+SCRIPT = {100: "estop", 115: "reset_estop", 120: "arm", 230: "clear_failsafe", 240: "arm",
+          620: "clear_failsafe", 630: "arm", 760: "clear_failsafe", 770: "arm", 850: "disarm", 860: "arm"}
+CASES: dict[str, dict[str, Any]] = {
+    "fsmc_yaw_faults": {"controller": "fsmc", "mission": "paper_yaw", "faults": FAULTS, "ticks": 900, "script": SCRIPT},
+    "fsmc_northbound": {"controller": "fsmc", "mission": "paper_northbound", "ticks": 1000},
+    "smc_pool_box": {"controller": "smc", "mission": "pool_box", "ticks": 600},
+    "pid_depth_step": {"controller": "pid", "mission": "depth_step", "ticks": 600},
+}
+
+
+def _relative(node: Any, t0: int) -> Any:
+    if isinstance(node, dict):
+        return {k: (v["sec"] * 1_000_000_000 + v["nsec"] - t0
+                    if k == "timestamp" and isinstance(v, dict) and set(v) == {"sec", "nsec"} else _relative(v, t0))
+                for k, v in node.items()}
+    if isinstance(node, list):
+        return [_relative(v, t0) for v in node]
+    return node
+
+
+def fly(tmp: Path, name: str, case: dict[str, Any], monkeypatch: Any) -> dict[str, str]:
+    """The seeded run of ``case``; sha256 of each topic's messages (relative times)."""
+    calls = itertools.count()
+    clock = [0.0]
+
+    def perf_counter() -> float:
+        clock[0] += 0.05 if 300 <= next(calls) < 380 else 1e-4  # ticks 150-190 overrun
+        return clock[0]
+
+    monkeypatch.setattr("station.loop.time.perf_counter", perf_counter)
+    resolved = load_station("sim", mission=case["mission"], vehicle="bluerov2_heavy", controller=case["controller"],
+                            faults=case.get("faults"))
+    assert resolved.mission is not None
+    start = resolved.mission.start
+    station = build_station(resolved, lockstep=True, log_path=tmp / f"{name}.mcap",
+                            driver_overrides={"start_depth_m": start.depth_m, "start_heading_deg": start.heading_deg})
+    loop = station.loop
+    loop.arm()
+    loop.start_mission(resolved.mission)
+    from station.loop import Request
+
+    script = case.get("script", {})
+    for k in range(case["ticks"]):
+        if k in script:
+            loop.request(Request(script[k]))
+        loop.tick()
+    station.close()
+    run = read_run(tmp / f"{name}.mcap")
+    t0 = min(rows[0][0] for rows in run.messages.values() if rows)
+    return {topic: hashlib.sha256(json.dumps([(t - t0, _relative(m, t0)) for t, m in rows], sort_keys=True)
+                                  .encode()).hexdigest()[:16]
+            for topic, rows in sorted(run.messages.items())}
+
+
+def fly_batch() -> dict[str, str]:
+    """A 6-vehicle Monte Carlo (perturbed plants, currents, sensor noise) of 8 s: digests of
+    the recorded arrays and of the float64 plant state at the end."""
+    from station.config.controller import load_controller
+    from station.config.mission import load_mission
+    from station.config.vehicle import load_vehicle
+    from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
+
+    vehicle = load_vehicle("bluerov2_heavy").to_params()
+    cases = monte_carlo_cases(vehicle, 6, perturb=0.3, current_m_s=0.2, seed=5)
+    out = {}
+    for name in ("fsmc", "pid"):
+        result = run_batch(load_mission("paper_northbound"), load_controller(name), cases,
+                           BatchSettings.from_station(), nominal=vehicle, duration_s=8.0)
+        for field in ("position", "estimate", "s", "k", "force", "commands", "saturated", "attitude"):
+            out[f"{name}.{field}"] = hashlib.sha256(np.ascontiguousarray(getattr(result, field)).tobytes()).hexdigest()[:16]
+    return out
+
+
+def fly_plant() -> dict[str, str]:
+    """The batch plant and the single-vehicle plant alone, float64 state after 4 s of
+    varying commands (6-DOF and 4-DOF)."""
+    from sim.batch import BatchPlant, perturbed
+    from sim.vehicle import SimVehicle
+    from station.config.vehicle import load_vehicle
+    from vehicle.params import CurrentParams
+
+    vehicle = load_vehicle("bluerov2_heavy").to_params()
+    rng = np.random.default_rng(11)
+    plist = [vehicle] + [perturbed(vehicle, rng, 0.3) for _ in range(4)]
+    commands = np.random.default_rng(12).uniform(-0.6, 0.6, (200, len(plist), vehicle.n_thrusters))
+    out = {}
+    for model in ("6dof", "4dof"):
+        eta0 = (1.0, 2.0, 3.0, 0.05, -0.05, 3.0) if model == "6dof" else (1.0, 2.0, 3.0, 0.0, 0.0, 3.0)
+        plant = BatchPlant(plist, currents_ned_m_s=[[0.1, -0.2, 0.0]] * len(plist), physics_dt_s=0.01, model=model,
+                           initial_eta=eta0)
+        single = SimVehicle(vehicle, seed=4, current=CurrentParams(velocity_ned_m_s=(0.1, -0.2, 0.0), random_sd_m_s=0.05),
+                            physics_dt_s=0.01, model=model, initial_eta=eta0)
+        for k in range(200):
+            plant.set_commands(commands[k])
+            plant.step(0.02)
+            single.set_commands(commands[k, 0].tolist())
+            single.step(0.02)
+        out[f"batch.{model}"] = hashlib.sha256(np.concatenate((plant.eta, plant.nu)).tobytes()).hexdigest()[:16]
+        state = np.array(list(single.eta) + list(single.nu), dtype=float)
+        out[f"single.{model}"] = hashlib.sha256(state.tobytes()).hexdigest()[:16]
+    return out
+
+
+# recorded on e37434e (before the speed work) with ``python tests/station/test_golden_run.py``
+GOLDEN: dict[str, dict[str, str]] = {
+    "fsmc_northbound": {
+        "/control/axes": "5224f22df55b0749",
+        "/control/reference": "a05a1189d047cd2a",
+        "/control/wrench": "5d90077ccce30ce3",
+        "/events": "316acf449083baa8",
+        "/loop": "95a1ae4191a2ff89",
+        "/safety": "4a706cba746f19d4",
+        "/tf": "f2da0e15cf5103d4",
+        "/thrusters": "609fc597ea4e6839",
+        "/vehicle/health": "6c8f8c202faed667",
+        "/vehicle/measurement": "ffe2023089af8286",
+        "/vehicle/model": "b8f19f4e240d447e",
+        "/vehicle/state": "53aaf1f0e1ffe058"
+    },
+    "fsmc_yaw_faults": {
+        "/control/axes": "d6688d76009bbb84",
+        "/control/reference": "633bce012e055073",
+        "/control/wrench": "2e93cdef7038904e",
+        "/events": "fd0a9fc218781646",
+        "/loop": "8251443838429343",
+        "/safety": "5ddc757f2857f403",
+        "/tf": "e863e35cfca7afe8",
+        "/thrusters": "4e41bd6d8195a789",
+        "/vehicle/health": "6ec44b10ee2e5473",
+        "/vehicle/measurement": "e5289bf20053cc16",
+        "/vehicle/model": "5f34d19d6ac44de4",
+        "/vehicle/state": "c4d4d95a801b858c"
+    },
+    "pid_depth_step": {
+        "/control/axes": "b8d9fd69438e10cd",
+        "/control/reference": "98712ad319d82b70",
+        "/control/wrench": "fef0aff169286ee4",
+        "/events": "df726960fc0b0f8a",
+        "/loop": "af2d63c8a409b062",
+        "/safety": "88325f8d6a94ef81",
+        "/tf": "18b35fab4a060527",
+        "/thrusters": "da6fcfec136336bc",
+        "/vehicle/health": "9af7a68172ee56ae",
+        "/vehicle/measurement": "5c28e809c748ba14",
+        "/vehicle/model": "16db8c11994e0e89",
+        "/vehicle/state": "df52b05f488b35ef"
+    },
+    "smc_pool_box": {
+        "/control/axes": "9978796c4ded9f08",
+        "/control/reference": "98712ad319d82b70",
+        "/control/wrench": "d688557de427bdbf",
+        "/events": "1dc14ad444cf7bcc",
+        "/loop": "af2d63c8a409b062",
+        "/safety": "88325f8d6a94ef81",
+        "/tf": "ed3e20676d319872",
+        "/thrusters": "620fabd221d95cef",
+        "/vehicle/health": "9af7a68172ee56ae",
+        "/vehicle/measurement": "a9ddb39d9a19c490",
+        "/vehicle/model": "16db8c11994e0e89",
+        "/vehicle/state": "cb7479608ebf419d"
+    },
+    "batch": {
+        "fsmc.position": "a6bf58e4ea3a412c",
+        "fsmc.estimate": "b0b8a39eb07b248f",
+        "fsmc.s": "8efe1494d8def102",
+        "fsmc.k": "e7b8a28de1017525",
+        "fsmc.force": "7e44701201e8185c",
+        "fsmc.commands": "727a608272337988",
+        "fsmc.saturated": "17744bb6a4ed1d9d",
+        "fsmc.attitude": "f964bd8ea9d09e75",
+        "pid.position": "3f66fe1701a9df7f",
+        "pid.estimate": "5fd4bee79c66e792",
+        "pid.s": "5c9b37300155c1f3",
+        "pid.k": "5c9b37300155c1f3",
+        "pid.force": "51b6041633b3e612",
+        "pid.commands": "85d38752d6aac0e6",
+        "pid.saturated": "17744bb6a4ed1d9d",
+        "pid.attitude": "f5f359e671addf59"
+    },
+    "plant": {
+        "batch.6dof": "15679113dc71d5db",
+        "single.6dof": "8e50821b2056cd32",
+        "batch.4dof": "86120187b10cc68d",
+        "single.4dof": "cbfdf2e8b32007fa"
+    }
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_seeded_run_logs_what_it_logged_before(name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    got = fly(tmp_path, name, CASES[name], monkeypatch)
+    want = GOLDEN[name]
+    assert set(got) == set(want)
+    changed = [topic for topic in want if got[topic] != want[topic]]
+    assert not changed, f"{name}: these topics' contents changed: {changed}"
+
+
+def test_the_batch_monte_carlo_is_what_it_was() -> None:
+    got = fly_batch()
+    changed = [k for k, v in GOLDEN["batch"].items() if got[k] != v]
+    assert not changed, f"changed: {changed}"
+
+
+def test_the_plants_step_where_they_stepped() -> None:
+    got = fly_plant()
+    changed = [k for k, v in GOLDEN["plant"].items() if got[k] != v]
+    assert not changed, f"changed: {changed}"
+
+
+if __name__ == "__main__":  # re-record: prints the GOLDEN table
+    import tempfile
+
+    class _Patch:
+        def setattr(self, target: str, value: Any) -> None:
+            module, attr = target.rsplit(".", 1)
+            obj: Any = __import__(module.split(".")[0])
+            for part in module.split(".")[1:]:
+                obj = getattr(obj, part)
+            setattr(obj, attr, value)
+
+    table: dict[str, dict[str, str]] = {}
+    with tempfile.TemporaryDirectory() as d:
+        for name in sorted(CASES):
+            table[name] = fly(Path(d), name, CASES[name], _Patch())
+    table["batch"] = fly_batch()
+    table["plant"] = fly_plant()
+    json.dump(table, sys.stdout, indent=4)
+    print()
