@@ -221,3 +221,169 @@ class RigidBodyRhs:
             dv = dv + cz * p - cx * r
             dw = dw + cx * q - cy * p
         return [dn, de, dd, dphi, dtheta, dpsi, du, dv, dw, dp, dq, dr]
+
+
+# -- one vehicle: a generated RK4 step ---------------------------------------------------------
+
+def _lit(value: Any) -> str:
+    """A float constant as source text that evaluates to the very same double."""
+    return f"({float(value)!r})"
+
+
+def _rhs_source(rhs: RigidBodyRhs, y: Sequence[str], out: Sequence[str], still: bool, tag: str) -> list[str]:
+    """Source lines computing ``out`` (12 names) = rhs(y, tau, current) with the vehicle's
+    constants as literals and its always-zero terms left out: the operations of
+    :meth:`RigidBodyRhs.__call__`, one by one and in the same order (so the same bits);
+    only ``x - 0.0`` (exact for every double) is dropped."""
+    _, _, down, phi, theta, psi, u, v, w, p, q, r = y
+    t = tag
+    L = [
+        f"cphi{t}, sphi{t}, cth{t}, sth{t}, cpsi{t}, spsi{t} = cos({phi}), sin({phi}), cos({theta}), sin({theta}), "
+        f"cos({psi}), sin({psi})",
+        f"sth_sphi{t} = sth{t} * sphi{t}",
+        f"sth_cphi{t} = sth{t} * cphi{t}",
+        f"r11{t} = cpsi{t} * cth{t}",
+        f"r12{t} = cpsi{t} * sth_sphi{t} - spsi{t} * cphi{t}",
+        f"r13{t} = spsi{t} * sphi{t} + cpsi{t} * sth_cphi{t}",
+        f"r21{t} = spsi{t} * cth{t}",
+        f"r22{t} = cpsi{t} * cphi{t} + spsi{t} * sth_sphi{t}",
+        f"r23{t} = spsi{t} * sth_cphi{t} - cpsi{t} * sphi{t}",
+        f"r32{t} = cth{t} * sphi{t}",
+        f"r33{t} = cth{t} * cphi{t}",
+        f"{out[0]} = r11{t} * {u} + r12{t} * {v} + r13{t} * {w}",
+        f"{out[1]} = r21{t} * {u} + r22{t} * {v} + r23{t} * {w}",
+        f"{out[2]} = -sth{t} * {u} + r32{t} * {v} + r33{t} * {w}",
+        f"inv_cth{t} = 1.0 / cth{t}",
+        f"{out[5]} = (sphi{t} * {q} + cphi{t} * {r}) * inv_cth{t}",
+        f"{out[3]} = {p} + {out[5]} * sth{t}",
+        f"{out[4]} = cphi{t} * {q} - sphi{t} * {r}",
+    ]
+    if still:
+        ur, vr, wr = u, v, w
+    else:
+        ur, vr, wr = f"ur{t}", f"vr{t}", f"wr{t}"
+        L += [
+            f"cx{t} = r11{t} * cn + r21{t} * ce + -sth{t} * cd",
+            f"cy{t} = r12{t} * cn + r22{t} * ce + r32{t} * cd",
+            f"cz{t} = r13{t} * cn + r23{t} * ce + r33{t} * cd",
+            f"{ur} = {u} - cx{t}",
+            f"{vr} = {v} - cy{t}",
+            f"{wr} = {w} - cz{t}",
+        ]
+    k1, k2, k3 = (_lit(k) for k in rhs._k)
+    d4, d5, d6 = (_lit(d) for d in rhs._rot)
+    e4, e5, e6 = (_lit(e) for e in rhs._munk)
+    L += [
+        f"ku{t} = {k1} * {ur}",
+        f"kv{t} = {k2} * {vr}",
+        f"kw{t} = {k3} * {wr}",
+        f"c1{t} = {q} * kw{t} - {r} * kv{t}",
+        f"c2{t} = {r} * ku{t} - {p} * kw{t}",
+        f"c3{t} = {p} * kv{t} - {q} * ku{t}",
+        f"c4{t} = {q} * {r} * {d4} + {vr} * {wr} * {e4}",
+        f"c5{t} = {r} * {p} * {d5} + {wr} * {ur} * {e5}",
+        f"c6{t} = {p} * {q} * {d6} + {ur} * {vr} * {e6}",
+    ]
+    if rhs._has_r_g:
+        m = _lit(rhs._m)
+        xg, yg, zg = (_lit(g) for g in rhs._r_g)
+        L += [
+            f"wv1{t} = {q} * {wr} - {r} * {vr}",
+            f"wv2{t} = {r} * {ur} - {p} * {wr}",
+            f"wv3{t} = {p} * {vr} - {q} * {ur}",
+            f"wg1{t} = {q} * {zg} - {r} * {yg}",
+            f"wg2{t} = {r} * {xg} - {p} * {zg}",
+            f"wg3{t} = {p} * {yg} - {q} * {xg}",
+            f"c1{t} = c1{t} + {m} * ({q} * wg3{t} - {r} * wg2{t})",
+            f"c2{t} = c2{t} + {m} * ({r} * wg1{t} - {p} * wg3{t})",
+            f"c3{t} = c3{t} + {m} * ({p} * wg2{t} - {q} * wg1{t})",
+            f"c4{t} = c4{t} + {m} * ({yg} * wv3{t} - {zg} * wv2{t})",
+            f"c5{t} = c5{t} + {m} * ({zg} * wv1{t} - {xg} * wv3{t})",
+            f"c6{t} = c6{t} + {m} * ({xg} * wv2{t} - {yg} * wv1{t})",
+        ]
+    if rhs._surface:
+        L += [
+            f"sub{t} = 0.5 + {down} * {_lit(rhs._inv_height)}",
+            f"buoy{t} = {_lit(rhs._buoyancy)} * (0.0 if sub{t} < 0.0 else (sub{t} if sub{t} < 1.0 else 1.0))",
+        ]
+        buoy = f"buoy{t}"
+    else:
+        buoy = _lit(rhs._buoyancy)
+    L += [
+        f"net{t} = {_lit(rhs._weight)} - {buoy}",
+        f"g1{t} = net{t} * sth{t}",
+        f"g2{t} = -net{t} * r32{t}",
+        f"g3{t} = -net{t} * r33{t}",
+    ]
+    g: list[str | None] = [f"g1{t}", f"g2{t}", f"g3{t}", None, None, None]
+    arm_x, arm_y, arm_z = rhs._arms
+    if arm_z:
+        L += [f"mz{t} = {_lit(rhs._g_arm[2])} - {_lit(rhs._b_arm[2])} * {buoy}",
+              f"g4{t} = mz{t} * r32{t}", f"g5{t} = mz{t} * sth{t}"]
+        g[3], g[4] = f"g4{t}", f"g5{t}"
+    if arm_y:
+        L.append(f"my{t} = {_lit(rhs._g_arm[1])} - {_lit(rhs._b_arm[1])} * {buoy}")
+        L.append(f"g4{t} = {g[3] or '0.0'} - my{t} * r33{t}")
+        L.append(f"g6{t} = -my{t} * sth{t}")
+        g[3], g[5] = f"g4{t}", f"g6{t}"
+    if arm_x:
+        L.append(f"mx{t} = {_lit(rhs._g_arm[0])} - {_lit(rhs._b_arm[0])} * {buoy}")
+        L.append(f"g5{t} = {g[4] or '0.0'} + mx{t} * r33{t}")
+        L.append(f"g6{t} = {g[5] or '0.0'} - mx{t} * r32{t}")
+        g[4], g[5] = f"g5{t}", f"g6{t}"
+    rel = (ur, vr, wr, p, q, r)
+    for i in range(6):
+        term = f"tau{i} - c{i + 1}{t} + ({_lit(rhs._lin[i])} + {_lit(rhs._quad[i])} * abs({rel[i]})) * {rel[i]}"
+        if g[i] is not None:
+            term += f" - {g[i]}"
+        L.append(f"f{i}{t} = {term}")
+    acc = []
+    for row in rhs._minv:
+        acc.append(" + ".join(f"{_lit(c)} * f{j}{t}" for j, c in row))
+    for i in range(6):
+        L.append(f"{out[6 + i]} = {acc[i]}")
+    if not still:
+        L += [
+            f"{out[6]} = {out[6]} + cy{t} * {r} - cz{t} * {q}",
+            f"{out[7]} = {out[7]} + cz{t} * {p} - cx{t} * {r}",
+            f"{out[8]} = {out[8]} + cx{t} * {q} - cy{t} * {p}",
+        ]
+    return L
+
+
+def fused_rk4(rhs: RigidBodyRhs, still: bool) -> Callable[..., list[float]]:
+    """One RK4 step of the 6-DOF model for one vehicle as a single generated function
+    ``step(y, tau, current, dt) -> list`` (12 floats in, 12 out): the four right-hand sides
+    of :meth:`RigidBodyRhs.__call__` and the stages of :func:`sim.integrate.rk4_step_floats`
+    inlined, the vehicle's constants as literals, no lists, closures or attribute look-ups.
+    The same operations in the same order as those two, so the same bits (tests/sim and
+    tests/station/test_golden_run.py); ``still``: no current (``current`` is ignored)."""
+    if rhs.batch:
+        raise ValueError("fused_rk4 is the one-vehicle form: the batch steps arrays")
+    ys = [f"y{i}" for i in range(12)]
+    body = [
+        "def step(y, tau, current, dt):",
+        "    " + ", ".join(ys) + " = y",
+        "    tau0, tau1, tau2, tau3, tau4, tau5 = tau",
+        "    h2 = 0.5 * dt",
+    ]
+    if not still:
+        body.append("    cn, ce, cd = current")
+    stages = (("a", ys, None), ("b", None, "h2"), ("c", None, "h2"), ("d", None, "dt"))
+    previous: list[str] = []
+    for n, (tag, given, h) in enumerate(stages):
+        if given is None:
+            names = [f"s{tag}{i}" for i in range(12)]
+            body += [f"    {names[i]} = y{i} + {h} * {previous[i]}" for i in range(12)]
+        else:
+            names = list(given)
+        out = [f"k{n + 1}_{i}" for i in range(12)]
+        body += ["    " + line for line in _rhs_source(rhs, names, out, still, f"_{tag}")]
+        previous = out
+    body.append("    h6 = dt / 6.0")
+    body.append("    return [" + ", ".join(
+        f"y{i} + h6 * (k1_{i} + 2.0 * (k2_{i} + k3_{i}) + k4_{i})" for i in range(12)) + "]")
+    namespace: dict[str, Any] = {"cos": math.cos, "sin": math.sin}
+    exec(compile("\n".join(body), f"<fused_rk4 {id(rhs):x}>", "exec"), namespace)  # noqa: S102
+    step: Callable[..., list[float]] = namespace["step"]
+    return step

@@ -5,7 +5,7 @@ fixed RK4 steps of at most ``physics_dt_s``; the thruster wrench is held over ea
 its mid-step value (:mod:`sim.thrusters`), the current over each call of :meth:`step`. The
 right-hand sides are the component forms of :mod:`sim.rigid_body_rhs` and
 :mod:`sim.decoupled` on plain floats (numpy's per-call overhead would dominate 6-element
-arrays); :class:`sim.batch.BatchPlant` runs the same code on arrays, and tests hold both
+arrays), the 6-DOF one with each RK4 step generated as one function (``fused_rk4``); :class:`sim.batch.BatchPlant` runs the same code on arrays, and tests hold both
 equal to the matrix form of :mod:`sim.rigid_body` and to each other.
 
 Random streams: ``seed`` feeds a ``numpy.random.SeedSequence`` spawned into independent
@@ -26,7 +26,7 @@ from sim.environment import Current
 from sim.floor import FloorContact, FloorParams, check_floor, heave_mass
 from sim.integrate import rk4_step_floats, substeps
 from sim.rigid_body import RigidBody
-from sim.rigid_body_rhs import RigidBodyRhs
+from sim.rigid_body_rhs import RigidBodyRhs, fused_rk4
 from sim.sensors import Sample, SensorSuite, wrap_angle
 from sim.thrusters import ThrusterBank
 from vehicle.params import CurrentParams, VehicleParams
@@ -100,6 +100,9 @@ class SimVehicle:
             m_z = heave_mass(body.mass, body.added[..., 2])
             check_floor(floor, m_z, physics_dt_s)
             self._rhs = FloorContact(self._rhs, floor, m_z, body.hull_height, batch=False)  # type: ignore[assignment]
+        # the plain 6-DOF RK4 step as one generated function per current case (the same bits)
+        rhs = self._rhs
+        self._fused = {still: fused_rk4(rhs, still) for still in (True, False)} if isinstance(rhs, RigidBodyRhs) else None
         current_rng, depth_rng, ahrs_rng, dvl_rng = (
             np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
         )
@@ -159,16 +162,19 @@ class SimVehicle:
         wrenches = self._thrusters.advance(h, count).tolist()
         current = None if self._current.is_still else self._current.velocity_ned_m_s.tolist()
         rhs = self._rhs
+        fused = None if self._fused is None else self._fused[current is None]
         observe = self._sensors.observe
         t0 = self._time_s
         t, y = t0, self._y
         for k in range(count):
             tau = wrenches[k]
+            if fused is not None:
+                y_next = fused(y, tau, current, h)
+            else:
+                def f(_t: float, s: Sequence[float], tau: list[float] = tau) -> list[float]:
+                    return rhs(s, tau, current)
 
-            def f(_t: float, s: Sequence[float], tau: list[float] = tau) -> list[float]:
-                return rhs(s, tau, current)
-
-            y_next = rk4_step_floats(f, t, y, h)
+                y_next = rk4_step_floats(f, t, y, h)
             y_next[5] = wrap_angle(y_next[5])
             t_next = t0 + (k + 1) * h
             observe(t, y, t_next, y_next)
