@@ -24,6 +24,8 @@ the tests keep the 25-rule definition beside it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 SET_NAMES = ("NB", "NS", "ZE", "PS", "PB")
@@ -102,9 +104,14 @@ def _grid_float(x: float) -> tuple[int, float]:
 def _adapt_floats(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
     """:func:`adapt_saturated_gain` of a few values in Python floats: the same IEEE operations
     in the same order as the array form, so the same bits (tests/station/control)."""
+    return np.array(adapt_saturated_floats(e_norm.tolist(), de_norm.tolist()))
+
+
+def adapt_saturated_floats(e_norm: Sequence[float], de_norm: Sequence[float]) -> list[float]:
+    """:func:`adapt_saturated_gain` of float sequences (inputs within [-1, 1]), a list."""
     rules = _RULES_LIST
     out = []
-    for e, de in zip(e_norm.tolist(), de_norm.tolist()):
+    for e, de in zip(e_norm, de_norm):
         i, t_e = _grid_float(e)
         j, t_de = _grid_float(de)
         cell = i * _N_SETS + j
@@ -114,7 +121,7 @@ def _adapt_floats(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
         high = high + (rules[cell + _N_SETS + 1] - high) * t_de
         k = low + (high - low) * t_e
         out.append(k if k != k else (0.0 if k < 0.0 else (1.0 if k > 1.0 else k)))  # NaN stays NaN
-    return np.array(out)
+    return out
 
 
 def adapt_saturated_gain(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:

@@ -31,13 +31,15 @@ it needs no acceleration estimate, so the noisy DVL does not enter it twice. Ant
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from station.control.errors import axis_errors
-from station.control.fuzzy import adapt_saturated_gain, normalise
+from station.control.errors import TWO_PI, axis_errors
+from station.control.fuzzy import adapt_saturated_floats, adapt_saturated_gain, normalise
 from station.control.model import NominalModel, alpha
 from station.control.switching import AxisSwitching
 from station.control.types import AxisOutput, AxisReference, AxisState
@@ -130,6 +132,21 @@ class FuzzyGain:
         k_norm = adapt_saturated_gain(normalise(e1, self.slope_e), normalise(e2, self.slope_de))
         return self.k_min + (self.k_max - self.k_min) * k_norm
 
+    def gain_floats(self, e1: Sequence[float], e2: Sequence[float]) -> list[float]:
+        """:meth:`gain` for one vehicle's four axes in floats (the same bits)."""
+        k_min, k_max = self.k_min.tolist(), self.k_max.tolist()
+        se, sd = self.slope_e.tolist(), self.slope_de.tolist()
+        e = [_clip1(se[i] * e1[i]) for i in range(4)]
+        de = [_clip1(sd[i] * e2[i]) for i in range(4)]
+        k_norm = adapt_saturated_floats(e, de)
+        return [k_min[i] + (k_max[i] - k_min[i]) * k_norm[i] for i in range(4)]
+
+
+def _clip1(x: float) -> float:
+    """np.minimum(np.maximum(x, -1), 1) of one float (NaN stays NaN)."""
+    x = -1.0 if x < -1.0 else x
+    return 1.0 if x > 1.0 else x
+
 
 def sliding_mode_step(
     model: NominalModel,
@@ -172,13 +189,20 @@ def advance_integral(
 
 
 class _SlidingLaw(ABC):
-    """What SMC and FSMC share: the law, its integral state and the reset."""
+    """What SMC and FSMC share: the law, its integral state and the reset.
+
+    One vehicle (state arrays of shape (4,)) takes :meth:`_update_one`, the same law in
+    Python floats: every operation of :func:`axis_errors`, :func:`sliding_mode_step` and
+    :func:`advance_integral` on the four axes, one by one and in the same order, so the
+    same bits (tests/station/control/test_one_vehicle_floats.py); a numpy call on a
+    4-element array costs more than its arithmetic. A batch takes the array form."""
 
     def __init__(self, model: NominalModel, gains: SlidingGains) -> None:
         self.model = model
         self.gains = gains
         self._bound = gains.integral_bound(model.inertia)
         self._integral: np.ndarray | None = None
+        self._floats: _LawFloats | None = None
 
     @property
     def integral(self) -> np.ndarray | None:
@@ -189,8 +213,15 @@ class _SlidingLaw(ABC):
     def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
         """The reaching gain k per axis (1/s): fixed (SMC) or fuzzy-adapted (FSMC)."""
 
+    def _gain_floats(self, e1: list[float], e2: list[float]) -> list[float] | np.ndarray:
+        """:meth:`_gain` for one vehicle, floats in (the same bits as the array form)."""
+        return self._gain(np.array(e1), np.array(e2))
+
     def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
         """One step of length dt_s (s): the time since the previous step (integral only)."""
+        position = state.position
+        if type(position) is np.ndarray and position.shape == (4,) and position.dtype == np.float64:
+            return self._update_one(state, ref, dt_s)
         e1, e2, xdd_d = axis_errors(state, ref)
         k = self._gain(e1, e2)
         if not self.gains.integrating:
@@ -202,9 +233,132 @@ class _SlidingLaw(ABC):
         self._integral = advance_integral(self.gains, self._bound, z, out, dt_s)
         return out
 
+    def _constants(self) -> _LawFloats:
+        f = self._floats
+        if f is None or f.gains is not self.gains or f.model is not self.model:
+            f = self._floats = _LawFloats(self.model, self.gains, self._bound)
+        return f
+
+    def _update_one(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
+        f = self._constants()
+        # axis_errors
+        pn, pe, pd, psi = state.position.tolist()
+        rn, re, rd, rpsi = np.asarray(ref.position, dtype=float).tolist()
+        vn, ve, vd, vpsi = np.asarray(ref.velocity, dtype=float).tolist()
+        an, ae, ad, apsi = np.asarray(ref.acceleration, dtype=float).tolist()
+        u0, u1, u2, u3 = np.asarray(state.velocity, dtype=float).tolist()
+        c, s_ = math.cos(psi), math.sin(psi)
+        north, east = pn - rn, pe - re
+        wrapped = math.pi - (math.pi - (psi - rpsi)) % TWO_PI
+        wrapped = wrapped + (TWO_PI if wrapped <= -math.pi else 0.0)
+        e1 = [c * north + s_ * east, c * east - s_ * north, pd - rd, wrapped]
+        e2 = [u0 - (c * vn + s_ * ve), u1 - (c * ve - s_ * vn), u2 - vd, u3 - vpsi]
+        xdd = [c * an + s_ * ae, c * ae - s_ * an, ad, apsi]
+        k = self._gain_floats(e1, e2)
+        k_list = k if isinstance(k, list) else k.tolist()
+        # alpha(model, velocity) = f_vis / E
+        vel = (u0, u1, u2, u3)
+        lin, quad, inertia = f.lin, f.quad, f.inertia
+        fv = [lin[i] * vel[i] + quad[i] * vel[i] * abs(vel[i]) for i in range(4)]
+        if f.net != 0.0:
+            fv[2] += f.net
+        if f.coriolis:
+            eu, ev = inertia[0], inertia[1]
+            fv[0] += ev * u1 * u3
+            fv[1] -= eu * u0 * u3
+            fv[3] -= (ev - eu) * u0 * u1
+        # sliding_mode_step
+        gc, neg_eps, floor, limit = f.c, f.neg_eps, f.floor, f.limit
+        s = [gc[i] * e1[i] + e2[i] for i in range(4)]
+        sw = f.switch(s)
+        z = None
+        if f.integrating:
+            z = [0.0] * 4 if self._integral is None or self._integral.shape != (4,) else self._integral.tolist()
+        force = [0.0] * 4
+        u_out = [0.0] * 4
+        for i in range(4):
+            reaching = neg_eps[i] * sw[i] - k_list[i] * s[i]
+            if z is not None:
+                reaching = reaching - f.ki[i] * z[i]
+            u = (xdd[i] - fv[i] / inertia[i]) + reaching - gc[i] * e2[i]
+            x = inertia[i] * u
+            # np.minimum(np.maximum(x, floor), limit): NaN stays NaN, a tie gives the bound
+            x = x if (x > floor[i] or x != x) else floor[i]
+            x = x if (x < limit[i] or x != x) else limit[i]
+            force[i] = x
+            u_out[i] = x / inertia[i]
+        k_out = k if isinstance(k, np.ndarray) and k.shape == (4,) else np.array(k_list)
+        out = AxisOutput(e1=np.array(e1), e2=np.array(e2), s=np.array(s), k=k_out, u=np.array(u_out),
+                         force=np.array(force))
+        if z is not None:
+            # advance_integral
+            bound, neg_bound = f.bound, f.neg_bound
+            znew = [0.0] * 4
+            for i in range(4):
+                fi, si = force[i], s[i]
+                winding = (fi >= limit[i] or fi <= floor[i]) and _sign(fi) == -_sign(si)
+                cand = z[i] if winding else z[i] + si * dt_s
+                cand = cand if math.isfinite(cand) else 0.0
+                cand = cand if cand > neg_bound[i] else neg_bound[i]  # np.maximum: a tie gives the
+                znew[i] = cand if cand < bound[i] else bound[i]  # second argument (+-0 matter here)
+            self._integral = np.array(znew)
+        return out
+
     def reset(self) -> None:
         """Forget the integral (on arming): the next step starts from z = 0."""
         self._integral = None
+
+
+def _sign(x: float) -> float:
+    """np.sign of one float (NaN stays NaN, so it equals nothing)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (0.0 if x == 0.0 else x))  # np.sign(-0.0) is 0.0
+
+
+class _LawFloats:
+    """The law's constants as Python floats, for :meth:`_SlidingLaw._update_one`."""
+
+    __slots__ = ("bound", "c", "coriolis", "floor", "gains", "inertia", "integrating", "ki", "limit", "lin",
+                 "model", "neg_bound", "neg_eps", "net", "quad", "switch")
+
+    def __init__(self, model: NominalModel, gains: SlidingGains, bound: np.ndarray) -> None:
+        self.model, self.gains = model, gains
+        self.inertia = model.inertia.tolist()
+        self.lin = model.linear_damping.tolist()
+        self.quad = model.quadratic_damping.tolist()
+        self.net = float(model.net_buoyancy_n)
+        self.coriolis = bool(model.coriolis)
+        self.c = gains.c.tolist()
+        self.neg_eps = (-gains.eps).tolist()
+        self.floor = gains.force_floor.tolist()
+        self.limit = gains.force_limit.tolist()
+        self.ki = gains.ki.tolist()
+        self.integrating = gains.integrating
+        self.bound = bound.tolist()
+        self.neg_bound = (-bound).tolist()
+        self.switch = _switch_floats(gains.switching)
+
+
+def _switch_floats(switching: AxisSwitching) -> Callable[[list[float]], list[float]]:
+    """sw(s) of four floats: sat and sign in floats (the same bits); any tanh axis through
+    the array function itself (numpy's tanh is not libm's)."""
+    kinds, phi = switching.kinds, switching.phi.tolist()
+    if len(kinds) != 4 or any(kind not in ("sat", "sign") for kind in kinds):
+        return lambda s: switching(np.array(s)).tolist()
+    sat = tuple(kind == "sat" for kind in kinds)
+
+    def switch(s: list[float]) -> list[float]:
+        out = []
+        for i in range(4):
+            x = s[i]
+            if sat[i]:
+                x = x / phi[i]
+                x = -1.0 if x < -1.0 else x
+                out.append(1.0 if x > 1.0 else x)
+            else:
+                out.append(_sign(x))
+        return out
+
+    return switch
 
 
 class SlidingModeController(_SlidingLaw):
@@ -227,3 +381,6 @@ class FuzzySlidingModeController(_SlidingLaw):
 
     def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
         return self.gain.gain(e1, e2)
+
+    def _gain_floats(self, e1: list[float], e2: list[float]) -> list[float] | np.ndarray:
+        return self.gain.gain_floats(e1, e2)
