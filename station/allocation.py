@@ -33,6 +33,7 @@ where a thruster has not the room for it, so it never takes thrust from the wren
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -170,6 +171,10 @@ class Allocator:
         self._has_bias = bool(np.any(self.bias != 0.0))
         for array in (self.B, self.f_min_n, self.f_max_n, self.weights, self.dof_mask, self.pseudo_inverse, self.bias):
             array.flags.writeable = False
+        # one vehicle's feasible allocation in floats (allocate): the limits and bias as lists
+        self._lo_list, self._hi_list = lo.tolist(), hi.tolist()
+        self._lo_at_list, self._hi_at_list = self._lo_at.tolist(), self._hi_at.tolist()
+        self._bias_list = self.bias.tolist()
 
     @staticmethod
     def _vector(values: Sequence[float] | np.ndarray, n: int, name: str) -> np.ndarray:
@@ -231,6 +236,10 @@ class Allocator:
             raise ValueError(f"tau: expected shape (..., 6), got {demand.shape}")
         lo, hi = self.f_min_n, self.f_max_n
         thrust = demand[..., self.rows] @ self._pinv_T  # B_w^+ tau, all groups at once
+        if thrust.ndim == 1:
+            one = self._feasible_one(thrust)
+            if one is not None:
+                return one
         if ((thrust <= hi) & (thrust >= lo)).all():
             scale = np.ones(demand.shape[:-1])  # feasible as asked: the common case
         else:
@@ -240,3 +249,31 @@ class Allocator:
             thrust = thrust + room[..., np.newaxis] * self.bias
         saturated = (thrust >= self._hi_at) | (thrust <= self._lo_at)
         return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=scale)
+
+    def _feasible_one(self, thrust: np.ndarray) -> Allocation | None:
+        """:meth:`allocate` for one wrench whose unconstrained thrusts are within the limits
+        (the common case), in Python floats: the array form's operations in its order, so
+        the same bits (tests/station/test_allocation.py); None otherwise (the array form
+        then scales it)."""
+        t = thrust.tolist()
+        lo, hi = self._lo_list, self._hi_list
+        n = len(t)
+        for i in range(n):
+            if not (lo[i] <= t[i] <= hi[i]):  # also NaN
+                return None
+        if self._has_bias:
+            bias = self._bias_list
+            # _feasible_scale(thrust, bias, lo, hi): the room of the most constrained thruster
+            room = math.inf
+            for i in range(n):
+                step = bias[i]
+                if step != 0.0:
+                    r = ((hi[i] if step > 0.0 else lo[i]) - t[i]) / step
+                    room = r if r < room else room
+            room = room if room > 0.0 else 0.0  # np.maximum(room, 0): a tie gives +0.0
+            room = room if room < 1.0 else 1.0
+            t = [t[i] + room * bias[i] for i in range(n)]
+            thrust = np.array(t)
+        lo_at, hi_at = self._lo_at_list, self._hi_at_list
+        saturated = np.array([t[i] >= hi_at[i] or t[i] <= lo_at[i] for i in range(n)])
+        return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=np.ones(()))

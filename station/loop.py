@@ -293,7 +293,7 @@ class ControlLoop:
             force = force * HORIZONTAL  # hold depth and heading, no surge/sway force
         elif sup.state == SafetyState.MANUAL:
             force = self._manual_force(force)
-        if not np.all(np.isfinite(force)):
+        if not all(math.isfinite(f) for f in force.tolist()):
             sup.trip(t_s, "nan: non-finite control output")
             return replace(self._idle, output=output)
         return self._allocate(t_s, state, output, force)
@@ -303,19 +303,16 @@ class ControlLoop:
         allocator and the thruster map into thruster commands."""
         k_level, m_level = (0.0, 0.0) if self.level_gains is None else level_moments(
             self.level_gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s, state.pitch_rate_rad_s)
-        tau = np.array([force[0], force[1], force[2], k_level, m_level, force[3]])
+        f = force.tolist()
+        w = (f[0], f[1], f[2], float(k_level), float(m_level), f[3])
+        tau = np.array(w)
         alloc = self.allocator.allocate(tau)
-        normalised = self.thruster_map.normalised(alloc.thrust_n)
-        pwm = self.thruster_map.pwm_us(normalised)
-        w = tau.tolist()
-        commands = ThrusterCommands(
-            normalised=tuple(normalised.tolist()),
-            pwm_us=tuple(int(p) for p in pwm.tolist()),
-            wrench=(w[0], w[1], w[2], w[3], w[4], w[5]),
-            time_s=t_s,
-        )
-        return Actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated, float(np.min(alloc.scale)),
-                         commands)
+        # one vehicle: the thruster map in floats (the same values as normalised() and pwm_us())
+        normalised, pwm = self.thruster_map.commands_one(alloc.thrust_n.tolist())
+        commands = ThrusterCommands(normalised=normalised, pwm_us=pwm, wrench=w, time_s=t_s)
+        scale = alloc.scale
+        return Actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated,
+                         float(scale) if scale.ndim == 0 else float(np.min(scale)), commands)
 
     def _thrust_gate(self, t_s: float, act: Actuation) -> Gated:
         """The one place that decides whether this tick's thrust goes out, else neutral.

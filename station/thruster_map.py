@@ -29,6 +29,8 @@ its thrust limits along its direction are those of the curve itself.
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -114,6 +116,9 @@ class ThrusterMap:
         if self.sign.ndim != 1 or self.sign.size == 0:
             raise ValueError("reversed: expected one flag per thruster")
         self.sign.flags.writeable = False
+        self._inverse_thrust_list: list[float] = self._inverse_thrust.tolist()
+        self._inverse_command_list: list[float] = self._inverse_command.tolist()
+        self._sign_list: list[float] = self.sign.tolist()
 
     @property
     def n_thrusters(self) -> int:
@@ -154,6 +159,26 @@ class ThrusterMap:
         """Forget the branches (hysteresis): the next demand picks them afresh."""
         self._branch = None
 
+    def commands_one(self, thrust_n: Sequence[float]) -> tuple[tuple[float, ...], tuple[int, ...]]:
+        """One vehicle's (normalised, pwm_us) tuples for its thrusts (N), in Python floats:
+        :meth:`normalised` then :meth:`pwm_us`, the same values bit for bit
+        (tests/station/test_thruster_map.py). With hysteresis, or a non-finite thrust, the
+        array forms do it."""
+        f = list(thrust_n)
+        if len(f) != self.n_thrusters:
+            raise ValueError(f"thrust_n: expected {self.n_thrusters} values, got {len(f)}")
+        if self.hysteresis_n > 0.0 or not all(math.isfinite(x) for x in f):
+            normalised = self.normalised(np.array(f))
+            return tuple(normalised.tolist()), tuple(int(p) for p in self.pwm_us(normalised).tolist())
+        xp, fp, sign = self._inverse_thrust_list, self._inverse_command_list, self._sign_list
+        commands = tuple(0.0 if x == 0.0 else sign[i] * _interp(x, xp, fp) for i, x in enumerate(f))
+        pwm = []
+        for c in commands:
+            p = float(round(PWM_NEUTRAL_US + PWM_RANGE_US * c))  # np.rint: half to even
+            p = p if p > PWM_MIN_US else PWM_MIN_US
+            pwm.append(int(p if p < PWM_MAX_US else PWM_MAX_US))
+        return commands, tuple(pwm)
+
     @staticmethod
     def pwm_us(normalised: np.ndarray) -> np.ndarray:
         """ESC pulse widths: round(1500 + 400 c), clipped to 1100..1900 us, as integers."""
@@ -170,3 +195,26 @@ class ThrusterMap:
         lo = np.full(self.n_thrusters, -self.curve.max_reverse_n)
         hi = np.full(self.n_thrusters, self.curve.max_forward_n)
         return lo, hi
+
+
+def _interp(x: float, xp: list[float], fp: list[float]) -> float:
+    """np.interp(x, xp, fp) of one finite float, numpy's algorithm (numpy/_core/src/multiarray/
+    compiled_base.c, arr_interp): the segment j with xp[j] <= x < xp[j + 1], the end values
+    outside, fp[j] on a knot, else slope * (x - xp[j]) + fp[j]."""
+    n = len(xp)
+    if x < xp[0]:
+        return fp[0]
+    if x > xp[-1]:
+        return fp[-1]
+    j = bisect.bisect_right(xp, x) - 1
+    if j >= n - 1:  # x == xp[-1]
+        return fp[n - 1]
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    value = slope * (x - xp[j]) + fp[j]
+    if value != value:
+        value = slope * (x - xp[j + 1]) + fp[j + 1]
+        if value != value and fp[j] == fp[j + 1]:
+            value = fp[j]
+    return value

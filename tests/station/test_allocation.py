@@ -200,3 +200,25 @@ def test_bias_gives_way_near_the_limits() -> None:
     np.testing.assert_allclose(out.achieved[1:], 0.0, atol=1e-6)  # direction kept
     with pytest.raises(ValueError, match="null_bias_n"):
         _heavy_allocator(-1.0)
+
+
+def test_one_wrench_in_floats_is_the_array_form_bit_for_bit() -> None:
+    """Allocator.allocate of one feasible wrench takes the float path (_feasible_one); a batch
+    row of the same wrench takes the array path: the same thrusts, wrench, flags and scale."""
+    from station.config.vehicle import load_vehicle
+    from station.runtime import thruster_chain
+
+    for name in ("bluerov2_heavy", "bluerov2"):
+        _, allocator = thruster_chain(load_vehicle(name).to_params())
+        rng = np.random.default_rng(1)
+        taken = 0
+        for k in range(3000):
+            tau = rng.normal(size=6) * rng.choice([0.1, 1.0, 10.0, 40.0, 120.0])
+            if k % 5 == 0:
+                tau[rng.integers(6)] = 0.0
+            one, row = allocator.allocate(tau), allocator.allocate(tau[np.newaxis])
+            taken += allocator._feasible_one(tau[allocator.rows] @ allocator._pinv_T) is not None
+            for field in ("thrust_n", "achieved", "saturated", "scale"):
+                a, b = getattr(one, field), getattr(row, field)[0]
+                assert a.shape == b.shape and np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b)), field
+        assert 500 < taken < 3000  # both paths visited

@@ -154,3 +154,26 @@ def test_hysteresis_per_thruster_and_batch_row_with_reversed_thrusters_and_reset
 def test_bad_hysteresis_is_refused() -> None:
     with pytest.raises(ValueError, match="hysteresis_n"):
         ThrusterMap(CURVE, [False], hysteresis_n=-1.0)
+
+
+def test_commands_one_is_normalised_and_pwm_bit_for_bit() -> None:
+    """ThrusterMap.commands_one (one vehicle, floats) against normalised() and pwm_us(): random
+    thrusts, every knot of the inverse table, +-0, denormals, beyond the curve."""
+    from station.config.vehicle import load_vehicle
+    from station.runtime import thruster_chain
+
+    for name in ("bluerov2_heavy", "bluerov2"):
+        tmap, _ = thruster_chain(load_vehicle(name).to_params())
+        knots = tmap._inverse_thrust
+        rng = np.random.default_rng(2)
+        for k in range(3000):
+            f = rng.normal(size=tmap.n_thrusters) * rng.choice([0.01, 1.0, 10.0, 40.0, 100.0])
+            if k % 3 == 0:
+                f = knots[rng.integers(len(knots), size=tmap.n_thrusters)].copy()
+            if k % 11 == 0:
+                f[:3] = (-0.0, 5e-324, -5e-324)
+            normalised, pwm = tmap.commands_one(f.tolist())
+            want = tmap.normalised(f)
+            got = np.array(normalised)
+            assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+            assert list(pwm) == tmap.pwm_us(want).tolist()
