@@ -175,6 +175,7 @@ class Allocator:
         self._lo_list, self._hi_list = lo.tolist(), hi.tolist()
         self._lo_at_list, self._hi_at_list = self._lo_at.tolist(), self._hi_at.tolist()
         self._bias_list = self.bias.tolist()
+        self._all_rows = bool(mask.all())
 
     @staticmethod
     def _vector(values: Sequence[float] | np.ndarray, n: int, name: str) -> np.ndarray:
@@ -235,7 +236,10 @@ class Allocator:
         if demand.shape[-1:] != (6,):
             raise ValueError(f"tau: expected shape (..., 6), got {demand.shape}")
         lo, hi = self.f_min_n, self.f_max_n
-        thrust = demand[..., self.rows] @ self._pinv_T  # B_w^+ tau, all groups at once
+        # B_w^+ tau, all groups at once (every row allocated and contiguous: no gather, the
+        # same operands, so the same product)
+        gathered = demand if self._all_rows and demand.flags.c_contiguous else demand[..., self.rows]
+        thrust = gathered @ self._pinv_T
         if thrust.ndim == 1:
             one = self._feasible_one(thrust)
             if one is not None:
