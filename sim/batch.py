@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from sim.decoupled import DecoupledRhs
 from sim.floor import FloorContact, FloorParams, check_floor, heave_mass
-from sim.integrate import rk4_step, substeps
+from sim.integrate import rk4_step, rk4_step_stacked, substeps
 from sim.rigid_body import RigidBody
 from sim.rigid_body_rhs import RigidBodyRhs
 from sim.thrusters import ThrusterBank
@@ -73,9 +73,12 @@ class BatchPlant:
         if not plist:
             raise ValueError("params_list is empty: expected at least one vehicle")
         first = plist[0]
+        first_b = first.allocation_array()
         for i, p in enumerate(plist[1:], start=1):
-            if p.n_thrusters != first.n_thrusters or not np.allclose(
-                p.allocation_array(), first.allocation_array()
+            # the same tuple of tuples is the same matrix (a Monte Carlo's vehicles share it):
+            # np.allclose only for the others (it cost more than the batch's first 20 ticks)
+            if p.n_thrusters != first.n_thrusters or (
+                p.allocation_matrix != first.allocation_matrix and not np.allclose(p.allocation_array(), first_b)
             ):
                 raise ValueError(
                     f"params_list[{i}] ({p.name}): expected the same thruster layout as params_list[0]"
@@ -152,13 +155,16 @@ class BatchPlant:
         wrenches = np.moveaxis(self._thrusters.advance(h, count), -1, 1)  # (count, 6, N)
         rhs, current = self._rhs, self._current
         t0, y = self._time_s, self._y
+        stacked = rhs.stacked if isinstance(rhs, RigidBodyRhs) else None
         for k in range(count):
             tau = wrenches[k]
+            if stacked is not None:  # the 6-DOF rows stacked (the same bits), RK4 in place
+                y = rk4_step_stacked(stacked, y, tau, current, h)
+            else:
+                def f(_t: float, s: np.ndarray, tau: np.ndarray = tau) -> np.ndarray:
+                    return np.array(rhs(s, tau, current))
 
-            def f(_t: float, s: np.ndarray, tau: np.ndarray = tau) -> np.ndarray:
-                return np.array(rhs(s, tau, current))
-
-            y = rk4_step(f, t0 + k * h, y, h)
+                y = rk4_step(f, t0 + k * h, y, h)
             y[5] = np.pi - np.mod(np.pi - y[5], 2.0 * np.pi)
         self._y = y
         self._time_s = t0 + count * h

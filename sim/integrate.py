@@ -26,6 +26,31 @@ def rk4_step(f: ArrayRhs, t: float, y: np.ndarray, dt: float) -> np.ndarray:
     return y + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
 
+def rk4_step_stacked(rhs: Callable[[np.ndarray, np.ndarray, np.ndarray | None], np.ndarray], y: np.ndarray,
+                     tau: np.ndarray, current: np.ndarray | None, dt: float) -> np.ndarray:
+    """:func:`rk4_step` for a right-hand side ``rhs(y, tau, current)`` that returns a fresh
+    array, with the stage states and the sum built in place: the same operations on every
+    element, in the same order, so the same bits; a new array."""
+    h2 = 0.5 * dt
+    k1 = rhs(y, tau, current)
+    stage = np.multiply(k1, h2)
+    stage += y
+    k2 = rhs(stage, tau, current)
+    np.multiply(k2, h2, out=stage)
+    stage += y
+    k3 = rhs(stage, tau, current)
+    np.multiply(k3, dt, out=stage)
+    stage += y
+    k4 = rhs(stage, tau, current)
+    k2 += k3  # k1 + 2 (k2 + k3) + k4
+    k2 *= 2.0
+    k1 += k2
+    k1 += k4
+    k1 *= dt / 6.0
+    k1 += y
+    return k1
+
+
 def rk4_step_floats(f: FloatRhs, t: float, y: Sequence[float], dt: float) -> list[float]:
     """The same RK4 step on a flat sequence of floats, returning a new list."""
     h2 = 0.5 * dt

@@ -100,6 +100,9 @@ class RigidBodyRhs:
         "_sin",
         "_surface",
         "_weight",
+        "_lin6",
+        "_quad6",
+        "_minv_diag",
         "batch",
     )
 
@@ -132,6 +135,15 @@ class RigidBodyRhs:
         h = np.asarray(body.hull_height, dtype=float)
         self._surface = bool(np.any(h > 0.0))
         self._inv_height = component_constant(np.where(h > 0.0, 1.0 / np.where(h > 0.0, h, 1.0), 0.0))
+        # the batch's stacked form (stacked): (6, N) damping rows, M^-1 when diagonal
+        if self.batch:
+            self._lin6 = np.stack(self._lin)
+            self._quad6 = np.stack(self._quad)
+            diagonal = all(len(row) == 1 and row[0][0] == i for i, row in enumerate(self._minv))
+            self._minv_diag: np.ndarray | None = np.stack([row[0][1] for row in self._minv]) if diagonal else None
+        else:
+            self._lin6 = self._quad6 = np.zeros((6, 1))
+            self._minv_diag = None
 
     def __call__(self, y: Components, tau: Components, current_ned: Components | None) -> list[Any]:
         """dy/dt (list of 12 components) at state ``y`` under body wrench ``tau`` (N, N m)
@@ -221,6 +233,109 @@ class RigidBodyRhs:
             dv = dv + cz * p - cx * r
             dw = dw + cx * q - cy * p
         return [dn, de, dd, dphi, dtheta, dpsi, du, dv, dw, dp, dq, dr]
+
+
+    def stacked(self, y: np.ndarray, tau: np.ndarray, current_ned: np.ndarray | None) -> np.ndarray:
+        """dy/dt as one (12, N) array for a batch: :meth:`__call__`'s operations element by
+        element, in its order (so the same bits), with the trigonometry and the six force
+        rows (damping, tau - C nu - D nu - g, a diagonal M^-1) each done as one numpy call
+        on stacked rows instead of one per component, and the rows written in place."""
+        n = y.shape[1]
+        out = np.empty((12, n))
+        angles = y[3:6]
+        cosines, sines = np.cos(angles), np.sin(angles)
+        cphi, cth, cpsi = cosines
+        sphi, sth, spsi = sines
+        u, v, w, p, q, r = y[6], y[7], y[8], y[9], y[10], y[11]
+        sth_sphi, sth_cphi = sth * sphi, sth * cphi
+        r11, r12, r13 = cpsi * cth, cpsi * sth_sphi - spsi * cphi, spsi * sphi + cpsi * sth_cphi
+        r21, r22, r23 = spsi * cth, cpsi * cphi + spsi * sth_sphi, spsi * sth_cphi - cpsi * sphi
+        r31, r32, r33 = -sth, cth * sphi, cth * cphi
+        np.add(r11 * u + r12 * v, r13 * w, out=out[0])
+        np.add(r21 * u + r22 * v, r23 * w, out=out[1])
+        np.add(r31 * u + r32 * v, r33 * w, out=out[2])
+        inv_cth = 1.0 / cth
+        dpsi = np.multiply(sphi * q + cphi * r, inv_cth, out=out[5])
+        np.add(p, dpsi * sth, out=out[3])
+        np.subtract(cphi * q, sphi * r, out=out[4])
+        rel = np.empty((6, n))  # nu_r
+        if current_ned is None:
+            rel[:] = y[6:]
+        else:
+            cn, ce, cd = current_ned
+            cx = r11 * cn + r21 * ce + r31 * cd
+            cy = r12 * cn + r22 * ce + r32 * cd
+            cz = r13 * cn + r23 * ce + r33 * cd
+            np.subtract(u, cx, out=rel[0])
+            np.subtract(v, cy, out=rel[1])
+            np.subtract(w, cz, out=rel[2])
+            rel[3:] = y[9:]
+        ur, vr, wr = rel[0], rel[1], rel[2]
+        coriolis = np.empty((6, n))
+        k1, k2, k3 = self._k
+        ku, kv, kw = k1 * ur, k2 * vr, k3 * wr
+        np.subtract(q * kw, r * kv, out=coriolis[0])
+        np.subtract(r * ku, p * kw, out=coriolis[1])
+        np.subtract(p * kv, q * ku, out=coriolis[2])
+        d4, d5, d6 = self._rot
+        e4, e5, e6 = self._munk
+        np.add(q * r * d4, vr * wr * e4, out=coriolis[3])
+        np.add(r * p * d5, wr * ur * e5, out=coriolis[4])
+        np.add(p * q * d6, ur * vr * e6, out=coriolis[5])
+        if self._has_r_g:
+            m = self._m
+            xg, yg, zg = self._r_g
+            wv1, wv2, wv3 = q * wr - r * vr, r * ur - p * wr, p * vr - q * ur
+            wg1, wg2, wg3 = q * zg - r * yg, r * xg - p * zg, p * yg - q * xg
+            coriolis[0] += m * (q * wg3 - r * wg2)
+            coriolis[1] += m * (r * wg1 - p * wg3)
+            coriolis[2] += m * (p * wg2 - q * wg1)
+            coriolis[3] += m * (yg * wv3 - zg * wv2)
+            coriolis[4] += m * (zg * wv1 - xg * wv3)
+            coriolis[5] += m * (xg * wv2 - yg * wv1)
+        if self._surface:
+            buoyancy = self._buoyancy * np.clip(0.5 + y[2] * self._inv_height, 0.0, 1.0)
+        else:
+            buoyancy = self._buoyancy
+        net = self._weight - buoyancy
+        g = np.zeros((6, n))  # a zero row: x - 0.0 is x, as the scalar 0.0 of __call__
+        np.multiply(net, sth, out=g[0])
+        neg_net = -net
+        np.multiply(neg_net, r32, out=g[1])
+        np.multiply(neg_net, r33, out=g[2])
+        arm_x, arm_y, arm_z = self._arms
+        if arm_z:
+            mz = self._g_arm[2] - self._b_arm[2] * buoyancy
+            np.multiply(mz, r32, out=g[3])
+            np.multiply(mz, sth, out=g[4])
+        if arm_y:
+            my = self._g_arm[1] - self._b_arm[1] * buoyancy
+            g[3] -= my * r33
+            np.multiply(-my, sth, out=g[5])
+        if arm_x:
+            mx = self._g_arm[0] - self._b_arm[0] * buoyancy
+            g[4] += mx * r33
+            g[5] -= mx * r32
+        damping = np.abs(rel)
+        damping *= self._quad6
+        damping += self._lin6
+        damping *= rel
+        forces = np.subtract(tau, coriolis, out=coriolis)
+        forces += damping
+        forces -= g
+        if self._minv_diag is not None:
+            np.multiply(self._minv_diag, forces, out=out[6:])
+        else:
+            for i, value in enumerate(matvec(self._minv, forces)):
+                out[6 + i] = value
+        if current_ned is not None:
+            out[6] += cy * r  # du + cy r - cz q, left to right
+            out[6] -= cz * q
+            out[7] += cz * p
+            out[7] -= cx * r
+            out[8] += cx * q
+            out[8] -= cy * p
+        return out
 
 
 # -- one vehicle: a generated RK4 step ---------------------------------------------------------

@@ -5,7 +5,8 @@ fixed RK4 steps of at most ``physics_dt_s``; the thruster wrench is held over ea
 its mid-step value (:mod:`sim.thrusters`), the current over each call of :meth:`step`. The
 right-hand sides are the component forms of :mod:`sim.rigid_body_rhs` and
 :mod:`sim.decoupled` on plain floats (numpy's per-call overhead would dominate 6-element
-arrays), the 6-DOF one with each RK4 step generated as one function (``fused_rk4``); :class:`sim.batch.BatchPlant` runs the same code on arrays, and tests hold both
+arrays), the 6-DOF one with each RK4 step generated as one function (``fused_rk4``);
+:class:`sim.batch.BatchPlant` runs the same code on arrays (stacked rows), and tests hold both
 equal to the matrix form of :mod:`sim.rigid_body` and to each other.
 
 Random streams: ``seed`` feeds a ``numpy.random.SeedSequence`` spawned into independent

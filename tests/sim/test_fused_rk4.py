@@ -35,3 +35,28 @@ def test_the_batch_rhs_has_no_fused_step() -> None:
     params = load_vehicle("bluerov2_heavy").to_params()
     with pytest.raises(ValueError, match="one-vehicle"):
         fused_rk4(RigidBodyRhs(RigidBody.from_params([params, params])), True)
+
+
+@pytest.mark.parametrize("vehicle", ["bluerov2_heavy", "bluerov2"])
+@pytest.mark.parametrize("still", [True, False])
+def test_the_stacked_batch_rhs_and_rk4_are_the_component_form_bit_for_bit(vehicle: str, still: bool) -> None:
+    """RigidBodyRhs.stacked (one call per stacked block) equals the component form on (N,)
+    rows, and rk4_step_stacked (stages in place) equals rk4_step, bit for bit (diagonal M^-1
+    on the Heavy, r_g != 0 and a full one on the BlueROV2)."""
+    from sim.batch import perturbed
+    from sim.integrate import rk4_step, rk4_step_stacked
+
+    params = load_vehicle(vehicle).to_params()
+    rng = np.random.default_rng(9)
+    plist = [perturbed(params, rng, 0.3) for _ in range(37)]
+    rhs = RigidBodyRhs(RigidBody.from_params(plist))
+    scale = np.array([3, 3, 1, 0.4, 0.4, 3, 1, 1, 1, 0.6, 0.6, 1.2])[:, None]
+    for _ in range(20):
+        y = rng.normal(size=(12, 37)) * scale
+        y[2, ::3] = rng.uniform(-0.3, 0.3, size=y[2, ::3].shape)
+        tau = rng.normal(size=(6, 37)) * 30
+        current = None if still else rng.normal(size=(3, 37)) * 0.3
+        want, got = np.array(rhs(y, tau, current)), rhs.stacked(y, tau, current)
+        assert np.array_equal(want, got) and np.array_equal(np.signbit(want), np.signbit(got))
+        stepped = rk4_step(lambda _t, s: np.array(rhs(s, tau, current)), 0.0, y, 0.01)
+        assert np.array_equal(stepped, rk4_step_stacked(rhs.stacked, y, tau, current, 0.01))
