@@ -96,7 +96,7 @@ class ThrusterBank:
             raise ValueError(f"commands have shape {cmd.shape}: expected {self._shape}")
         if not np.all(np.isfinite(cmd)):
             raise ValueError("commands contain NaN or infinity: expected finite values in [-1, 1]")
-        self._commands = np.clip(cmd, -1.0, 1.0)
+        self._commands = np.minimum(np.maximum(cmd, -1.0), 1.0)  # = np.clip for finite values, cheaper
         self._target = self._commands * self._sign
 
     def advance(self, step_s: float, count: int) -> np.ndarray:

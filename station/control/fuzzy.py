@@ -110,10 +110,16 @@ def _adapt_floats(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
 def adapt_saturated_floats(e_norm: Sequence[float], de_norm: Sequence[float]) -> list[float]:
     """:func:`adapt_saturated_gain` of float sequences (inputs within [-1, 1]), a list."""
     rules = _RULES_LIST
+    c0, half, top = _C0, HALF_WIDTH, _N_SETS - 2
     out = []
     for e, de in zip(e_norm, de_norm):
-        i, t_e = _grid_float(e)
-        j, t_de = _grid_float(de)
+        # _grid_float of e and de, inlined
+        position = (e - c0) / half
+        i = min(int(position if position > 0.0 else 0.0), top)
+        t_e = position - i
+        position = (de - c0) / half
+        j = min(int(position if position > 0.0 else 0.0), top)
+        t_de = position - j
         cell = i * _N_SETS + j
         low = rules[cell]
         low = low + (rules[cell + 1] - low) * t_de

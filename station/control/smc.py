@@ -378,9 +378,26 @@ class FuzzySlidingModeController(_SlidingLaw):
     def __init__(self, model: NominalModel, gains: SlidingGains, gain: FuzzyGain) -> None:
         super().__init__(model, gains)
         self.gain = gain
+        self._gain_lists: tuple[FuzzyGain, list[float], list[float], list[float], list[float]] | None = None
 
     def _gain(self, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
         return self.gain.gain(e1, e2)
 
     def _gain_floats(self, e1: list[float], e2: list[float]) -> list[float] | np.ndarray:
-        return self.gain.gain_floats(e1, e2)
+        g = self.gain
+        cache = self._gain_lists
+        if cache is None or cache[0] is not g:
+            cache = self._gain_lists = (g, g.k_min.tolist(), (g.k_max - g.k_min).tolist(), g.slope_e.tolist(),
+                                        g.slope_de.tolist())
+        _, k_min, k_span, se, sd = cache
+        # FuzzyGain.gain_floats with its lists kept: normalise (clip to +-1), the adapter, k
+        e, de = [], []
+        for i in range(4):
+            x = se[i] * e1[i]
+            x = -1.0 if x < -1.0 else x
+            e.append(1.0 if x > 1.0 else x)
+            x = sd[i] * e2[i]
+            x = -1.0 if x < -1.0 else x
+            de.append(1.0 if x > 1.0 else x)
+        k_norm = adapt_saturated_floats(e, de)
+        return [k_min[i] + k_span[i] * k_norm[i] for i in range(4)]
