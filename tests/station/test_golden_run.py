@@ -31,6 +31,10 @@ from station.config.station import load_station
 from station.logging.reader import read_run
 from station.runtime import build_station
 
+# The controller files as shipped at e37434e, where the digests were recorded: the speed work
+# must keep these bit for bit, while the shipped gains may be re-tuned (issue 11).
+GAINS = Path(__file__).resolve().parents[1] / "data" / "golden"
+
 FAULTS: dict[str, Any] = {
     "seed": 3,
     "fault": [
@@ -70,7 +74,7 @@ def fly(tmp: Path, name: str, case: dict[str, Any], monkeypatch: Any) -> dict[st
         return clock[0]
 
     monkeypatch.setattr("station.loop.time.perf_counter", perf_counter)
-    resolved = load_station("sim", mission=case["mission"], vehicle="bluerov2_heavy", controller=case["controller"],
+    resolved = load_station("sim", mission=case["mission"], vehicle="bluerov2_heavy", controller=str(GAINS / f"{case['controller']}.toml"),
                             faults=case.get("faults"))
     assert resolved.mission is not None
     start = resolved.mission.start
@@ -106,7 +110,7 @@ def fly_batch() -> dict[str, str]:
     cases = monte_carlo_cases(vehicle, 6, perturb=0.3, current_m_s=0.2, seed=5)
     out = {}
     for name in ("fsmc", "pid"):
-        result = run_batch(load_mission("paper_northbound"), load_controller(name), cases,
+        result = run_batch(load_mission("paper_northbound"), load_controller(GAINS / f"{name}.toml"), cases,
                            BatchSettings.from_station(), nominal=vehicle, duration_s=8.0)
         for field in ("position", "estimate", "s", "k", "force", "commands", "saturated", "attitude"):
             out[f"{name}.{field}"] = hashlib.sha256(np.ascontiguousarray(getattr(result, field)).tobytes()).hexdigest()[:16]
