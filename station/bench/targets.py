@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from station.bench import BenchRow, print_table
-from station.bench.batch import _closed_loop_rate
+from station.bench.batch import _closed_loop_rate, _plant_rate
 from station.bench.loop import _station, bare_sleep_lateness
 from station.bench.references import bare_chain_us, fossen_reference_rtf
 from station.config.vehicle import load_vehicle
@@ -56,22 +56,32 @@ def tick_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-
 
 
 def sim_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-untyped-def]
+    cpu0 = time.process_time()
     reference, _ = fossen_reference_rtf(params, seconds)
+    reference_cpu = seconds / (time.process_time() - cpu0)
     st = _station(tmp, lockstep=True, rate_hz=50.0, log=True)
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     st.loop.run(seconds)
     st.close()
     rtf = seconds / (time.perf_counter() - wall0)
+    cpu_s = time.process_time() - cpu0  # every thread of the process: the log writer's too
     ratio = rtf / reference
+    cpu_ratio = (seconds / cpu_s) / reference_cpu
+    ticks = seconds * 50.0
     return BenchRow(SECTION, "lockstep sim, full logging", rtf, "x real time",
                     _mark(ratio >= 2.0, f"{ratio:.2f}x the PythonVehicleSimulator-style loop's {reference:.0f}x "
-                                        f"(target >= 2x); {st.log.written} msgs, {st.log.dropped} dropped"))
+                                        f"(target >= 2x); in CPU time {cpu_ratio:.2f}x ({cpu_s / ticks * 1e6:.0f} us "
+                                        f"a tick, the reference {seconds / reference_cpu / ticks * 1e6:.0f} us); "
+                                        f"{st.log.written} msgs, {st.log.dropped} dropped"))
 
 
 def batch_row(ticks: int) -> BenchRow:
-    rate = _closed_loop_rate(1000, ticks, BatchSettings.from_station())
+    settings = BatchSettings.from_station()
+    rate = _closed_loop_rate(1000, ticks, settings)
+    plant = _plant_rate(1000, ticks, settings)
     return BenchRow(SECTION, "closed-loop batch, 1,000 vehicles (6dof)", rate, "vehicle-steps/s",
-                    _mark(rate >= BATCH_TARGET, f"{rate / BATCH_TARGET:.2f}x the target 1e6"))
+                    _mark(rate >= BATCH_TARGET, f"{rate / BATCH_TARGET:.2f}x the target 1e6; {1000 / rate * 1e3:.1f} ms "
+                                                f"a tick, of which the plant alone {1000 / plant * 1e3:.1f} ms"))
 
 
 def lateness_row(tmp: Path, seconds: float) -> BenchRow:
