@@ -30,7 +30,6 @@ its thrust limits along its direction are those of the curve itself.
 from __future__ import annotations
 
 import bisect
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -167,17 +166,20 @@ class ThrusterMap:
         f = list(thrust_n)
         if len(f) != self.n_thrusters:
             raise ValueError(f"thrust_n: expected {self.n_thrusters} values, got {len(f)}")
-        if self.hysteresis_n > 0.0 or not all(math.isfinite(x) for x in f):
+        total = sum(f)
+        if self.hysteresis_n > 0.0 or total - total != 0.0:  # NaN or inf somewhere (or an overflow)
             normalised = self.normalised(np.array(f))
             return tuple(normalised.tolist()), tuple(int(p) for p in self.pwm_us(normalised).tolist())
         xp, fp, sign = self._inverse_thrust_list, self._inverse_command_list, self._sign_list
-        commands = tuple(0.0 if x == 0.0 else sign[i] * _interp(x, xp, fp) for i, x in enumerate(f))
+        commands = []
         pwm = []
-        for c in commands:
+        for i, x in enumerate(f):
+            c = 0.0 if x == 0.0 else sign[i] * _interp(x, xp, fp)
+            commands.append(c)
             p = float(round(PWM_NEUTRAL_US + PWM_RANGE_US * c))  # np.rint: half to even
             p = p if p > PWM_MIN_US else PWM_MIN_US
             pwm.append(int(p if p < PWM_MAX_US else PWM_MAX_US))
-        return commands, tuple(pwm)
+        return tuple(commands), tuple(pwm)
 
     @staticmethod
     def pwm_us(normalised: np.ndarray) -> np.ndarray:

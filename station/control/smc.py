@@ -220,7 +220,8 @@ class _SlidingLaw(ABC):
     def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
         """One step of length dt_s (s): the time since the previous step (integral only)."""
         position = state.position
-        if type(position) is np.ndarray and position.shape == (4,) and position.dtype == np.float64:
+        if (type(position) is np.ndarray and position.shape == (4,) and position.dtype == np.float64
+                and getattr(self, "_observer", None) is None):  # a law the float path does not know: arrays
             return self._update_one(state, ref, dt_s)
         e1, e2, xdd_d = axis_errors(state, ref)
         k = self._gain(e1, e2)

@@ -74,8 +74,8 @@ def fly(tmp: Path, name: str, case: dict[str, Any], monkeypatch: Any) -> dict[st
         return clock[0]
 
     monkeypatch.setattr("station.loop.time.perf_counter", perf_counter)
-    resolved = load_station("sim", mission=case["mission"], vehicle="bluerov2_heavy", controller=str(GAINS / f"{case['controller']}.toml"),
-                            faults=case.get("faults"))
+    resolved = load_station("sim", mission=case["mission"], vehicle="bluerov2_heavy",
+                            controller=str(GAINS / f"{case['controller']}.toml"), faults=case.get("faults"))
     assert resolved.mission is not None
     start = resolved.mission.start
     station = build_station(resolved, lockstep=True, log_path=tmp / f"{name}.mcap",
