@@ -38,6 +38,8 @@ from station.estimator import EstimatedState
 
 AXES = ("surge", "sway", "heave", "yaw")
 OSC_AXES = AXES + ("roll", "pitch")  # the errors of the four controlled axes, and the two levelled angles
+_TRACKING_KEYS = tuple(f"tracking.{a}" for a in AXES)  # keys of OutcomeMonitor.peaks, built once
+_OSCILLATION_KEYS = tuple(f"oscillation.{a}" for a in OSC_AXES)
 ACTIONS = ("neutral", "hold_depth", "surface", "warn", "off")
 
 
@@ -346,14 +348,15 @@ class OutcomeMonitor:
         s = self.settings
         tr, osc = s.tracking, s.oscillation
         peaks = self.peaks
+        values = e1.tolist() if isinstance(e1, np.ndarray) else [float(x) for x in e1]
         for i in range(4):
-            e = float(e1[i])
+            e = float(values[i])
             if not math.isfinite(e):
                 continue
             name = AXES[i]
             if tr.action != "off":
                 mag = abs(e)
-                key = f"tracking.{name}"
+                key = _TRACKING_KEYS[i]
                 if mag > peaks[key]:
                     peaks[key] = mag
                 if self._tracking[i].update(t_s, mag > self._track_limits[i]):
@@ -372,7 +375,7 @@ class OutcomeMonitor:
         ptp = w.peak_to_peak
         if w.crossings < osc.min_crossings:
             return
-        key = f"oscillation.{OSC_AXES[i]}"
+        key = _OSCILLATION_KEYS[i]
         if ptp > self.peaks[key]:
             self.peaks[key] = ptp
         if ptp > self._ptp_limits[i]:
