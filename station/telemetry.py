@@ -8,10 +8,12 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import orjson
 
 from drivers.messages import Health, Measurement, ThrusterCommands
 from station.control.types import AXES, AxisOutput, AxisReference
 from station.estimator import EstimatedState
+from station.logging.encoding import encode_json
 from station.logging.foxglove_messages import level_rotation, quaternion_from_rpy, vehicle_model
 from station.reference import AXIS_NAMES
 from station.safety import SafetyState, Transition
@@ -51,6 +53,7 @@ class TickLogger:
         self.t0_ns = t0_ns
         self.lossless = lossless
         self._next_model_ns: int | None = None
+        self._model_parts: tuple[bytes, bytes] | None = None  # /vehicle/model's JSON around its timestamp
         self._ch = {
             topic: run_log.add_channel(topic, schema)
             for topic, schema in TOPICS.items()
@@ -200,5 +203,21 @@ class TickLogger:
             log((tf, t, (translation, rotation, "world", "base_link")))
             log((tf, t, (translation, level_rotation(state.heading_rad), "world", "base_level")))
         if model:
-            log((ch["/vehicle/model"], t, vehicle_model(t)))
+            log((ch["/vehicle/model"], t, self._model_message(t)))
         return messages
+
+    def _model_message(self, t: int) -> Any:
+        """vehicle_model(t) already encoded: the scene is the same every tick but for its
+        timestamp, so it is encoded once and the timestamp spliced in (orjson passes a
+        Fragment through as it is); the same JSON as encoding vehicle_model(t)."""
+        if self._model_parts is None:
+            probe = 1_234_567_890_987_654_321  # a time whose {sec, nsec} appears nowhere else
+            data = encode_json(vehicle_model(probe))
+            marker = b'{"sec":1234567890,"nsec":987654321}'
+            if data.count(marker) != 1:  # pragma: no cover - the scene changed shape
+                return vehicle_model(t)
+            before, after = data.split(marker)
+            self._model_parts = (before, after)
+        sec, nsec = divmod(int(t), 1_000_000_000)
+        before, after = self._model_parts
+        return orjson.Fragment(b"%b{\"sec\":%d,\"nsec\":%d}%b" % (before, sec, nsec, after))

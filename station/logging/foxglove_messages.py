@@ -53,9 +53,13 @@ def frame_transform(
     Raises ValueError when a component is not a finite number (the official schema types
     them ``number``; an unknown pose is not drawn rather than drawn wrong).
     """
-    tx, ty, tz = (float(v) for v in translation)
-    qx, qy, qz, qw = (float(v) for v in rotation)
-    if not all(math.isfinite(v) for v in (tx, ty, tz, qx, qy, qz, qw)):
+    # unpacked and converted one by one: generators cost more than the message (every tick, twice)
+    tx, ty, tz = translation
+    qx, qy, qz, qw = rotation
+    tx, ty, tz, qx, qy, qz, qw = float(tx), float(ty), float(tz), float(qx), float(qy), float(qz), float(qw)
+    isfinite = math.isfinite
+    if not (isfinite(tx) and isfinite(ty) and isfinite(tz) and isfinite(qx) and isfinite(qy) and isfinite(qz)
+            and isfinite(qw)):
         raise ValueError(
             f"/tf {parent}->{child}: translation {tuple(translation)} / rotation {tuple(rotation)}:"
             " expected finite numbers"

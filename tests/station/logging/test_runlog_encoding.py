@@ -102,3 +102,19 @@ _value = st.recursive(
 @given(_value)
 def test_matches_reference_for_any_message(value: Any) -> None:
     assert _strict_loads(encode_json(value)) == _reference(value)
+
+
+def test_the_spliced_vehicle_model_is_the_encoded_scene_byte_for_byte() -> None:
+    """TickLogger sends /vehicle/model encoded once with the timestamp spliced in: the very
+    bytes encode_json(vehicle_model(t)) gives."""
+    from station.logging.encoding import encode_json
+    from station.logging.foxglove_messages import vehicle_model
+    from station.telemetry import TickLogger
+
+    class _Log:
+        def add_channel(self, topic: str, schema: object) -> int:
+            return 0
+
+    logger = TickLogger(_Log(), ["t1"], "fsmc", 0)
+    for t in (0, 1, 999_999_999, 1_000_000_000, 1_766_000_000_123_456_789):
+        assert encode_json(logger._model_message(t)) == encode_json(vehicle_model(t))
