@@ -7,14 +7,22 @@ depth derivative, low-pass filtered. Each signal is flagged stale when its age e
 limit; a stale DVL contributes no motion (north/east hold, u/v decay to zero with the
 filter's time constant), and the safety monitor decides what staleness means. The DVL's age
 is that of its last *valid* report: a report without bottom lock holds the last velocity.
+
+Each new sample passes the plausibility checks first (station/sensor_checks.py): a spike or
+jump beyond what the vehicle can do is rejected and the last accepted sample held (its age
+grows); a value frozen while the vehicle is driven is a cause. The causes are in
+:attr:`EstimatedState.sensor_causes`, the supervisor decides what they mean; the loop tells the
+estimator whether the vehicle is being driven (:attr:`Estimator.driven`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from drivers.messages import Measurement
+from station.sensor_checks import SensorChecks, SensorCheckSettings
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,6 +33,7 @@ class EstimatorSettings:
     depth_rate_cutoff_hz: float = 2.0  # low-pass on the depth derivative (fallback heave speed)
     attitude_rate_cutoff_hz: float = 5.0  # low-pass on the roll and pitch derivatives
     velocity_decay_s: float = 1.0  # u, v decay toward zero while the DVL is stale
+    checks: SensorCheckSettings = field(default_factory=SensorCheckSettings)  # spikes, jumps, frozen values
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +64,9 @@ class EstimatedState:
     pitch_rad: float = 0.0
     roll_rate_rad_s: float = 0.0  # differentiated attitude, low-pass filtered
     pitch_rate_rad_s: float = 0.0
+    # persistent sensor faults (station/sensor_checks.py): depth_spike, heading_jump, dvl_spike,
+    # depth_frozen, heading_frozen, dvl_frozen, each with its measured value
+    sensor_causes: tuple[str, ...] = ()
 
     @property
     def position(self) -> tuple[float, float, float, float]:
@@ -91,12 +103,21 @@ class Estimator:
         self._dvl_velocity = (0.0, 0.0, 0.0)
         self._roll_rate = 0.0
         self._pitch_rate = 0.0
+        self.checks = SensorChecks(settings.checks) if settings.checks.enabled else None
+        self.driven = False  # set by the loop: the vehicle is armed and thrust is going out
+        # the samples checked (time, value): depth, attitude, DVL; a new time or a new value is a new sample
+        self._seen: list[tuple[float, object]] = [(math.nan, None)] * 3
+        self._held: list[dict[str, object] | None] = [None, None, None]  # replacements while rejecting
 
     def reset_position(self, north_m: float, east_m: float) -> None:
         self._north, self._east = north_m, east_m
 
     def update(self, m: Measurement, now_s: float) -> EstimatedState:
         s = self.settings
+        causes: tuple[str, ...] = ()
+        if self.checks is not None:
+            m = self._checked(m, self.checks)
+            causes = self.checks.causes()
         dt = 0.0 if self._last_time is None else max(0.0, now_s - self._last_time)
         self._last_time = now_s
         depth_age, attitude_age, _ = m.ages_s(now_s)
@@ -109,7 +130,7 @@ class Estimator:
             self._dvl_valid_time = m.dvl_time_s
             self._dvl_velocity = m.dvl_velocity_m_s
         dvl_age = now_s - self._dvl_valid_time if math.isfinite(self._dvl_valid_time) else math.inf
-        dvl_stale = dvl_age > s.dvl_stale_s
+        dvl_stale = dvl_age > s.dvl_stale_s or (self.checks is not None and bool(self.checks.dvl.frozen_cause))
 
         self._update_depth_rate(m)
         self._update_attitude_rate(m)
@@ -150,7 +171,46 @@ class Estimator:
             pitch_rad=m.pitch_rad,
             roll_rate_rad_s=self._roll_rate,
             pitch_rate_rad_s=self._pitch_rate,
+            sensor_causes=causes,
         )
+
+    def drain_events(self) -> list[tuple[float, str, str]]:
+        """What the plausibility checks rejected or found frozen since the last call."""
+        return [] if self.checks is None else self.checks.drain_events()
+
+    def _checked(self, m: Measurement, checks: SensorChecks) -> Measurement:
+        """``m`` with each new sample checked: a rejected one replaced by the last accepted
+        (depth, heading: value and time; DVL: not valid), also on the ticks that follow until a
+        sample is accepted again."""
+        seen, held, driven = self._seen, self._held, self.driven
+        t = m.depth_time_s
+        if (t, m.depth_m) != seen[0] and math.isfinite(t) and math.isfinite(m.depth_m):
+            seen[0] = (t, m.depth_m)
+            if checks.depth.check((m.depth_m,), t, driven):
+                held[0] = None
+            else:
+                good = checks.depth.good
+                held[0] = {"depth_m": good[0] if good else math.nan, "depth_time_s": checks.depth.good_t}
+        t = m.attitude_time_s
+        if (t, m.heading_rad) != seen[1] and math.isfinite(t) and math.isfinite(m.heading_rad):
+            seen[1] = (t, m.heading_rad)
+            if checks.heading.check((m.heading_rad,), t, driven):
+                held[1] = None
+            else:
+                good = checks.heading.good
+                held[1] = {"heading_rad": good[0] if good else math.nan, "attitude_time_s": checks.heading.good_t}
+        t = m.dvl_time_s
+        if ((t, m.dvl_velocity_m_s) != seen[2] and math.isfinite(t) and m.dvl_valid
+                and all(map(math.isfinite, m.dvl_velocity_m_s))):
+            seen[2] = (t, m.dvl_velocity_m_s)
+            held[2] = None if checks.dvl.check(tuple(m.dvl_velocity_m_s), t, driven) else {"dvl_valid": False}
+        if held[0] is None and held[1] is None and held[2] is None:
+            return m
+        changes: dict[str, object] = {}
+        for h in held:
+            if h is not None:
+                changes.update(h)
+        return dataclasses.replace(m, **changes)  # type: ignore[arg-type]
 
     def _update_attitude_rate(self, m: Measurement) -> None:
         """Differentiate roll and pitch once per new attitude sample, low-pass filtered."""

@@ -44,6 +44,7 @@ from station.operator.commands import (
 )
 from station.outcomes import OutcomeMonitor
 from station.reference import MissionPlayer, ReferenceShaper
+from station.repeated import RepeatedFailure
 from station.safety import ACTIVE_STATES, FailsafeAction, SafetyError, SafetyState, Supervisor, prearm_problems
 from station.telemetry import TickLogger
 from station.thruster_map import ThrusterMap
@@ -178,6 +179,10 @@ class ControlLoop:
         self._last_command = ThrusterCommands.neutral(self.n_thrusters)
         self.stats = LoopStats()
         self.stop_requested = threading.Event()
+        # a read or write failing every tick: the first, a count a second, the recovery (station/repeated.py)
+        self._read_failures = RepeatedFailure("driver read")
+        self._write_failures = RepeatedFailure("driver write")
+        self._log_failure_told = False  # the run log's fatal write error has been reported
         self._zero_output = np.zeros(4)
         self._neutral = ThrusterCommands.neutral(self.n_thrusters)
         # shared read-only zeros: a tick without thrust allocates nothing for them
@@ -260,8 +265,10 @@ class ControlLoop:
             measurement = self.driver.read(t_s)
             health = self.driver.health(t_s)
         except Exception as exc:
-            self._fault(t_s, f"driver_error: read: {exc}")
+            self._fault(t_s, f"driver_error: read: {exc}", self._read_failures)
             return Measurement(), None
+        if self._read_failures.failures:
+            self._report(t_s, self._read_failures.succeeded(t_s))
         return measurement, health
 
     def _supervise(self, t_s: float, state: EstimatedState, health: Health | None, measurement: Measurement) -> None:
@@ -343,11 +350,16 @@ class ControlLoop:
         try:
             self.driver.write(commands)
         except Exception as exc:
-            self._fault(t_s, f"driver_error: write: {exc}")
+            self._fault(t_s, f"driver_error: write: {exc}", self._write_failures)
             commands = ThrusterCommands.neutral(self.n_thrusters, t_s)
+        else:
+            if self._write_failures.failures:
+                self._report(t_s, self._write_failures.succeeded(t_s))
         if not self.supervisor.armed:
             self._sync_driver_arming(t_s)
         self._settle_acks(t_s)
+        # the sensor checks' frozen test runs while the vehicle is driven (station/sensor_checks.py)
+        self.estimator.driven = self.supervisor.armed and self._driver_armed and self._driver_request is None
         self._last_command = commands
         return commands
 
@@ -418,10 +430,17 @@ class ControlLoop:
             self._log_final_neutral(t, neutral)
 
     # -- internals -----------------------------------------------------------------------
-    def _fault(self, t_s: float, cause: str) -> None:
+    def _fault(self, t_s: float, cause: str, repeated: RepeatedFailure | None = None) -> None:
         self._tick_causes.append(cause)
         self.supervisor.trip(t_s, cause)
-        self._event(t_s, "error", cause)
+        if repeated is None:
+            self._event(t_s, "error", cause)
+        else:
+            self._report(t_s, repeated.failed(t_s, cause))
+
+    def _report(self, t_s: float, events: list[tuple[str, str]]) -> None:
+        for level, text in events:
+            self._event(t_s, level, text)
 
     def _event(self, t_s: float, level: str, text: str, kind: str = "event", source: str = "") -> None:
         """An event for the log (/events) and the operator's feed."""
@@ -597,6 +616,9 @@ class ControlLoop:
         :func:`station.safety.prearm_problems`."""
         sup = self.supervisor
         extra = () if self.outcomes is None else tuple(self.outcomes.instant_problems(state))
+        failure = getattr(self.logger, "failure", None)
+        if failure is not None:
+            extra += (f"the run log cannot be written: {failure}",)
         return prearm_problems(state, health, sup.state, require_dvl=sup.settings.require_dvl,
                                failsafe_causes=sup.failsafe_causes, extra=extra)
 
@@ -800,6 +822,12 @@ class ControlLoop:
         if drain is not None:
             for _, level, text in drain():
                 self._event(t_s, level, text, kind="event", source="vehicle")
+        for _, level, text in self.estimator.drain_events():  # rejected, frozen samples
+            self._event(t_s, level, text, kind="sensor")
+        failure = None if self._log_failure_told else getattr(self.logger, "failure", None)
+        if failure is not None:
+            self._log_failure_told = True
+            self._event(t_s, "error", f"log: {failure}; writing stopped, control goes on", kind="log")
 
     def _publish_transitions(self) -> None:
         transitions = self.supervisor.drain_transitions()

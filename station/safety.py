@@ -7,7 +7,7 @@
 
 Neutral thrust whenever the state does not allow it. Every transition is recorded with
 its time and cause, for the log. Failsafe causes come from :meth:`Supervisor.check`
-(stale or NaN signals, driver faults, persistent overrun) or from the loop (driver
+(stale or NaN signals, spiking, jumping or frozen ones, driver faults, persistent overrun) or from the loop (driver
 exceptions). The configured action decides what FAILSAFE does: ``neutral`` (stop and
 disarm), ``hold_depth`` (hold depth and heading, no surge/sway force) or ``surface``
 (ascend to the surface under control); when the signal the action needs is itself the
@@ -154,6 +154,10 @@ class Supervisor:
         if action != FailsafeAction.NEUTRAL and sensor_causes & {
             "depth_stale",
             "heading_stale",
+            "depth_spike",
+            "depth_frozen",
+            "heading_jump",
+            "heading_frozen",
             "nan",
             "driver_error",
             "link_lost",
@@ -240,6 +244,9 @@ class Supervisor:
             causes.append(f"heading_stale: age {state.attitude_age_s:.2f} s")
         if self.settings.require_dvl and state.dvl_stale:
             causes.append(f"dvl_stale: age {state.dvl_age_s:.2f} s")
+        for cause in state.sensor_causes:  # spikes, jumps, frozen values (station/sensor_checks.py)
+            if self.settings.require_dvl or not cause.startswith("dvl_"):
+                causes.append(cause)
         if not state.depth_stale and not state.heading_stale and not state.is_finite():
             causes.append("nan: non-finite value in the estimated state")
         if not health.ok:

@@ -25,6 +25,7 @@ from station.outcomes import (
     TrackingLimit,
 )
 from station.paths import config_dir, shipped
+from station.sensor_checks import SensorCheckSettings
 
 HERE_KEYS = ("vehicle", "controller", "mission")
 # the command-line option that sets each top-level key (for errors that name what was typed)
@@ -97,6 +98,29 @@ class SaturationOutcome(ConfigModel):
     action: OutcomeAction = "neutral"
 
 
+class SensorChecksSection(ConfigModel):
+    """[safety.sensors]: plausibility of each sample (station/sensor_checks.py). A step beyond
+    what the vehicle can do (max rate times the time since the last accepted sample, plus a
+    tolerance for the sensor's noise) is rejected and the last good sample held; rejected for
+    persist_s in a row, or a value repeated bit for bit for frozen_s (and frozen_min_samples
+    samples) while thrust goes out: a failsafe cause. frozen_s = 0 turns the frozen check off,
+    enabled = false all of them."""
+
+    enabled: bool = True
+    max_depth_rate_m_s: float = Field(default=2.0, gt=0.0, le=100.0)
+    depth_tolerance_m: float = Field(default=0.05, ge=0.0, le=100.0)
+    max_yaw_rate_deg_s: float = Field(default=120.0, gt=0.0, le=3600.0)
+    heading_tolerance_deg: float = Field(default=3.0, ge=0.0, le=180.0)
+    max_acceleration_m_s2: float = Field(default=5.0, gt=0.0, le=1000.0)
+    dvl_tolerance_m_s: float = Field(default=0.1, ge=0.0, le=100.0)
+    persist_s: float = Field(default=0.2, gt=0.0, le=60.0)
+    frozen_s: float = Field(default=2.0, ge=0.0, le=600.0)
+    frozen_min_samples: int = Field(default=5, ge=2, le=100000)
+
+    def settings(self) -> SensorCheckSettings:
+        return SensorCheckSettings(**self.model_dump())
+
+
 class SafetySection(ConfigModel):
     failsafe_action: Literal["neutral", "hold_depth", "surface"] = "hold_depth"
     depth_stale_s: float = Field(default=0.5, gt=0.0, le=60.0)
@@ -107,6 +131,8 @@ class SafetySection(ConfigModel):
     # an arm waits this long for the pre-arm check (link, status, stream rates, fresh finite
     # signals, the driver's arm blockers) and is then refused, naming each unmet condition
     arm_wait_s: float = Field(default=5.0, ge=0.0, le=120.0)
+    # spikes, jumps and frozen values of depth, heading and DVL (station/sensor_checks.py)
+    sensors: SensorChecksSection = SensorChecksSection()
     # outcome failsafes (station/outcomes.py): what the vehicle does, each with its own action
     attitude: AttitudeOutcome = AttitudeOutcome()
     spin: SpinOutcome = SpinOutcome()
@@ -195,6 +221,7 @@ class StationConfig(ConfigModel):
             dvl_stale_s=self.safety.dvl_stale_s,
             depth_rate_cutoff_hz=self.estimator.depth_rate_cutoff_hz,
             velocity_decay_s=self.estimator.velocity_decay_s,
+            checks=self.safety.sensors.settings(),
         )
 
 

@@ -83,7 +83,16 @@ DETECTED = [
     ("read_error", None, {}, "", "driver_error"),
     ("write_error", None, {}, "", "driver_error"),
     ("clock_stall", None, {}, "", "depth_stale"),
+    # fresh time stamps, wrong values (station/sensor_checks.py); frozen_s cut to 1 s to fit the flight
+    ("frozen", "depth", {}, "sensors = { frozen_s = 1.0 }", "depth_frozen"),
+    ("frozen", "heading", {}, "sensors = { frozen_s = 1.0 }", "heading_frozen"),
+    ("frozen", "dvl", {}, "require_dvl = true\nsensors = { frozen_s = 1.0 }", "dvl_frozen"),
+    ("spike", "depth", {"spike_size": 2.0}, "", "depth_spike"),
+    ("spike", "heading", {"spike_size": 60.0}, "", "heading_jump"),
+    ("spike", "dvl", {"spike_size": 3.0}, "require_dvl = true", "dvl_spike"),
+    ("heading_jump", None, {"jump_deg": 45.0}, "", "heading_jump"),
 ]
+SENSOR_CAUSES = ("depth_frozen", "heading_frozen", "dvl_frozen", "depth_spike", "heading_jump", "dvl_spike")
 
 
 @pytest.mark.parametrize("kind,signal,extra,safety,cause", DETECTED, ids=[f"{d[0]}:{d[1]}" for d in DETECTED])
@@ -100,14 +109,42 @@ def test_each_detected_fault_reaches_its_failsafe_and_never_thrusts_disarmed(tmp
             assert r.commands.is_neutral
     assert isinstance(st.loop.driver, FaultyDriver)
     assert st.loop.driver.counts["faults_started"] == 1
+    if cause in SENSOR_CAUSES:
+        # the measured value is in the cause; the failsafe that needs the failed signal is neutral
+        text = next(c for c in causes if c.startswith(cause))
+        assert (" m" in text or " deg" in text) and ("rejected for" in text or "unchanged over" in text), text
+        failsafe = [r for r in results if r.safety_state == SafetyState.FAILSAFE]
+        if not cause.startswith("dvl"):
+            assert all(r.commands.is_neutral for r in failsafe)
+        else:  # the DVL is not needed to hold depth and heading
+            assert not all(r.commands.is_neutral for r in failsafe)
+
+
+def test_rare_depth_spikes_are_rejected_without_a_failsafe_and_reported_once_a_second(tmp_path):
+    """One spiking sample in ten is rejected (the last good one held) and flown through; an
+    event says so, then a count, not one event per sample."""
+    faults = "[faults]\nseed = 5\n" + "\n".join([
+        '[[faults.fault]]\nkind = "spike"\nsignal = "depth"\nstart_s = 2.0\nduration_s = 3.0\n'
+        'spike_size = 3.0\nprobability = 0.1',
+    ]) + "\n"
+    log = tmp_path / "run.mcap"
+    results, causes, st = fly(station_file(tmp_path, faults), 7.0, log_path=log)
+    assert causes == []
+    t0 = results[0].t_s
+    depths = [r.state.depth_m for r in results if 2.0 <= r.t_s - t0 < 5.0]
+    assert max(depths) - min(depths) < 1.0  # no 3 m spike reached the controller
+    texts = [m["message"] for _, m in read_run(log).messages["/events"]]
+    rejected = [t for t in texts if t.startswith("depth sample rejected") or t.startswith("depth: ")]
+    assert 1 <= len(rejected) <= 12, rejected
+    assert any(" more samples rejected in " in t or " more since the last report" in t for t in texts)
 
 
 def test_sensor_faults_the_station_cannot_see_are_flown_through(tmp_path):
-    """frozen depth, a heading jump, a short latency, short DVL dropouts and a lost uplink carry
-    no staleness: no failsafe (docs/safety.md lists them as undetected by the station)."""
+    """a frozen depth shorter than frozen_s, a heading jump below the check's band, a short
+    latency, short DVL dropouts and a lost uplink: no failsafe (docs/safety.md lists them)."""
     faults = "[faults]\nseed = 2\n" + "\n".join([
         '[[faults.fault]]\nkind = "frozen"\nsignal = "depth"\nstart_s = 2.0\nduration_s = 1.0',
-        '[[faults.fault]]\nkind = "heading_jump"\nstart_s = 3.5\nduration_s = 1.0\njump_deg = 45.0',
+        '[[faults.fault]]\nkind = "heading_jump"\nstart_s = 3.5\nduration_s = 1.0\njump_deg = 15.0',
         '[[faults.fault]]\nkind = "latency"\nstart_s = 5.0\nduration_s = 1.0\ndelay_s = 0.2',
         '[[faults.fault]]\nkind = "dropout"\nstart_s = 6.5\nduration_s = 3.0\nburst_s = 0.4\nperiod_s = 1.0',
         '[[faults.fault]]\nkind = "link_up"\nstart_s = 10.0\nduration_s = 1.0',
@@ -118,9 +155,10 @@ def test_sensor_faults_the_station_cannot_see_are_flown_through(tmp_path):
     frozen = {r.state.depth_m for r in results if 2.05 <= r.t_s - t0 < 2.95}
     assert len(frozen) == 1  # the same depth, fresh time stamps
     assert st.loop.driver.counts["faults_started"] == 5 and st.loop.driver.counts["writes_dropped"] > 40
-    before = [r.state.heading_rad for r in results if 3.3 <= r.t_s - t0 < 3.5][-1]
-    after = [r.state.heading_rad for r in results if 3.5 <= r.t_s - t0 < 3.6][0]
-    assert math.degrees(abs(math.remainder(after - before, 2 * math.pi))) == pytest.approx(45.0, abs=3.0)
+    # the 15 deg jump is held off for (15 - 3) / 120 s, then let in: one step of ~15 deg in the estimate
+    headings = [r.state.heading_rad for r in results if 3.45 <= r.t_s - t0 < 4.0]
+    steps = [math.degrees(abs(math.remainder(b - a, 2 * math.pi))) for a, b in zip(headings, headings[1:])]
+    assert max(steps) == pytest.approx(15.0, abs=3.0)
 
 
 def test_every_fault_start_and_end_is_in_the_log(tmp_path):

@@ -39,7 +39,9 @@ class OracleLoop(ControlLoop):
             health = self.driver.health(start)
         except Exception as exc:  # a driver that throws is a failsafe, never a crash
             measurement = Measurement()
-            self._fault(start, f"driver_error: read: {exc}")
+            self._fault(start, f"driver_error: read: {exc}", self._read_failures)
+        else:  # since: a failure repeated every tick is reported once, counted, and its recovery
+            self._report(start, self._read_failures.succeeded(start))
         # estimate
         state = self.estimator.update(measurement, start)
         self._apply_requests(start, state, health)
@@ -108,11 +110,14 @@ class OracleLoop(ControlLoop):
         try:
             self.driver.write(commands)
         except Exception as exc:
-            self._fault(start, f"driver_error: write: {exc}")
+            self._fault(start, f"driver_error: write: {exc}", self._write_failures)
             commands = ThrusterCommands.neutral(self.n_thrusters, start)
+        else:
+            self._report(start, self._write_failures.succeeded(start))
         if not sup.armed:
             self._sync_driver_arming(start)
         self._settle_acks(start)
+        self.estimator.driven = sup.armed and self._driver_armed and self._driver_request is None  # since: sensor checks
         self._last_command = commands
         compute = time.perf_counter() - wall0
         overrun = compute > self.period_s or lateness > self.period_s

@@ -1,0 +1,228 @@
+"""Plausibility of each sensor sample: spikes, jumps and frozen values (docs/safety.md, "Sensors").
+
+A stale or NaN signal shows in its age; a sensor that keeps sending fresh time stamps with a
+wrong value does not. Each new sample of depth, heading and DVL velocity is checked here,
+before the estimator takes it in:
+
+- **spike / jump**: the step from the last accepted sample is more than the vehicle can do in
+  the time between them: ``max_rate * dt + tolerance`` (depth rate in m/s, yaw rate in deg/s,
+  DVL acceleration in m/s^2; ``dt`` capped at ``persist_s``, so a lasting offset is not let in
+  just because time passed). The sample is **rejected** and the last accepted one held (its age
+  grows: a signal rejected for long goes stale as well). Rejected for ``persist_s`` in a row:
+  the signal's cause (``depth_spike``, ``heading_jump``, ``dvl_spike``), with the measured value.
+- **frozen**: new samples (fresh time stamps) whose value repeats bit for bit, while the vehicle
+  is being driven (armed, thrust going out), for ``frozen_s`` and at least ``frozen_min_samples``
+  samples: a real sensor's noise never does that. The signal's cause (``depth_frozen``,
+  ``heading_frozen``, ``dvl_frozen``), with the value and for how long.
+
+While the vehicle is not being driven every sample is accepted (it may be turned by hand on
+deck) and the checks start afresh from the next sample. Events (:meth:`SensorChecks.drain_events`)
+say what was rejected: the first sample of a run of rejections, then at most one count a second,
+and when samples are accepted again. Pure functions for the single checks: :func:`step_size`,
+:func:`implausible_step`.
+
+What it cannot see: a lasting offset smaller than ``max_rate * persist_s + tolerance`` (heading:
+120 deg/s x 0.2 s + 3 deg = 27 deg) is let in once ``(offset - tolerance) / max_rate`` has passed,
+and a spike within the tolerance band is flown on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+SUMMARY_INTERVAL_S = 1.0  # at most one "N more rejected" event per signal per second
+
+
+@dataclass(frozen=True, slots=True)
+class SensorCheckSettings:
+    """``[safety.sensors]`` of the station file (station.config.station.SensorChecksSection)."""
+
+    max_depth_rate_m_s: float = 2.0
+    depth_tolerance_m: float = 0.05
+    max_yaw_rate_deg_s: float = 120.0
+    heading_tolerance_deg: float = 3.0
+    max_acceleration_m_s2: float = 5.0
+    dvl_tolerance_m_s: float = 0.1
+    persist_s: float = 0.2
+    frozen_s: float = 2.0  # 0: no frozen check
+    frozen_min_samples: int = 5
+    enabled: bool = True
+
+
+def wrapped(d: float) -> float:
+    """An angle difference wrapped to (-pi, pi]."""
+    w = math.remainder(d, 2.0 * math.pi)
+    return math.pi if w == -math.pi else w
+
+
+def step_size(previous: tuple[float, ...], value: tuple[float, ...], angle: bool = False) -> float:
+    """The largest component of the step from ``previous`` to ``value`` (wrapped for an angle)."""
+    if angle:
+        return max(abs(wrapped(v - p)) for p, v in zip(previous, value))
+    return max(abs(v - p) for p, v in zip(previous, value))
+
+
+def implausible_step(step: float, dt_s: float, max_rate: float, tolerance: float, cap_s: float) -> bool:
+    """True when ``step`` in ``dt_s`` is beyond ``max_rate * min(dt_s, cap_s) + tolerance``."""
+    return step > max_rate * min(max(dt_s, 0.0), cap_s) + tolerance
+
+
+@dataclass(frozen=True, slots=True)
+class _Spec:
+    name: str  # depth | heading | dvl
+    spike_cause: str
+    frozen_cause: str
+    unit: str  # of the value and the step
+    rate_unit: str
+    scale: float  # display scale (rad -> deg)
+    angle: bool
+
+
+SPECS = {
+    "depth": _Spec("depth", "depth_spike", "depth_frozen", "m", "m/s", 1.0, False),
+    "heading": _Spec("heading", "heading_jump", "heading_frozen", "deg", "deg/s", 180.0 / math.pi, True),
+    "dvl": _Spec("dvl", "dvl_spike", "dvl_frozen", "m/s", "m/s^2", 1.0, False),
+}
+
+
+class SignalCheck:
+    """The checks of one signal over its samples; ``check`` says whether to accept a sample."""
+
+    def __init__(self, spec: _Spec, max_rate: float, tolerance: float, settings: SensorCheckSettings) -> None:
+        self.spec = spec
+        self.max_rate = max_rate  # in the signal's own units (rad/s for the heading)
+        self.tolerance = tolerance
+        self.settings = settings
+        self.reset()
+        self.events: list[tuple[float, str, str]] = []
+
+    def reset(self) -> None:
+        self.good: tuple[float, ...] | None = None  # the last accepted value and its time
+        self.good_t = math.nan
+        self._reject_since: float | None = None  # sample time of the first rejection of the run
+        self._rejected = 0  # in this run
+        self._unsummarised = 0
+        self._summary_t = math.nan
+        self._last_reject = ""  # what the last rejected sample was, for the cause
+        self._same_since: float | None = None  # first sample time of a run of identical values
+        self._same_count = 0
+        self._last_value: tuple[float, ...] | None = None
+        self.spike_cause = ""
+        self.frozen_cause = ""
+
+    def _fmt(self, value: tuple[float, ...]) -> str:
+        s = self.spec.scale
+        if len(value) == 1:
+            return f"{value[0] * s:.3f} {self.spec.unit}"
+        return "(" + ", ".join(f"{v * s:.3f}" for v in value) + f") {self.spec.unit}"
+
+    def check(self, value: tuple[float, ...], t_s: float, driven: bool) -> bool:
+        """One new sample ``value`` measured at ``t_s``; True to accept it. ``driven``: the
+        vehicle is armed and thrust is going out."""
+        if not driven:
+            if self._reject_since is not None:
+                self._recovered(t_s, "not driven")
+            self.reset()
+            self.good, self.good_t = value, t_s
+            return True
+        accept = True
+        if self.good is not None:
+            dt = t_s - self.good_t
+            if dt < 0.0:  # an older sample (latency): nothing to judge it against
+                return True
+            step = step_size(self.good, value, self.spec.angle)
+            if implausible_step(step, dt, self.max_rate, self.tolerance, self.settings.persist_s):
+                accept = False
+                self._reject(value, t_s, step, dt)
+        if accept:
+            if self._reject_since is not None:
+                self._recovered(t_s, "within limits")
+            if self._unsummarised:
+                self._summarise(t_s)
+            self.good, self.good_t = value, t_s
+        self._check_frozen(value, t_s)
+        return accept
+
+    def _reject(self, value: tuple[float, ...], t_s: float, step: float, dt: float) -> None:
+        s, spec = self.spec.scale, self.spec
+        allowed = (self.max_rate * min(dt, self.settings.persist_s) + self.tolerance) * s
+        what = (f"{self._fmt(value)}, a step of {step * s:.3g} {spec.unit} in {dt:.2f} s "
+                f"(at most {allowed:.3g} {spec.unit} at {self.max_rate * s:g} {spec.rate_unit})")
+        self._rejected += 1
+        if self._reject_since is None:
+            self._reject_since = t_s
+        if not t_s - self._summary_t < SUMMARY_INTERVAL_S:  # never reported, or a second ago
+            more = f" ({self._unsummarised} more since the last report)" if self._unsummarised else ""
+            assert self.good is not None
+            self.events.append((t_s, "warning", f"{spec.name} sample rejected: {what}; holding "
+                                                f"{self._fmt(self.good)}{more}"))
+            self._unsummarised = 0
+            self._summary_t = t_s
+        else:
+            self._unsummarised += 1
+        held = t_s - self._reject_since
+        if held >= self.settings.persist_s:
+            self.spike_cause = f"{spec.spike_cause}: {what}; rejected for {held:.2f} s ({self._rejected} samples)"
+
+    def _recovered(self, t_s: float, why: str) -> None:
+        """A sample accepted after rejected ones: an event when the run had become a cause."""
+        assert self._reject_since is not None
+        if self.spike_cause:
+            self.events.append((t_s, "info", f"{self.spec.name} samples accepted again ({why}) after "
+                                             f"{self._rejected} rejected over {t_s - self._reject_since:.2f} s"))
+        self._reject_since = None
+        self._rejected = 0
+        self.spike_cause = ""
+
+    def _summarise(self, t_s: float) -> None:
+        """The rejections not reported one by one, once a second at most."""
+        if self._unsummarised and t_s - self._summary_t >= SUMMARY_INTERVAL_S:
+            self.events.append((t_s, "warning", f"{self.spec.name}: {self._unsummarised} more samples rejected "
+                                                f"in {t_s - self._summary_t:.1f} s"))
+            self._unsummarised = 0
+            self._summary_t = t_s
+
+    def _check_frozen(self, value: tuple[float, ...], t_s: float) -> None:
+        st = self.settings
+        if st.frozen_s <= 0.0:
+            return
+        if value != self._last_value or self._same_since is None:
+            self._last_value = value
+            self._same_since = t_s
+            self._same_count = 1
+            if self.frozen_cause:
+                self.events.append((t_s, "info", f"{self.spec.name} is changing again"))
+            self.frozen_cause = ""
+            return
+        self._same_count += 1
+        held = t_s - self._same_since
+        if held >= st.frozen_s and self._same_count >= st.frozen_min_samples:
+            if not self.frozen_cause:
+                self.events.append((t_s, "error", f"{self.spec.name} frozen at {self._fmt(value)}"))
+            self.frozen_cause = (f"{self.spec.frozen_cause}: {self._fmt(value)} unchanged over {self._same_count} "
+                                 f"samples for {held:.2f} s while thrusting (limit {st.frozen_s:g} s)")
+
+
+class SensorChecks:
+    """The checks of depth, heading and DVL velocity (see the module's docstring)."""
+
+    def __init__(self, settings: SensorCheckSettings = SensorCheckSettings()) -> None:
+        self.settings = s = settings
+        self.depth = SignalCheck(SPECS["depth"], s.max_depth_rate_m_s, s.depth_tolerance_m, s)
+        self.heading = SignalCheck(SPECS["heading"], math.radians(s.max_yaw_rate_deg_s),
+                                   math.radians(s.heading_tolerance_deg), s)
+        self.dvl = SignalCheck(SPECS["dvl"], s.max_acceleration_m_s2, s.dvl_tolerance_m_s, s)
+        self.signals = (self.depth, self.heading, self.dvl)
+
+    def causes(self) -> tuple[str, ...]:
+        """The failsafe causes now: persistent rejections and frozen signals."""
+        return tuple(c for sig in self.signals for c in (sig.spike_cause, sig.frozen_cause) if c)
+
+    def drain_events(self) -> list[tuple[float, str, str]]:
+        out: list[tuple[float, str, str]] = []
+        for sig in self.signals:
+            if sig.events:
+                out.extend(sig.events)
+                sig.events = []
+        return out
