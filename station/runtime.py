@@ -61,7 +61,8 @@ class Station:
             finally:
                 if self.log is not None:
                     self.log.close()
-                    if self.loop.stats.ticks == 0 and self.log_path is not None and not self.log_removed:
+                    if (self.loop.stats.ticks == 0 and self.log_path is not None and not self.log_removed
+                            and self.log_path.is_file()):  # never a device such as /dev/full
                         self.log_path.unlink(missing_ok=True)
                         self.log_removed = True
 

@@ -70,6 +70,11 @@ class TickLogger:
             "any_saturated": False,
         })
 
+    @property
+    def failure(self) -> str | None:
+        """The run log's fatal write error (path and errno), once writing has stopped; else None."""
+        return getattr(self.log, "fatal_error", None)
+
     def time_ns(self, t_s: float) -> int:
         return self.t0_ns + int(round(t_s * 1e9))
 

@@ -188,6 +188,10 @@ def start_gamepad(console: Any, station: Any, index: int | None, map_name: str) 
 def log_problem(log: object) -> str | None:
     """Why a closed run log is incomplete (disk full, unwritable), or None when it is whole.
     Control never waits for the log, so a failing disk shows here, after the run."""
+    fatal = getattr(log, "fatal_error", None)
+    if fatal:
+        return (f"writing stopped at the first write error: {fatal}; control went on; the log holds what "
+                "was written before it (rov-station recover IN OUT rebuilds its index)")
     errors = int(getattr(log, "errors", 0) or 0)
     if errors == 0:
         return None

@@ -38,6 +38,7 @@ from station.cli.common import (
 from station.config.base import ConfigError
 from station.config.faults import load_faults
 from station.config.station import load_station
+from station.logging.writer import LogWriteError
 from station.operator.commands import Ticket
 from station.operator.console import HELP, LinePrinter, line_console
 from station.runtime import build_station
@@ -73,6 +74,9 @@ def run_command(
     address, sink = live_address(live, resolved)
     try:
         station = build_station(resolved, lockstep=False, log_path=log_path, mirror=sink)
+    except LogWriteError as exc:  # a full disk at the start: nothing moved, nothing armed
+        typer.echo(f"rov-station: error: could not start: {exc}; nothing was armed", err=True)
+        raise typer.Exit(EXIT_FAILURE) from None
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     except Exception as exc:  # the driver could not open its link

@@ -34,6 +34,7 @@ from station.config.base import ConfigError
 from station.config.faults import load_faults
 from station.config.station import load_station
 from station.control.types import AXES
+from station.logging.writer import LogWriteError
 from station.loop import TickResult
 from station.plant import parse_current, simulated_vehicle
 from station.runtime import Station, build_station
@@ -211,6 +212,9 @@ def sim_command(
             resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown,
             mirror=sink,
         )
+    except LogWriteError as exc:  # a full disk at the start: nothing moved, nothing armed
+        typer.echo(f"rov-station: error: could not start: {exc}; nothing was armed", err=True)
+        raise typer.Exit(EXIT_FAILURE) from None
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     server = start_live(console, station, address, sink)

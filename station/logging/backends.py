@@ -11,6 +11,7 @@ the open chunk so that a killed process keeps everything before it.
 
 from __future__ import annotations
 
+import errno
 import json
 from pathlib import Path
 from typing import Any, Protocol
@@ -37,6 +38,78 @@ class Backend(Protocol):
     def flush(self) -> None: ...
     def close(self) -> None: ...
 
+    @property
+    def file(self) -> GuardedFile: ...
+
+
+def describe_os_error(path: Path | str, exc: OSError) -> str:
+    """``PATH: No space left on device (errno 28, ENOSPC)``."""
+    code = exc.errno
+    name = errno.errorcode.get(code, "?") if code is not None else "?"
+    return f"{path}: {exc.strerror or exc} (errno {code}, {name})"
+
+
+class GuardedFile:
+    """The log's file as the MCAP writers see it. The first OSError of a write, seek or flush
+    (disk full, file too large, I/O error) is kept in :attr:`error` and from then on nothing
+    reaches the disk: writes are taken and dropped, positions go on as if written. So the writer
+    above never fails (the foxglove-sdk writer would otherwise print an error for every later
+    message) and the run log reports the one error (station.logging.writer.RunLog.fatal_error)."""
+
+    def __init__(self, path: Path, overwrite: bool) -> None:
+        self.path = path
+        self._file = path.open("wb" if overwrite else "xb")
+        self.error: OSError | None = None
+        self._pos = 0
+        self._end = 0
+
+    def _fail(self, exc: OSError) -> None:
+        if self.error is None:
+            self.error = exc
+
+    def write(self, data: bytes | bytearray) -> int:
+        n = len(data)
+        if self.error is None:
+            try:
+                self._file.write(data)
+            except OSError as exc:
+                self._fail(exc)
+        self._pos += n
+        self._end = max(self._end, self._pos)
+        return n
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        if self.error is None:
+            try:
+                self._pos = self._file.seek(offset, whence)
+                self._end = max(self._end, self._pos)
+                return self._pos
+            except OSError as exc:
+                self._fail(exc)
+        self._pos = offset if whence == 0 else (self._pos + offset if whence == 1 else self._end + offset)
+        return self._pos
+
+    def tell(self) -> int:
+        return self._pos
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self._file.flush()
+            except OSError as exc:
+                self._fail(exc)
+
+    def close(self) -> None:
+        try:
+            self.flush()
+            self._file.close()
+        except OSError as exc:
+            self._fail(exc)
+            try:
+                self._file.close()
+            except OSError:
+                pass
+
 
 def schema_bytes(schema: dict[str, Any]) -> bytes:
     return json.dumps(schema, separators=(",", ":")).encode("utf-8")
@@ -51,9 +124,12 @@ class SdkBackend:
         options = MCAPWriteOptions(
             compression=_SDK_COMPRESSION[compression], chunk_size=chunk_size, compression_threads=0
         )
-        self._writer = foxglove.open_mcap(
-            path, allow_overwrite=overwrite, context=self._context, writer_options=options
-        )
+        self.file = GuardedFile(path, overwrite)
+        try:
+            self._writer = foxglove.open_mcap(self.file, context=self._context, writer_options=options)
+        except BaseException:
+            self.file.close()
+            raise
         self._channels: list[foxglove.Channel] = []
         # the native log of each channel: Channel.log re-checks the encoding and the type
         # of every message (about a third of a message's cost); ours are always bytes
@@ -83,17 +159,21 @@ class SdkBackend:
         self._writer.flush()
 
     def close(self) -> None:
-        for channel in self._channels:
-            channel.close()
-        self._writer.close()
+        try:
+            for channel in self._channels:
+                channel.close()
+            self._writer.close()
+        finally:
+            self.file.close()
 
 
 class McapBackend:
     """The pure-Python ``mcap`` writer on a file it owns; one sequence counter per channel."""
 
     def __init__(self, path: Path, *, chunk_size: int, compression: str, overwrite: bool) -> None:
-        self._file = path.open("wb" if overwrite else "xb")
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=_MCAP_COMPRESSION[compression])
+        self.file = self._file = GuardedFile(path, overwrite)
+        self._writer = Writer(self._file, chunk_size=chunk_size,  # type: ignore[arg-type]  # a file-like
+                              compression=_MCAP_COMPRESSION[compression])
         self._writer.start(profile=PROFILE, library=LIBRARY)
         self._ids: list[int] = []
         self._sequence: list[int] = []

@@ -40,11 +40,16 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
-from station.logging.backends import BACKENDS, COMPRESSIONS, Backend, open_backend
+from station.logging.backends import BACKENDS, COMPRESSIONS, Backend, describe_os_error, open_backend
 from station.logging.encoding import encode_json
 from station.logging.foxglove_messages import frame_transform, log_level, log_message
 from station.logging.schemas import EVENTS_TOPIC, FRAME_TRANSFORM_SCHEMA, LOG_SCHEMA, TF_TOPIC
 from station.logging.viewer_schema import viewer_schema
+
+
+class LogWriteError(OSError):
+    """The log's file cannot be written at the start (disk full, file too large): the run
+    does not start. The text names the path and the errno."""
 
 
 class Mirror(Protocol):
@@ -138,6 +143,9 @@ class RunLog:
         self._errors = 0
         self._out_of_order = 0
         self.last_error: str | None = None
+        # the first fatal write error (disk full, file too large, I/O error), path and errno:
+        # from then on nothing more is written to the file (the mirror still gets every message)
+        self.fatal_error: str | None = None
         self.mirror_errors = 0
         self._topics: list[str] = []
         self._encoders: list[Callable[[int, Any], bytes]] = []
@@ -154,6 +162,12 @@ class RunLog:
             return self
         try:
             self._open()
+            self._probe()
+        except LogWriteError:
+            self._failed = True
+            if self.path.is_file():  # a regular file it made (never a device such as /dev/full)
+                self.path.unlink(missing_ok=True)
+            raise
         except BaseException:
             self._failed = True
             raise
@@ -215,7 +229,7 @@ class RunLog:
 
         Returns False (and counts a drop) when the queue is full or the log is closed.
         """
-        if self._closed or len(self._queue) >= self._maxsize:
+        if self._closed or len(self._queue) >= self._maxsize or (self.fatal_error and self._mirror is None):
             self._dropped += 1
             return False
         self._queue.append((handle, log_time_ns, message))
@@ -231,7 +245,7 @@ class RunLog:
         ``record`` must not change after the call (pass tuples, lists made for it, frozen
         dataclasses). An exception in ``expand`` is counted in ``errors`` like a bad message.
         """
-        if self._closed or len(self._queue) >= self._maxsize:
+        if self._closed or len(self._queue) >= self._maxsize or (self.fatal_error and self._mirror is None):
             self._dropped += count
             return False
         self._queue.append((_RECORD, expand, record))
@@ -312,6 +326,8 @@ class RunLog:
         """
         if self._thread is None or self._closed:
             return False
+        if self.fatal_error is not None and self._mirror is None:
+            return True  # nothing is queued any more
         limit = int(self._maxsize * fraction)
         deadline = time.monotonic() + timeout_s
         while len(self._queue) > limit:
@@ -358,7 +374,7 @@ class RunLog:
             self.last_error = f"mirror: {type(exc).__name__}: {exc}"
 
     def _put(self, handle: int, log_time_ns: int, payload: object, bound: int) -> bool:
-        if self._closed or len(self._queue) >= bound:
+        if self._closed or len(self._queue) >= bound or (self.fatal_error and self._mirror is None):
             self._dropped += 1
             return False
         self._queue.append((handle, log_time_ns, payload))
@@ -368,6 +384,31 @@ class RunLog:
         if self._closed:
             raise RuntimeError(f"{self.path}: run log already closed")
         self._queue.append((_CONTROL, 0, fn))
+
+    def _probe(self) -> None:
+        """The file's header, written through to the disk now: a disk that is already full
+        fails here, in the caller, and the run does not start (LogWriteError)."""
+        backend = self._backend
+        assert backend is not None
+        self._guard(backend.flush)  # the sdk writes its header only now
+        backend.file.flush()
+        error = backend.file.error
+        if error is not None:
+            text = describe_os_error(self.path, error)
+            self._guard(backend.close)
+            self._backend = None
+            exc = LogWriteError(f"cannot write the run log: {text}")
+            exc.errno = error.errno
+            raise exc
+
+    def _check_fatal(self) -> None:
+        """After each batch: the file's first write error stops the writing (one error)."""
+        backend = self._backend
+        if self.fatal_error is None and backend is not None and backend.file.error is not None:
+            self.fatal_error = describe_os_error(self.path, backend.file.error)
+            self._error(f"writing stopped at the first write error: {self.fatal_error}")
+            if self._mirror is None:
+                self._queue.clear()  # nothing left to do with them; log() refuses from now on
 
     def _open(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -386,10 +427,12 @@ class RunLog:
             unflushed = unflushed or n > 0
             now = time.monotonic()
             if now >= next_flush:
-                if unflushed:
+                if unflushed and self.fatal_error is None:
                     self._guard(self._backend.flush)  # type: ignore[union-attr]
                     unflushed = False
                 next_flush = now + self._flush_interval_s
+            if self.fatal_error is None:
+                self._check_fatal()
             if n == 0:
                 if self._stop.is_set() and not self._queue:
                     break
@@ -431,20 +474,28 @@ class RunLog:
             if type(handle) is not int or not 0 <= handle < len(encoders):
                 raise ValueError("expected a handle returned by add_channel")
             data = encoders[handle](log_time_ns, payload)
-            backend.write(handle, log_time_ns, data)
+            if self.fatal_error is None:
+                backend.write(handle, log_time_ns, data)
             if self._mirror is not None:
                 self._to_mirror(handle, log_time_ns, data)
         except Exception as exc:  # a bad message must never stop the log
             self._error(f"{self._topic(handle)} at {log_time_ns!r}: {type(exc).__name__}: {exc}")
             return
-        self._written += 1
+        if self.fatal_error is None:
+            self._written += 1
         if log_time_ns < last_time[handle]:
             self._out_of_order += 1
         else:
             last_time[handle] = log_time_ns
 
     def _finish(self) -> None:
-        self._guard(self._backend.close)  # type: ignore[union-attr]
+        if self._backend is None:
+            return
+        if self.fatal_error is None:
+            self._guard(self._backend.flush)
+            self._check_fatal()
+        self._guard(self._backend.close)
+        self._check_fatal()
 
     def _guard(self, fn: Callable[..., None], *args: Any) -> None:
         try:

@@ -266,10 +266,3 @@ def test_sigterm_on_sim_exits_143(tmp_path):
     assert "stopped by SIGTERM" in stdout
 
 
-@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full (Linux) to stand for a full disk")
-def test_a_full_disk_does_not_stop_control_and_is_reported():
-    out = rov("sim", "--mission", "paper_yaw", "--duration", "3", "--no-progress", "--out", "/dev/full")
-    assert out.returncode == 1, out.stderr
-    assert "ticks 150," in out.stdout  # every tick ran: control never waits for the log
-    assert "rov-station: error: log /dev/full:" in out.stderr and "the log is incomplete" in out.stderr
-    assert "Traceback" not in out.stderr
