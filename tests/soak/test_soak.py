@@ -4,21 +4,27 @@ each failsafe once its fault has gone and arms again.
 
 Checked over the whole run: no exception; every fault's start and end logged; each fault the
 station can detect reaches its failsafe (the cause of docs/safety.md) every time; never a
-non-neutral command into the vehicle's driver while the station is disarmed; memory bounded
-(tracemalloc: what is still allocated at the end that was allocated after the warm-up, with
-the loop's timing window cut to 1,000 ticks so that any growth is a leak: under 1.5 MB).
+non-neutral command into the vehicle's driver while the station is disarmed; memory bounded,
+with the loop's timing window cut to 1,000 ticks so that any growth is a leak: tracemalloc over
+the last ``trace_window_s`` (what is still allocated at the end that was allocated in the
+window: under 1.5 MB), and the interpreter's allocated blocks from the warm-up to the end
+(``sys.getallocatedblocks``: under 50,000).
+
+tracemalloc costs: a tick took 1.1 ms of CPU without it and 6.2 ms with it (2026-12-18), so it
+traces only the last part of the run; the block count watches all of it at no cost.
 
 ``test_soak_short`` (90 simulated seconds, ~5 faults) runs in the default suite;
-``test_soak_two_hours`` (7,200 simulated seconds, ~300 faults, 5-15 minutes) is marked ``soak``:
+``test_soak_two_hours`` (7,200 simulated seconds, ~300 faults) is marked ``soak``:
 ``python -m pytest -m soak tests/soak``.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import tracemalloc
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import pytest
 
@@ -40,9 +46,16 @@ REQUIRED_CAUSE = {
     "link_down": "link_lost",
     "read_error": "driver_error",
     "write_error": "driver_error",
+    # fresh time stamps, wrong values (station/sensor_checks.py)
+    "spike:depth": "depth_spike",
+    "heading_jump": "heading_jump",
+    "frozen:depth": "depth_frozen",
+    "frozen:heading": "heading_frozen",
 }
-HARMLESS = ("dropout",)  # short DVL dropouts: held through, no failsafe
+FROZEN_S = 1.0  # [safety.sensors] frozen_s for the soak: a frozen fault shorter than this is not seen
+HARMLESS = ("dropout", "spike:dvl")  # short DVL dropouts, DVL spikes (rejected; no require_dvl): no failsafe
 MEMORY_BOUND_BYTES = 1_500_000
+BLOCKS_BOUND = 50_000
 DETECT_WITHIN_S = 1.5  # after the fault's end at the latest (stale limits are 0.5 s)
 
 
@@ -73,14 +86,20 @@ class SoakReport:
     missed: list[str] = field(default_factory=list)
     thrust_while_disarmed: int = 0
     growth_bytes: int = 0
+    growth_blocks: int = 0
     re_arms: int = 0
+    failsafes: int = 0  # transitions into FAILSAFE, and new causes while in it
 
 
-def run_soak(duration_s: float, seed: int, trace_after_s: float) -> tuple[SoakReport, RecordingLogger, FaultyDriver]:
+def run_soak(duration_s: float, seed: int, warmup_s: float, trace_window_s: float
+             ) -> tuple[SoakReport, RecordingLogger, FaultyDriver]:
     plan = FaultPlan.model_validate({"seed": seed, "random": {
         "kinds": [*REQUIRED_CAUSE, *HARMLESS], "mean_interval_s": 15.0, "min_gap_s": 8.0,
         "duration_s": [1.0, 3.0], "start_s": 10.0, "until_s": duration_s - 10.0}})
     resolved = load_station("sim")
+    safety = resolved.config.safety
+    resolved = replace(resolved, config=resolved.config.model_copy(update={"safety": safety.model_copy(update={
+        "sensors": safety.sensors.model_copy(update={"frozen_s": FROZEN_S})})}))
     st = build_station(resolved, lockstep=True, log_path=None, driver_overrides={"start_depth_m": 1.0, "seed": seed})
     faulty = FaultyDriver(st.loop.driver, plan)
     st.loop.driver = faulty
@@ -124,14 +143,19 @@ def run_soak(duration_s: float, seed: int, trace_after_s: float) -> tuple[SoakRe
             st.loop.request(Request("setpoint", targets=(None, None, 2.0, math.radians(heading_deg[0]))))
             last_request[0] = t
 
+    trace_after_s = duration_s - trace_window_s
+    assert warmup_s <= trace_after_s
     try:
-        st.loop.run(trace_after_s, on_tick=operator)
+        st.loop.run(warmup_s, on_tick=operator)
+        blocks = sys.getallocatedblocks()
+        st.loop.run(trace_after_s - warmup_s, on_tick=operator)
         tracemalloc.start()
         base, _ = tracemalloc.get_traced_memory()
-        st.loop.run(duration_s - trace_after_s, on_tick=operator)
+        st.loop.run(trace_window_s, on_tick=operator)
         end, _ = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         report.growth_bytes = end - base
+        report.growth_blocks = sys.getallocatedblocks() - blocks
     finally:
         if tracemalloc.is_tracing():
             tracemalloc.stop()
@@ -139,9 +163,10 @@ def run_soak(duration_s: float, seed: int, trace_after_s: float) -> tuple[SoakRe
     report.ticks = st.loop.stats.ticks
 
     t0 = faulty._t0 or 0.0
+    report.failsafes = sum(tr.state == SafetyState.FAILSAFE for tr in logger.transitions)
     for spec in faulty.schedule:
         cause = REQUIRED_CAUSE.get(spec.label)
-        if cause is None:
+        if cause is None or (spec.kind == "frozen" and spec.duration_s < FROZEN_S + 0.2):
             continue
         start, end = t0 + spec.start_s, t0 + spec.end_s
         armed_at_start = _armed_at(logger.transitions, start)
@@ -170,18 +195,27 @@ def check(report: SoakReport, logger: RecordingLogger, faulty: FaultyDriver, dur
     for spec in faulty.schedule:  # every fault logged, start and end
         assert f"fault injected: {spec.label} from {spec.start_s:g} s for {spec.duration_s:g} s" in texts
     assert sum(t.startswith("fault ended: ") for t in texts) == len(faulty.schedule)
-    detectable = sum(1 for s in faulty.schedule if s.label in REQUIRED_CAUSE)
+    detectable = sum(1 for s in faulty.schedule if s.label in REQUIRED_CAUSE
+                     and not (s.kind == "frozen" and s.duration_s < FROZEN_S + 0.2))
     assert report.checked >= 0.9 * detectable, (report.checked, detectable)  # the station was armed for nearly all
     assert report.missed == [], report.missed
     assert report.thrust_while_disarmed == 0
     assert report.growth_bytes < MEMORY_BOUND_BYTES, report.growth_bytes
-    print(f"soak {duration_s:g} s: {report.ticks} ticks, {report.faults} faults ({report.checked} checked), "
-          f"{report.re_arms} re-arms, memory growth {report.growth_bytes / 1e3:.0f} kB")
+    assert report.growth_blocks < BLOCKS_BOUND, report.growth_blocks
+    kinds: dict[str, int] = {}
+    for spec in faulty.schedule:
+        kinds[spec.label] = kinds.get(spec.label, 0) + 1
+    logged = sum(t.startswith("fault injected: ") for t in texts)
+    print(f"soak {duration_s:g} s: {report.ticks} ticks, {report.faults} faults injected, {logged} logged, "
+          f"{report.checked} required a failsafe and reached it, {report.failsafes} failsafe transitions, "
+          f"{report.re_arms} re-arms; tracemalloc growth {report.growth_bytes / 1e3:.0f} kB "
+          f"(bound {MEMORY_BOUND_BYTES / 1e3:.0f} kB), allocated blocks {report.growth_blocks:+d} "
+          f"(bound {BLOCKS_BOUND}); by kind: {dict(sorted(kinds.items()))}")
 
 
 def test_soak_short():
     duration_s = 90.0
-    report, logger, faulty = run_soak(duration_s, seed=4, trace_after_s=20.0)
+    report, logger, faulty = run_soak(duration_s, seed=4, warmup_s=20.0, trace_window_s=30.0)
     assert report.faults >= 4
     check(report, logger, faulty, duration_s)
 
@@ -190,6 +224,6 @@ def test_soak_short():
 @pytest.mark.timeout(3600)
 def test_soak_two_hours():
     duration_s = 7200.0
-    report, logger, faulty = run_soak(duration_s, seed=2026, trace_after_s=1800.0)
+    report, logger, faulty = run_soak(duration_s, seed=2026, warmup_s=600.0, trace_window_s=600.0)
     assert report.faults >= 200
     check(report, logger, faulty, duration_s)
