@@ -167,7 +167,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/control/axes": "d6688d76009bbb84",
         "/control/reference": "633bce012e055073",
         "/control/wrench": "2e93cdef7038904e",
-        "/events": "fd0a9fc218781646",
+        "/events": "408342ed9973cc47",
         "/loop": "8251443838429343",
         "/safety": "5ddc757f2857f403",
         "/tf": "e863e35cfca7afe8",
