@@ -105,6 +105,7 @@ class Estimator:
         self._pitch_rate = 0.0
         self.checks = SensorChecks(settings.checks) if settings.checks.enabled else None
         self.driven = False  # set by the loop: the vehicle is armed and thrust is going out
+        self.wrench: tuple[float, ...] = (0.0,) * 6  # set by the loop: the force sent, [X, Y, Z, K, M, N]
         # the samples checked (time, value): depth, attitude, DVL; a new time or a new value is a new sample
         self._seen: list[tuple[float, object]] = [(math.nan, None)] * 3
         self._held: list[dict[str, object] | None] = [None, None, None]  # replacements while rejecting
@@ -183,10 +184,12 @@ class Estimator:
         (depth, heading: value and time; DVL: not valid), also on the ticks that follow until a
         sample is accepted again."""
         seen, held, driven = self._seen, self._held, self.driven
+        cs, w = checks.settings, self.wrench
+        force, moment = cs.frozen_min_force_n, cs.frozen_min_moment_n_m
         t = m.depth_time_s
         if (t, m.depth_m) != seen[0] and math.isfinite(t) and math.isfinite(m.depth_m):
             seen[0] = (t, m.depth_m)
-            if checks.depth.check((m.depth_m,), t, driven):
+            if checks.depth.check((m.depth_m,), t, driven, abs(w[2]) >= force):
                 held[0] = None
             else:
                 good = checks.depth.good
@@ -194,7 +197,7 @@ class Estimator:
         t = m.attitude_time_s
         if (t, m.heading_rad) != seen[1] and math.isfinite(t) and math.isfinite(m.heading_rad):
             seen[1] = (t, m.heading_rad)
-            if checks.heading.check((m.heading_rad,), t, driven):
+            if checks.heading.check((m.heading_rad,), t, driven, abs(w[5]) >= moment):
                 held[1] = None
             else:
                 good = checks.heading.good
@@ -203,7 +206,8 @@ class Estimator:
         if ((t, m.dvl_velocity_m_s) != seen[2] and math.isfinite(t) and m.dvl_valid
                 and all(map(math.isfinite, m.dvl_velocity_m_s))):
             seen[2] = (t, m.dvl_velocity_m_s)
-            held[2] = None if checks.dvl.check(tuple(m.dvl_velocity_m_s), t, driven) else {"dvl_valid": False}
+            commanded = abs(w[0]) >= force or abs(w[1]) >= force
+            held[2] = None if checks.dvl.check(tuple(m.dvl_velocity_m_s), t, driven, commanded) else {"dvl_valid": False}
         if held[0] is None and held[1] is None and held[2] is None:
             return m
         changes: dict[str, object] = {}

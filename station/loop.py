@@ -360,6 +360,7 @@ class ControlLoop:
         self._settle_acks(t_s)
         # the sensor checks' frozen test runs while the vehicle is driven (station/sensor_checks.py)
         self.estimator.driven = self.supervisor.armed and self._driver_armed and self._driver_request is None
+        self.estimator.wrench = commands.wrench
         self._last_command = commands
         return commands
 

@@ -10,9 +10,12 @@ before the estimator takes it in:
   just because time passed). The sample is **rejected** and the last accepted one held (its age
   grows: a signal rejected for long goes stale as well). Rejected for ``persist_s`` in a row:
   the signal's cause (``depth_spike``, ``heading_jump``, ``dvl_spike``), with the measured value.
-- **frozen**: new samples (fresh time stamps) whose value repeats bit for bit, while the vehicle
-  is being driven (armed, thrust going out), for ``frozen_s`` and at least ``frozen_min_samples``
-  samples: a real sensor's noise never does that. The signal's cause (``depth_frozen``,
+- **frozen**: new samples (fresh time stamps) whose value repeats bit for bit for at least
+  ``frozen_min_samples`` samples and ``frozen_s`` of time in which the vehicle was driven and
+  commanded to move on that signal's axes (the station's force: |Z| for depth, |N| for heading,
+  |X| or |Y| for the DVL at least ``frozen_min_force_n`` / ``frozen_min_moment_n_m``): a sensor
+  with noise, on a vehicle pushed to move, never does that. (A quantised sensor on a vehicle at
+  rest may repeat itself: hence the commanded force.) The signal's cause (``depth_frozen``,
   ``heading_frozen``, ``dvl_frozen``), with the value and for how long.
 
 While the vehicle is not being driven every sample is accepted (it may be turned by hand on
@@ -47,6 +50,8 @@ class SensorCheckSettings:
     persist_s: float = 0.2
     frozen_s: float = 2.0  # 0: no frozen check
     frozen_min_samples: int = 5
+    frozen_min_force_n: float = 10.0  # |Z| (depth), max |X|, |Y| (DVL): the axis is commanded to move
+    frozen_min_moment_n_m: float = 2.0  # |N| (heading)
     enabled: bool = True
 
 
@@ -107,6 +112,8 @@ class SignalCheck:
         self._last_reject = ""  # what the last rejected sample was, for the cause
         self._same_since: float | None = None  # first sample time of a run of identical values
         self._same_count = 0
+        self._same_t = math.nan
+        self._same_commanded_s = 0.0  # of the run, the time the axis was commanded to move
         self._last_value: tuple[float, ...] | None = None
         self.spike_cause = ""
         self.frozen_cause = ""
@@ -117,9 +124,10 @@ class SignalCheck:
             return f"{value[0] * s:.3f} {self.spec.unit}"
         return "(" + ", ".join(f"{v * s:.3f}" for v in value) + f") {self.spec.unit}"
 
-    def check(self, value: tuple[float, ...], t_s: float, driven: bool) -> bool:
+    def check(self, value: tuple[float, ...], t_s: float, driven: bool, commanded: bool = True) -> bool:
         """One new sample ``value`` measured at ``t_s``; True to accept it. ``driven``: the
-        vehicle is armed and thrust is going out."""
+        vehicle is armed and thrust is going out; ``commanded``: its force on this signal's
+        axes is at least the frozen check's minimum (the signal must change)."""
         if not driven:
             if self._reject_since is not None:
                 self._recovered(t_s, "not driven")
@@ -141,7 +149,7 @@ class SignalCheck:
             if self._unsummarised:
                 self._summarise(t_s)
             self.good, self.good_t = value, t_s
-        self._check_frozen(value, t_s)
+        self._check_frozen(value, t_s, commanded)
         return accept
 
     def _reject(self, value: tuple[float, ...], t_s: float, step: float, dt: float) -> None:
@@ -183,25 +191,31 @@ class SignalCheck:
             self._unsummarised = 0
             self._summary_t = t_s
 
-    def _check_frozen(self, value: tuple[float, ...], t_s: float) -> None:
+    def _check_frozen(self, value: tuple[float, ...], t_s: float, commanded: bool) -> None:
+        """A run of bit-identical samples; its clock runs only while the axis is commanded (a
+        quantised sensor on a vehicle at rest may well repeat itself)."""
         st = self.settings
         if st.frozen_s <= 0.0:
             return
         if value != self._last_value or self._same_since is None:
             self._last_value = value
-            self._same_since = t_s
+            self._same_since = self._same_t = t_s
             self._same_count = 1
+            self._same_commanded_s = 0.0
             if self.frozen_cause:
                 self.events.append((t_s, "info", f"{self.spec.name} is changing again"))
             self.frozen_cause = ""
             return
         self._same_count += 1
-        held = t_s - self._same_since
+        if commanded:
+            self._same_commanded_s += t_s - self._same_t
+        self._same_t = t_s
+        held = self._same_commanded_s
         if held >= st.frozen_s and self._same_count >= st.frozen_min_samples:
             if not self.frozen_cause:
                 self.events.append((t_s, "error", f"{self.spec.name} frozen at {self._fmt(value)}"))
             self.frozen_cause = (f"{self.spec.frozen_cause}: {self._fmt(value)} unchanged over {self._same_count} "
-                                 f"samples for {held:.2f} s while thrusting (limit {st.frozen_s:g} s)")
+                                 f"samples, {held:.2f} s of them commanded to move (limit {st.frozen_s:g} s)")
 
 
 class SensorChecks:

@@ -103,7 +103,8 @@ class SensorChecksSection(ConfigModel):
     what the vehicle can do (max rate times the time since the last accepted sample, plus a
     tolerance for the sensor's noise) is rejected and the last good sample held; rejected for
     persist_s in a row, or a value repeated bit for bit for frozen_s (and frozen_min_samples
-    samples) while thrust goes out: a failsafe cause. frozen_s = 0 turns the frozen check off,
+    samples) while the station's force on that axis is at least frozen_min_force_n (depth: Z;
+    DVL: X or Y) or frozen_min_moment_n_m (heading: N): a failsafe cause. frozen_s = 0 turns the frozen check off,
     enabled = false all of them."""
 
     enabled: bool = True
@@ -116,6 +117,8 @@ class SensorChecksSection(ConfigModel):
     persist_s: float = Field(default=0.2, gt=0.0, le=60.0)
     frozen_s: float = Field(default=2.0, ge=0.0, le=600.0)
     frozen_min_samples: int = Field(default=5, ge=2, le=100000)
+    frozen_min_force_n: float = Field(default=10.0, ge=0.0, le=10000.0)
+    frozen_min_moment_n_m: float = Field(default=2.0, ge=0.0, le=10000.0)
 
     def settings(self) -> SensorCheckSettings:
         return SensorCheckSettings(**self.model_dump())

@@ -83,7 +83,8 @@ DETECTED = [
     ("read_error", None, {}, "", "driver_error"),
     ("write_error", None, {}, "", "driver_error"),
     ("clock_stall", None, {}, "", "depth_stale"),
-    # fresh time stamps, wrong values (station/sensor_checks.py); frozen_s cut to 1 s to fit the flight
+    # fresh time stamps, wrong values (station/sensor_checks.py); frozen_s cut to 1 s to fit the
+    # flight, on a mission that moves the frozen signal's axis (depth_step, paper_northbound)
     ("frozen", "depth", {}, "sensors = { frozen_s = 1.0 }", "depth_frozen"),
     ("frozen", "heading", {}, "sensors = { frozen_s = 1.0 }", "heading_frozen"),
     ("frozen", "dvl", {}, "require_dvl = true\nsensors = { frozen_s = 1.0 }", "dvl_frozen"),
@@ -98,11 +99,16 @@ SENSOR_CAUSES = ("depth_frozen", "heading_frozen", "dvl_frozen", "depth_spike", 
 @pytest.mark.parametrize("kind,signal,extra,safety,cause", DETECTED, ids=[f"{d[0]}:{d[1]}" for d in DETECTED])
 def test_each_detected_fault_reaches_its_failsafe_and_never_thrusts_disarmed(tmp_path, kind, signal, extra, safety,
                                                                               cause):
-    path = station_file(tmp_path, one_fault(kind, signal, **extra), safety)
-    results, causes, st = fly(path, FAULT_AT_S + 4.0)
+    # a frozen value is seen only once the axis is commanded to move: the missions' steps (mission
+    # time 2 s: the dive; 5 s: the turn, the north step; the mission starts 1.5 s after the run)
+    frozen = kind == "frozen"
+    path = station_file(tmp_path, one_fault(kind, signal, duration_s=6.0 if frozen else 3.0, **extra), safety)
+    mission = {"frozen:depth": "depth_step", "frozen:dvl": "paper_northbound"}.get(f"{kind}:{signal}", "paper_yaw")
+    results, causes, st = fly(path, FAULT_AT_S + (7.0 if frozen else 4.0), mission=mission)
     assert any(c.startswith(cause) for c in causes), causes
     first = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
-    assert FAULT_AT_S <= first.t_s - results[0].t_s < FAULT_AT_S + 2.0  # after the fault, within the stale limits
+    # after the fault, within the stale limits (frozen: once commanded for frozen_s)
+    assert FAULT_AT_S <= first.t_s - results[0].t_s < FAULT_AT_S + (5.0 if frozen else 2.0)
     assert all(r.safety_state != SafetyState.FAILSAFE for r in results if r.t_s - results[0].t_s < FAULT_AT_S)
     for r in results:
         if r.safety_state in (SafetyState.DISARMED, SafetyState.ESTOP):

@@ -118,6 +118,7 @@ class OracleLoop(ControlLoop):
             self._sync_driver_arming(start)
         self._settle_acks(start)
         self.estimator.driven = sup.armed and self._driver_armed and self._driver_request is None  # since: sensor checks
+        self.estimator.wrench = commands.wrench
         self._last_command = commands
         compute = time.perf_counter() - wall0
         overrun = compute > self.period_s or lateness > self.period_s

@@ -88,12 +88,19 @@ def test_frozen_needs_the_time_the_samples_and_a_driven_vehicle():
     assert checks.causes() == ()
     checks.depth.check((2.0,), 3.0, True)
     (cause,) = checks.causes()
-    assert cause == "depth_frozen: 2.000 m unchanged over 21 samples for 1.00 s while thrusting (limit 1 s)"
+    assert cause == "depth_frozen: 2.000 m unchanged over 21 samples, 1.00 s of them commanded to move (limit 1 s)"
     checks.depth.check((2.001,), 3.05, True)  # it moves again
     assert checks.causes() == ()
     slow = SensorChecks(SensorCheckSettings(frozen_s=1.0, frozen_min_samples=5))
     feed(slow.depth, [2.0] * 4, dt=1.0)  # a slow sensor: four samples over 3 s are not enough
     assert slow.causes() == ()
+    idle = SensorChecks(SensorCheckSettings(frozen_s=1.0))
+    for k in range(100):  # driven, but no force on the axis (a quantised sensor at rest repeats)
+        idle.depth.check((2.0,), k * 0.05, True, commanded=False)
+    assert idle.causes() == ()
+    for k in range(100, 121):  # now pushed to move: 1 s of it
+        idle.depth.check((2.0,), k * 0.05, True, commanded=True)
+    assert idle.causes() and "1.05 s of them commanded" in idle.causes()[0]
 
 
 def test_noise_is_never_frozen_nor_rejected():
