@@ -106,8 +106,9 @@ class Estimator:
         self.checks = SensorChecks(settings.checks) if settings.checks.enabled else None
         self.driven = False  # set by the loop: the vehicle is armed and thrust is going out
         self.wrench: tuple[float, ...] = (0.0,) * 6  # set by the loop: the force sent, [X, Y, Z, K, M, N]
-        # the samples checked (time, value): depth, attitude, DVL; a new time or a new value is a new sample
-        self._seen: list[tuple[float, object]] = [(math.nan, None)] * 3
+        # the samples checked: depth, attitude (heading), DVL; their times and values
+        self._seen_t: list[float] = [math.nan] * 3
+        self._seen_v: list[object] = [None] * 3
         self._held: list[dict[str, object] | None] = [None, None, None]  # replacements while rejecting
 
     def reset_position(self, north_m: float, east_m: float) -> None:
@@ -182,32 +183,32 @@ class Estimator:
     def _checked(self, m: Measurement, checks: SensorChecks) -> Measurement:
         """``m`` with each new sample checked: a rejected one replaced by the last accepted
         (depth, heading: value and time; DVL: not valid), also on the ticks that follow until a
-        sample is accepted again."""
-        seen, held, driven = self._seen, self._held, self.driven
+        sample is accepted again. A new time or a new value is a new sample."""
+        seen_t, seen_v, held, driven = self._seen_t, self._seen_v, self._held, self.driven
         cs, w = checks.settings, self.wrench
-        force, moment = cs.frozen_min_force_n, cs.frozen_min_moment_n_m
-        t = m.depth_time_s
-        if (t, m.depth_m) != seen[0] and math.isfinite(t) and math.isfinite(m.depth_m):
-            seen[0] = (t, m.depth_m)
-            if checks.depth.check((m.depth_m,), t, driven, abs(w[2]) >= force):
+        force = cs.frozen_min_force_n
+        t, v = m.depth_time_s, m.depth_m
+        if (t != seen_t[0] or v != seen_v[0]) and math.isfinite(t) and math.isfinite(v):
+            seen_t[0], seen_v[0] = t, v
+            if checks.depth.check((v,), t, driven, abs(w[2]) >= force):
                 held[0] = None
             else:
                 good = checks.depth.good
                 held[0] = {"depth_m": good[0] if good else math.nan, "depth_time_s": checks.depth.good_t}
-        t = m.attitude_time_s
-        if (t, m.heading_rad) != seen[1] and math.isfinite(t) and math.isfinite(m.heading_rad):
-            seen[1] = (t, m.heading_rad)
-            if checks.heading.check((m.heading_rad,), t, driven, abs(w[5]) >= moment):
+        t, v = m.attitude_time_s, m.heading_rad
+        if (t != seen_t[1] or v != seen_v[1]) and math.isfinite(t) and math.isfinite(v):
+            seen_t[1], seen_v[1] = t, v
+            if checks.heading.check((v,), t, driven, abs(w[5]) >= cs.frozen_min_moment_n_m):
                 held[1] = None
             else:
                 good = checks.heading.good
                 held[1] = {"heading_rad": good[0] if good else math.nan, "attitude_time_s": checks.heading.good_t}
-        t = m.dvl_time_s
-        if ((t, m.dvl_velocity_m_s) != seen[2] and math.isfinite(t) and m.dvl_valid
-                and all(map(math.isfinite, m.dvl_velocity_m_s))):
-            seen[2] = (t, m.dvl_velocity_m_s)
+        t, uvw = m.dvl_time_s, m.dvl_velocity_m_s
+        if ((t != seen_t[2] or uvw != seen_v[2]) and m.dvl_valid and math.isfinite(t)
+                and all(map(math.isfinite, uvw))):
+            seen_t[2], seen_v[2] = t, uvw
             commanded = abs(w[0]) >= force or abs(w[1]) >= force
-            held[2] = None if checks.dvl.check(tuple(m.dvl_velocity_m_s), t, driven, commanded) else {"dvl_valid": False}
+            held[2] = None if checks.dvl.check(tuple(uvw), t, driven, commanded) else {"dvl_valid": False}
         if held[0] is None and held[1] is None and held[2] is None:
             return m
         changes: dict[str, object] = {}

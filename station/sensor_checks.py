@@ -63,6 +63,9 @@ def wrapped(d: float) -> float:
 
 def step_size(previous: tuple[float, ...], value: tuple[float, ...], angle: bool = False) -> float:
     """The largest component of the step from ``previous`` to ``value`` (wrapped for an angle)."""
+    if len(value) == 1:  # depth, heading: every tick, kept cheap
+        d = value[0] - previous[0]
+        return abs(wrapped(d) if angle else d)
     if angle:
         return max(abs(wrapped(v - p)) for p, v in zip(previous, value))
     return max(abs(v - p) for p, v in zip(previous, value))
@@ -99,6 +102,7 @@ class SignalCheck:
         self.max_rate = max_rate  # in the signal's own units (rad/s for the heading)
         self.tolerance = tolerance
         self.settings = settings
+        self._cap = settings.persist_s
         self.reset()
         self.events: list[tuple[float, str, str]] = []
 
@@ -117,6 +121,7 @@ class SignalCheck:
         self._last_value: tuple[float, ...] | None = None
         self.spike_cause = ""
         self.frozen_cause = ""
+        self._dirty = False  # anything to reset when the vehicle stops being driven
 
     def _fmt(self, value: tuple[float, ...]) -> str:
         s = self.spec.scale
@@ -129,18 +134,22 @@ class SignalCheck:
         vehicle is armed and thrust is going out; ``commanded``: its force on this signal's
         axes is at least the frozen check's minimum (the signal must change)."""
         if not driven:
-            if self._reject_since is not None:
-                self._recovered(t_s, "not driven")
-            self.reset()
+            if self._dirty:
+                if self._reject_since is not None:
+                    self._recovered(t_s, "not driven")
+                self.reset()
             self.good, self.good_t = value, t_s
             return True
+        self._dirty = True
         accept = True
-        if self.good is not None:
+        good = self.good
+        if good is not None:
             dt = t_s - self.good_t
             if dt < 0.0:  # an older sample (latency): nothing to judge it against
                 return True
-            step = step_size(self.good, value, self.spec.angle)
-            if implausible_step(step, dt, self.max_rate, self.tolerance, self.settings.persist_s):
+            # implausible_step, inline (every tick)
+            step = step_size(good, value, self.spec.angle)
+            if step > self.max_rate * (dt if dt < self._cap else self._cap) + self.tolerance:
                 accept = False
                 self._reject(value, t_s, step, dt)
         if accept:
