@@ -296,3 +296,28 @@ def test_sim_with_a_faults_file_on_the_command_line(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and str(bad) in out.stderr and "kind" in out.stderr
     assert not (tmp_path / "x.mcap").exists()
+
+
+def test_sim_with_a_spiking_depth_on_the_command_line(tmp_path):
+    """As an operator rehearses it: the faults file on the command line, the log read back."""
+    faults = tmp_path / "f.toml"
+    faults.write_text(one_fault("spike", "depth", duration_s=2.0, spike_size=2.0))
+    log = tmp_path / "run.mcap"
+    out = subprocess.run([EXE, "sim", "--mission", "paper_yaw", "--duration", "8", "--faults", str(faults),
+                          "--out", str(log), "--no-progress"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    texts = [m["message"] for _, m in read_run(log).messages["/events"]]
+    assert any(t.startswith("depth sample rejected: ") and "holding " in t for t in texts), texts
+    assert any(t.startswith("safety: MISSION -> FAILSAFE (depth_spike: ") for t in texts), texts
+    assert sum(t.startswith("depth sample rejected") for t in texts) <= 3  # once a second at most
+
+
+def test_a_bad_sensor_limit_in_the_station_file_is_refused_naming_the_key(tmp_path):
+    path = station_file(tmp_path, "", "sensors = { max_yaw_rate_deg_s = -5 }")
+    out = subprocess.run([EXE, "check-config", str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "safety.sensors.max_yaw_rate_deg_s" in out.stderr and "-5" in out.stderr, out
+    log = tmp_path / "x.mcap"
+    out = subprocess.run([EXE, "sim", "--config", str(path), "--out", str(log)], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 2 and "max_yaw_rate_deg_s" in out.stderr and not log.exists()
+    assert "Traceback" not in out.stderr
