@@ -6,8 +6,9 @@ before the estimator takes it in:
 
 - **spike / jump**: the step from the last accepted sample is more than the vehicle can do in
   the time between them: ``max_rate * dt + tolerance`` (depth rate in m/s, yaw rate in deg/s,
-  DVL acceleration in m/s^2; ``dt`` capped at ``persist_s``, so a lasting offset is not let in
-  just because time passed). The sample is **rejected** and the last accepted one held (its age
+  DVL acceleration in m/s^2). After a gap all of ``dt`` counts (the vehicle may have moved that
+  far); within a run of rejections ``dt`` grows by at most ``persist_s`` beyond its value at the
+  first rejection, so a lasting offset is not let in just because time passed. The sample is **rejected** and the last accepted one held (its age
   grows: a signal rejected for long goes stale as well). Rejected for ``persist_s`` in a row:
   the signal's cause (``depth_spike``, ``heading_jump``, ``dvl_spike``), with the measured value.
 - **frozen**: new samples (fresh time stamps) whose value repeats bit for bit for at least
@@ -24,8 +25,8 @@ say what was rejected: the first sample of a run of rejections, then at most one
 and when samples are accepted again. Pure functions for the single checks: :func:`step_size`,
 :func:`implausible_step`.
 
-What it cannot see: a lasting offset smaller than ``max_rate * persist_s + tolerance`` (heading:
-120 deg/s x 0.2 s + 3 deg = 27 deg) is let in once ``(offset - tolerance) / max_rate`` has passed,
+What it cannot see: a lasting offset smaller than ``max_rate * (interval + persist_s) + tolerance``
+(heading at 50 Hz: 120 deg/s x 0.22 s + 3 deg = 29.4 deg) is let in once ``(offset - tolerance) / max_rate`` has passed,
 and a spike within the tolerance band is flown on.
 """
 
@@ -71,7 +72,7 @@ def step_size(previous: tuple[float, ...], value: tuple[float, ...], angle: bool
     return max(abs(v - p) for p, v in zip(previous, value))
 
 
-def implausible_step(step: float, dt_s: float, max_rate: float, tolerance: float, cap_s: float) -> bool:
+def implausible_step(step: float, dt_s: float, max_rate: float, tolerance: float, cap_s: float = math.inf) -> bool:
     """True when ``step`` in ``dt_s`` is beyond ``max_rate * min(dt_s, cap_s) + tolerance``."""
     return step > max_rate * min(max(dt_s, 0.0), cap_s) + tolerance
 
@@ -147,11 +148,15 @@ class SignalCheck:
             dt = t_s - self.good_t
             if dt < 0.0:  # an older sample (latency): nothing to judge it against
                 return True
-            # implausible_step, inline (every tick)
+            # implausible_step, inline (every tick); the time the band grows with: all of it after
+            # a gap (the vehicle may have moved that far), within a run of rejections at most
+            # persist_s more than at its first (a lasting offset is not let in as time passes)
+            since = self._reject_since
+            cap = dt if since is None else since - self.good_t + self._cap
             step = step_size(good, value, self.spec.angle)
-            if step > self.max_rate * (dt if dt < self._cap else self._cap) + self.tolerance:
+            if step > self.max_rate * (dt if dt < cap else cap) + self.tolerance:
                 accept = False
-                self._reject(value, t_s, step, dt)
+                self._reject(value, t_s, step, dt if dt < cap else cap)
         if accept:
             if self._reject_since is not None:
                 self._recovered(t_s, "within limits")
@@ -161,9 +166,10 @@ class SignalCheck:
         self._check_frozen(value, t_s, commanded)
         return accept
 
-    def _reject(self, value: tuple[float, ...], t_s: float, step: float, dt: float) -> None:
+    def _reject(self, value: tuple[float, ...], t_s: float, step: float, band_dt: float) -> None:
         s, spec = self.spec.scale, self.spec
-        allowed = (self.max_rate * min(dt, self.settings.persist_s) + self.tolerance) * s
+        dt = t_s - self.good_t
+        allowed = (self.max_rate * band_dt + self.tolerance) * s
         what = (f"{self._fmt(value)}, a step of {step * s:.3g} {spec.unit} in {dt:.2f} s "
                 f"(at most {allowed:.3g} {spec.unit} at {self.max_rate * s:g} {spec.rate_unit})")
         self._rejected += 1

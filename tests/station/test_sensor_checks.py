@@ -69,7 +69,19 @@ def test_a_heading_jump_beyond_the_max_yaw_rate_is_a_cause_and_a_fast_turn_is_no
            for k in range(12)]
     assert not any(out)
     assert checks.causes()[0].startswith("heading_jump: ")
-    assert "at most 27 deg at 120 deg/s" in checks.causes()[0]
+    assert "at most 29.4 deg at 120 deg/s" in checks.causes()[0]  # (0.02 s + persist_s) x 120 deg/s + 3 deg
+
+
+def test_after_a_gap_the_vehicle_may_have_moved_that_far():
+    """A link stall of 1 s during a 60 deg/s turn: the first sample after it is 60 deg on, and
+    accepted (not locked out as a jump)."""
+    checks = SensorChecks()
+    rate = math.radians(60.0)
+    for k in range(10):
+        assert checks.heading.check((rate * 0.02 * k,), 0.02 * k, True)
+    t = 0.18 + 1.0
+    assert all(checks.heading.check((rate * (t + 0.02 * k),), t + 0.02 * k, True) for k in range(10))
+    assert checks.causes() == () and checks.drain_events() == []
 
 
 def test_dvl_velocity_step_beyond_max_acceleration():
