@@ -8,8 +8,9 @@ before the estimator takes it in:
   the time between them: ``max_rate * dt + tolerance`` (depth rate in m/s, yaw rate in deg/s,
   DVL acceleration in m/s^2). After a gap all of ``dt`` counts (the vehicle may have moved that
   far); within a run of rejections ``dt`` grows by at most ``persist_s`` beyond its value at the
-  first rejection, so a lasting offset is not let in just because time passed. The sample is **rejected** and the last accepted one held (its age
-  grows: a signal rejected for long goes stale as well). Rejected for ``persist_s`` in a row:
+  first rejection, so a lasting offset is not let in just because time passed. The sample is
+  **rejected** and the last accepted one held (its age grows: a signal rejected for long goes
+  stale as well). Rejected for ``persist_s`` in a row:
   the signal's cause (``depth_spike``, ``heading_jump``, ``dvl_spike``), with the measured value.
 - **frozen**: new samples (fresh time stamps) whose value repeats bit for bit for at least
   ``frozen_min_samples`` samples and ``frozen_s`` of time in which the vehicle was driven and
