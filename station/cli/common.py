@@ -190,8 +190,8 @@ def log_problem(log: object) -> str | None:
     Control never waits for the log, so a failing disk shows here, after the run."""
     fatal = getattr(log, "fatal_error", None)
     if fatal:
-        return (f"writing stopped at the first write error: {fatal}; control went on; the log holds what "
-                "was written before it (rov-station recover IN OUT rebuilds its index)")
+        return (f"writing stopped at the first write error: {fatal}; control went on; the chunks written "
+                "before it may be rescued with rov-station recover IN OUT")
     errors = int(getattr(log, "errors", 0) or 0)
     if errors == 0:
         return None

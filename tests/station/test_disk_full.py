@@ -70,9 +70,10 @@ def test_a_disk_that_fills_during_the_run_stops_the_log_once_and_control_goes_on
                                 "File too large (errno 27, EFBIG)")
     assert "error logging message" not in out.stderr and "Traceback" not in out.stderr
     assert 0 < log.stat().st_size <= limit  # what was written before the error is kept
-    rescued = tmp_path / "rescued.mcap"
+    rescued = tmp_path / "rescued.mcap"  # whole chunks before the error, if any (they are flushed on wall time)
     out = rov("recover", str(log), str(rescued))
-    assert out.returncode == 0 and rescued.exists(), out.stderr
+    assert out.returncode in (0, 2) and "Traceback" not in out.stderr, out.stderr
+    assert rescued.exists() == (out.returncode == 0)
 
 
 def test_in_the_loop_a_full_disk_is_one_event_control_goes_on_and_thrust_ends_neutral(tmp_path):
