@@ -9,6 +9,7 @@ physics up to the station clock's ``now``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from typing import Literal
@@ -21,6 +22,9 @@ from sim.floor import FloorParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample
 from sim.vehicle import SimVehicle
 from vehicle.params import CurrentParams, VehicleParams
+
+_FIELDS = tuple(f.name for f in dataclasses.fields(Measurement))
+assert _FIELDS[-2:] == ("armed", "mode") and len(_FIELDS) == 13, _FIELDS  # the order _collect builds
 
 
 class SimDriverSettings(BaseModel):
@@ -162,28 +166,22 @@ class SimDriver(DriverBase):
         """Fold the sensor samples that became available into the latest-value store."""
         assert self.sim is not None
         m = self._latest
-        fields: dict[str, object] = {}
+        samples = self.sim.poll_sensors()
+        if not samples and m.armed == self.armed:
+            return
+        # the fields in Measurement's order (positional: cheaper than a dict of keywords)
+        (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid, altitude, dvl_t,
+         _, _) = (getattr(m, name) for name in _FIELDS)
         off = self._offset_s
-        for sample in self.sim.poll_sensors():
+        for sample in samples:
             self._samples += 1
             if isinstance(sample, DepthSample):
-                fields.update(depth_m=sample.depth_m, depth_time_s=sample.time_s + off)
+                depth, depth_t = sample.depth_m, sample.time_s + off
             elif isinstance(sample, AttitudeSample):
-                fields.update(
-                    heading_rad=sample.heading_rad,
-                    roll_rad=sample.roll_rad,
-                    pitch_rad=sample.pitch_rad,
-                    yaw_rate_rad_s=sample.yaw_rate_rad_s,
-                    attitude_time_s=sample.time_s + off,
-                )
+                heading, roll, pitch = sample.heading_rad, sample.roll_rad, sample.pitch_rad
+                yaw_rate, attitude_t = sample.yaw_rate_rad_s, sample.time_s + off
             elif isinstance(sample, DvlSample):
-                fields.update(
-                    dvl_velocity_m_s=tuple(sample.velocity_m_s),
-                    dvl_valid=sample.valid,
-                    altitude_m=sample.altitude_m,
-                    dvl_time_s=sample.time_s + off,
-                )
-        if fields or m.armed != self.armed:
-            values = {name: getattr(m, name) for name in m.__slots__}  # type: ignore[attr-defined]
-            values.update(fields, armed=self.armed, mode="sim")
-            self._latest = Measurement(**values)  # type: ignore[arg-type]
+                dvl_v, dvl_valid = tuple(sample.velocity_m_s), sample.valid
+                altitude, dvl_t = sample.altitude_m, sample.time_s + off
+        self._latest = Measurement(depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid,
+                                   altitude, dvl_t, self.armed, "sim")
