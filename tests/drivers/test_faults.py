@@ -104,7 +104,8 @@ def test_each_detected_fault_reaches_its_failsafe_and_never_thrusts_disarmed(tmp
     frozen = kind == "frozen"
     path = station_file(tmp_path, one_fault(kind, signal, duration_s=6.0 if frozen else 3.0, **extra), safety)
     mission = {"frozen:depth": "depth_step", "frozen:dvl": "paper_northbound"}.get(f"{kind}:{signal}", "paper_yaw")
-    results, causes, st = fly(path, FAULT_AT_S + (7.0 if frozen else 4.0), mission=mission)
+    log = tmp_path / "run.mcap" if cause in SENSOR_CAUSES else None
+    results, causes, st = fly(path, FAULT_AT_S + (7.0 if frozen else 4.0), log_path=log, mission=mission)
     assert any(c.startswith(cause) for c in causes), causes
     first = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
     # after the fault, within the stale limits (frozen: once commanded for frozen_s)
@@ -119,6 +120,10 @@ def test_each_detected_fault_reaches_its_failsafe_and_never_thrusts_disarmed(tmp
         # the measured value is in the cause; the failsafe that needs the failed signal is neutral
         text = next(c for c in causes if c.startswith(cause))
         assert (" m" in text or " deg" in text) and ("rejected for" in text or "unchanged over" in text), text
+        assert log is not None
+        texts = [m["message"] for _, m in read_run(log).messages["/events"]]
+        assert any(f"FAILSAFE ({cause}: " in t for t in texts), texts  # logged, with the value
+        assert any(t.startswith(("depth ", "heading ", "dvl ")) for t in texts)  # the checks' own event
         failsafe = [r for r in results if r.safety_state == SafetyState.FAILSAFE]
         if not cause.startswith("dvl"):
             assert all(r.commands.is_neutral for r in failsafe)
