@@ -19,14 +19,25 @@ Integral action (optional per axis, ``ki`` > 0): a PI reaching law on the same s
 so with a constant unmodelled force d (a current, a wrong net buoyancy, less drag than the
 file) the closed loop ds/dt = -k s - ki z + d/E settles at s = 0, hence e1 = 0 (the plain law
 settles at s = d / (E k), an offset of d / (E k C) in position). ki is in 1/s^2; z in the units
-of s times seconds (m, rad). Chosen over a disturbance observer by measurement (docs/results.md):
-it needs no acceleration estimate, so the noisy DVL does not enter it twice. Anti-windup:
+of s times seconds (m, rad). Anti-windup:
 
 - z is bounded so that the integral's force |E ki z| <= integral_limit (N, N m);
 - conditional integration: z is not advanced where the unclipped force is beyond force_limit
   and integrating would push it further out;
 - bumpless: z starts at 0 when the controller is built or :meth:`reset` (on arming), and is
   kept across mission changes and holds (the disturbance it has learnt is still there).
+
+Disturbance observer (optional per axis, ``dob_bandwidth`` L > 0, rad/s), the alternative to
+the integral surface (measured against it in docs/results.md): a first-order observer on the
+nominal model E dx/dt = F_vis(x) + F + d, without differentiating the measured velocity x,
+
+    d_hat = q + L E x,     dq/dt = -L (q + F_vis(x) + F + L E x)
+
+so that d(d_hat)/dt = L (d - d_hat): d_hat is d low-passed at L. The law subtracts it,
+F = clip(E u - d_hat), with F the force actually commanded (after the clip) fed back into the
+observer, so a saturated axis does not wind it up; |d_hat| <= integral_limit; q is stepped
+exactly for a held input (q <- a q - (1 - a)(F_vis + F + L E x), a = exp(-L dt)), starts so
+that d_hat = 0 at the first step and restarts on :meth:`reset`.
 """
 
 from __future__ import annotations
@@ -40,7 +51,7 @@ import numpy as np
 
 from station.control.errors import TWO_PI, axis_errors
 from station.control.fuzzy import adapt_saturated_floats, adapt_saturated_gain, normalise
-from station.control.model import NominalModel, alpha
+from station.control.model import NominalModel, alpha, f_vis
 from station.control.switching import AxisSwitching
 from station.control.types import AxisOutput, AxisReference, AxisState
 
@@ -73,12 +84,14 @@ class SlidingGains:
     force_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
     ki: np.ndarray = field(default_factory=lambda: np.zeros(4))
     integral_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
+    dob_bandwidth: np.ndarray = field(default_factory=lambda: np.zeros(4))  # rad/s, 0: no observer
     force_floor: np.ndarray = field(init=False, repr=False, compare=False)  # -force_limit
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c", _axis_array(self.c, "c", positive=True))
         object.__setattr__(self, "eps", _axis_array(self.eps, "eps"))
         object.__setattr__(self, "ki", _axis_array(self.ki, "ki"))
+        object.__setattr__(self, "dob_bandwidth", _axis_array(self.dob_bandwidth, "dob_bandwidth"))
         object.__setattr__(
             self, "integral_limit", _axis_array(self.integral_limit, "integral_limit", positive=True, allow_inf=True)
         )
@@ -91,6 +104,10 @@ class SlidingGains:
     @property
     def integrating(self) -> bool:
         return bool(np.any(self.ki > 0.0))
+
+    @property
+    def observing(self) -> bool:
+        return bool(np.any(self.dob_bandwidth > 0.0))
 
     def integral_bound(self, inertia: np.ndarray) -> np.ndarray:
         """Bound on |z| per axis: integral_limit / (E ki); 0 where ki = 0 (no integral)."""
@@ -157,19 +174,22 @@ def sliding_mode_step(
     xdd_d_body: np.ndarray,
     velocity: np.ndarray,
     integral: np.ndarray | None = None,
+    disturbance: np.ndarray | None = None,
 ) -> AxisOutput:
     """One evaluation of the law (eqs 19-21, 13), vectorised over (..., 4).
 
     velocity is the measured body velocity [u, v, w, r] that alpha is evaluated at; k is
     the reaching-law gain per axis (fixed or fuzzy); ``integral`` the integral z of s (m, rad)
-    when the law has integral action (see the module docstring), else None.
+    when the law has integral action (see the module docstring), else None; ``disturbance``
+    the observer's estimate d_hat (N, N m) subtracted from the force, else None.
     """
     s = gains.c * e1 + e2  # eq 19
     reaching = -gains.eps * gains.switching(s) - k * s  # eq 20
     if integral is not None:
         reaching = reaching - gains.ki * integral
     u = (xdd_d_body - alpha(model, velocity)) + reaching - gains.c * e2  # eq 21
-    force = np.minimum(np.maximum(model.inertia * u, gains.force_floor), gains.force_limit)  # eq 13, clipped
+    wanted = model.inertia * u if disturbance is None else model.inertia * u - disturbance
+    force = np.minimum(np.maximum(wanted, gains.force_floor), gains.force_limit)  # eq 13, clipped
     if np.shape(k) != s.shape:
         k = np.broadcast_to(k, s.shape)
     return AxisOutput(e1=e1, e2=e2, s=s, k=k, u=force / model.inertia, force=force)
@@ -203,6 +223,7 @@ class _SlidingLaw(ABC):
         self._bound = gains.integral_bound(model.inertia)
         self._integral: np.ndarray | None = None
         self._floats: _LawFloats | None = None
+        self._observer: DisturbanceObserver | None = DisturbanceObserver(model, gains) if gains.observing else None
 
     @property
     def integral(self) -> np.ndarray | None:
@@ -225,6 +246,8 @@ class _SlidingLaw(ABC):
             return self._update_one(state, ref, dt_s)
         e1, e2, xdd_d = axis_errors(state, ref)
         k = self._gain(e1, e2)
+        if self._observer is not None:
+            return self._observed(state, k, e1, e2, xdd_d, dt_s)
         if not self.gains.integrating:
             return sliding_mode_step(self.model, self.gains, k, e1, e2, xdd_d, state.velocity)
         z = self._integral
@@ -305,9 +328,71 @@ class _SlidingLaw(ABC):
             self._integral = np.array(znew)
         return out
 
+    def _observed(
+        self, state: AxisState, k: np.ndarray, e1: np.ndarray, e2: np.ndarray, xdd_d: np.ndarray, dt_s: float
+    ) -> AxisOutput:
+        """The law with the disturbance observer's estimate (and the integral, if any)."""
+        assert self._observer is not None
+        d_hat = self._observer.estimate(state.velocity)
+        z = None
+        if self.gains.integrating:
+            z = self._integral
+            if z is None or z.shape != e1.shape:
+                z = np.zeros_like(e1)
+        out = sliding_mode_step(self.model, self.gains, k, e1, e2, xdd_d, state.velocity, z, d_hat)
+        if z is not None:
+            self._integral = advance_integral(self.gains, self._bound, z, out, dt_s)
+        self._observer.advance(state.velocity, out.force, dt_s)
+        return out
+
+    @property
+    def disturbance(self) -> np.ndarray | None:
+        """The observer's last estimate d_hat per axis (N, N m), None without one."""
+        return None if self._observer is None else self._observer.last
+
     def reset(self) -> None:
-        """Forget the integral (on arming): the next step starts from z = 0."""
+        """Forget the integral and the observer (on arming): the next step starts from zero."""
         self._integral = None
+        if self._observer is not None:
+            self._observer.reset()
+
+
+class DisturbanceObserver:
+    """The first-order nominal-model observer of the module docstring, on (..., 4) arrays;
+    axes with dob_bandwidth 0 estimate 0."""
+
+    def __init__(self, model: NominalModel, gains: SlidingGains) -> None:
+        self.model = model
+        self.bandwidth = gains.dob_bandwidth
+        self.on = gains.dob_bandwidth > 0.0
+        self.bound = np.where(self.on, gains.integral_limit, 0.0)
+        self._q: np.ndarray | None = None
+        self.last: np.ndarray | None = None
+
+    def estimate(self, velocity: np.ndarray) -> np.ndarray:
+        """d_hat at the measured velocity (N, N m), bounded; 0 at the first step."""
+        lex = self.bandwidth * self.model.inertia * velocity
+        if self._q is None or self._q.shape != lex.shape:
+            self._q = -lex  # d_hat = 0: bumpless
+        d_hat = np.where(self.on, self._q + lex, 0.0)
+        d_hat = np.where(np.isfinite(d_hat), d_hat, 0.0)
+        self.last = np.minimum(np.maximum(d_hat, -self.bound), self.bound)
+        return self.last
+
+    def advance(self, velocity: np.ndarray, force: np.ndarray, dt_s: float) -> None:
+        """Step q over dt_s (s) with the force commanded at this step held."""
+        assert self._q is not None
+        lex = self.bandwidth * self.model.inertia * velocity
+        a = np.exp(-self.bandwidth * dt_s)
+        target = -(f_vis(self.model, velocity) + force + lex)
+        q = a * self._q + (1.0 - a) * target
+        # a q that would put d_hat beyond its bound is held at the bound (no wind-up)
+        q = np.minimum(np.maximum(q, -self.bound - lex), self.bound - lex)
+        self._q = np.where(np.isfinite(q), q, -lex)
+
+    def reset(self) -> None:
+        self._q = None
+        self.last = None
 
 
 def _sign(x: float) -> float:

@@ -40,6 +40,7 @@ from station.plant import simulated_vehicle
 from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
 from station.review.compare import CompareResult, CompareSettings, ControllerSpec, compare, write_compare
 from station.review.evaluate import MetricSettings, evaluate
+from station.review.observer import ObserverSettings, observer_study
 from station.review.report import report
 from station.review.results_model import COMMAND, CROSSCHECK_MISSION, KINDS, MISSIONS, Results, ResultsConfig
 from station.review.results_page import write_page
@@ -193,8 +194,12 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Ex
     alternatives = alternative_vehicles(cfg, specs, missions, batch, log)
     fixed = fixed_k_study(cfg, specs, missions, vehicle, batch, flown, log, executor)
     deadband = deadband_study(cfg, specs, missions["depth_step"], vehicle, batch, log)
+    observed = ObserverSettings(cfg.observer_runs, cfg.seed + 3, cfg.observer_bandwidths)
+    observer = observer_study(specs, missions, vehicle, batch, cfg.tuning, cfg.spread, observed, log)
+    cfg.figures.mkdir(parents=True, exist_ok=True)
+    (cfg.figures / "observer.json").write_text(json.dumps(observer, indent=1) + "\n")
     wall["studies"] = time.perf_counter() - start
-    return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall, off, alternatives, fixed, deadband)
+    return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall, off, alternatives, fixed, deadband, observer)
 
 
 def off_design(
@@ -336,6 +341,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
     parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
     parser.add_argument("--fixed-k-runs", type=int, default=ResultsConfig.fixed_k_runs, help="vehicles of the fixed-k study")
+    parser.add_argument("--observer-runs", type=int, default=ResultsConfig.observer_runs, help="vehicles of the observer study")
     parser.add_argument(
         "--quick",
         action="store_true",
@@ -357,12 +363,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         crosscheck=not args.no_crosscheck,
         sim_vehicle=args.sim_vehicle,
         fixed_k_runs=args.fixed_k_runs,
+        observer_runs=args.observer_runs,
     )
     if args.quick:
         cfg = replace(
             cfg,
             runs=min(args.runs, 10),
             fixed_k_runs=4,
+            observer_runs=4,
             duration_s=args.duration or 15.0,
             tuning=replace(cfg.tuning, random_per_gain=1, refine_per_gain=1, max_widenings=0, vehicles=2),
         )

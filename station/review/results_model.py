@@ -36,6 +36,8 @@ class ResultsConfig:
     off_design: tuple[float, float, float] = (0.6, 1.3, 0.2)  # damping factor, mass factor, current m/s
     alternatives: tuple[str, ...] = ("bluerov2_heavy_wu2018", "bluerov2")
     fixed_k_runs: int = 100
+    observer_runs: int = 50
+    observer_bandwidths: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0)  # rad/s, station.review.observer.BANDWIDTHS
     seed: int = 1
     tune: bool = False
     tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, max_widenings=5, vehicles=8)
@@ -63,3 +65,4 @@ class Results:
     alternatives: dict[str, dict[str, CompareResult]] = field(default_factory=dict)  # vehicle -> mission -> result
     fixed_k: dict[str, CompareResult] = field(default_factory=dict)  # mission -> fsmc vs the same surface, fixed k
     deadband: list[dict[str, Any]] = field(default_factory=list)
+    observer: dict[str, Any] = field(default_factory=dict)  # station.review.observer

@@ -489,6 +489,50 @@ def _deadband(results: Results) -> list[str]:
     return lines
 
 
+def _observer(results: Results) -> list[str]:
+    doc = results.observer
+    if not doc:
+        return ["(skipped)"]
+    from station.review.observer import choice
+
+    chosen = choice(doc)
+    lines = [
+        "Issue 11 left the integral action's form to measurement: an integral sliding surface (the shipped PI "
+        "reaching law, ki tuned over the ensemble) or a disturbance observer (a first-order nominal-model observer "
+        "per axis, `dob_bandwidth`, station/control/smc.py). Each shipped sliding-mode file flies as it is and with "
+        "ki = 0 and the observer on every axis; the observer's bandwidth is the best of "
+        + ", ".join(f"{float(b):g}" for b in next(iter(doc["controllers"].values()))["bandwidth_costs"])
+        + " rad/s on the tuning's ensemble and cost (a smaller search than ki had). Judged on "
+        f"{doc['runs']} ensemble vehicles per mission (paired), the nominal vehicle holding station on "
+        f"paper_northbound in a {doc['current_m_s']:g} m/s current from {doc['directions']} directions, and the "
+        "nominal vehicle with damping x0.5 ([figures/observer.json](figures/observer.json)). Words are the "
+        "observer's against the integral.",
+        "",
+        "| controller | bandwidth (rad/s) | IAE, stepped axis (every mission) | dead-band-free TV | steady state in "
+        f"{doc['current_m_s']:g} m/s | damping x0.5 | measured choice |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, c in chosen.items():
+        w, d = c["words"], c["details"]
+        iae = "; ".join(f"{k.split(' ', 1)[1]} {v}" for k, v in d.items() if k.startswith("iae "))
+        tv = "; ".join(f"{k.split(' ', 1)[1]} {v}" for k, v in d.items() if k.startswith("chatter_free_tv_per_s "))
+        lines.append(
+            f"| {label} | {c['bandwidth_rad_s']:g} | {w['iae']}: {iae} | {w['chatter_free_tv_per_s']}: {tv} | "
+            f"{w.get('current', '-')}: {d.get('current', '-')} | {w['soft']}: {d['soft']} | **{c['choice']}** |"
+        )
+    kept = {c["choice"] for c in chosen.values()}
+    if kept == {"integral"}:
+        lines += ["", "Measured choice: the **integral sliding surface** stays the shipped integral action (the "
+                  "observer is worse on at least one criterion above, or better on none)."]
+    elif kept == {"observer"}:
+        lines += ["", "Measured choice: the **disturbance observer** is not worse on any criterion and better on "
+                  "one or more; the shipped files still carry the tuned integral (switching needs a re-tune with "
+                  "the observer's bandwidth among the tuned gains)."]
+    else:
+        lines += ["", "Measured choice differs by controller (table); the shipped files keep the tuned integral."]
+    return lines
+
+
 def render(results: Results) -> str:
     cfg = results.config
     b = results.batch
@@ -584,6 +628,10 @@ def render(results: Results) -> str:
         "## Dead band",
         "",
         *_deadband(results),
+        "",
+        "## Integral surface against a disturbance observer",
+        "",
+        *_observer(results),
         "",
         "## Per mission",
         "",

@@ -23,6 +23,8 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
         crosscheck=True,
         tune=True,
         fixed_k_runs=2,
+        observer_runs=2,
+        observer_bandwidths=(1.0,),
         alternatives=("bluerov2_heavy_wu2018",),
         tuning=TuningSettings(random_per_gain=1, refine_per_gain=0, max_widenings=0, vehicles=1),
     )
@@ -41,6 +43,7 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
         "## The other vehicle files",
         "## The fuzzy adapter against a fixed k",
         "## Dead band",
+        "## Integral surface against a disturbance observer",
         "## Per mission",
         "## Chattering",
         "## Batch against the station loop",
@@ -58,6 +61,9 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
     assert tuning["budget_per_axis"] == {"fsmc": 9, "smc": 6, "pid": 4}  # 1 + 1 per tuned gain
     assert "Reduced budget" in page and "3 vehicles" in page
     assert {r["controller"] for r in results.deadband} == {"fsmc", "smc", "pid"}
+    assert set(results.observer["controllers"]) == {"fsmc", "smc"}
+    assert json.loads((tmp_path / "docs" / "figures" / "observer.json").read_text())["controllers"].keys() == {"fsmc", "smc"}
+    assert "measured choice" in page
     assert set(results.off_design) == set(results.fixed_k) == {"paper_northbound", "paper_yaw", "depth_step"}
     fixed_table = (tmp_path / "docs" / "figures" / "fixed_k" / "paper_yaw" / "compare.md").read_text()
     assert "fixed-k" in fixed_table
