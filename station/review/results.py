@@ -41,6 +41,7 @@ from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
 from station.review.compare import CompareResult, CompareSettings, ControllerSpec, compare, write_compare
 from station.review.evaluate import MetricSettings, evaluate
 from station.review.observer import ObserverSettings, observer_study
+from station.review.pitch import pitch_authority
 from station.review.report import report
 from station.review.results_model import COMMAND, CROSSCHECK_MISSION, KINDS, MISSIONS, Results, ResultsConfig
 from station.review.results_page import write_page
@@ -236,12 +237,26 @@ def alternative_vehicles(
     for name in cfg.alternatives:
         params = load_vehicle(shipped("vehicles", name)).to_params()
         out[name] = {}
-        for mission_name, mission in missions.items():
+        flights = dict(missions)
+        authority = pitch_authority(params)
+        if not authority.pitch_independent and "paper_northbound" in missions:
+            # no pitch authority: the same north step, slow enough for the hull to stay upright
+            speed = float(f"{0.6 * authority.critical_speed_m_s:.2g}")
+            flights[f"paper_northbound at {speed:g} m/s"] = slow_mission(missions["paper_northbound"], speed)
+        for mission_name, mission in flights.items():
             log(f"vehicle {name}: {mission_name}")
             result = compare(specs, mission, params, CompareSettings(runs=1, seed=cfg.seed, batch=batch))
-            write_compare(result, cfg.figures / "vehicles" / name / mission_name)
+            write_compare(result, cfg.figures / "vehicles" / name / mission_name.replace(" ", "_").replace("/", ""))
             out[name][mission_name] = result
     return out
+
+
+def slow_mission(mission: MissionConfig, max_velocity_m_s: float) -> MissionConfig:
+    """``mission`` with its north and east reference speed limited to ``max_velocity_m_s``."""
+    data = mission.model_dump(mode="json")
+    for axis in ("north", "east"):
+        data["shaping"][axis]["max_velocity"] = max_velocity_m_s
+    return type(mission).model_validate(data)
 
 
 def fixed_k_spec(fsmc: ControllerSpec) -> ControllerSpec:

@@ -424,9 +424,23 @@ def _alternatives(results: Results) -> list[str]:
         "The shipped gains on the other vehicle files, the station's model and the simulator both that file "
         "(nominal vehicle, no current; [figures/vehicles](figures/vehicles)). Issue 11 found both losing about 90 "
         "degrees of heading on paper_northbound; the cause was the Munk moment, which the nominal model now carries "
-        "(station/control/model.py). The 6-thruster `bluerov2` has its two vertical thrusters on the pitch axis "
-        "(no pitch authority): horizontal thrust 8.5 cm below the centre against a 2 cm BG pitches it over on a fast "
-        "run, which no 4-DOF law can hold.",
+        "(station/control/model.py). Pitch authority, from each file (station/review/pitch.py):",
+        "",
+    ]
+    from station.config.vehicle import load_vehicle
+    from station.paths import shipped
+    from station.review.pitch import pitch_authority
+
+    for vehicle in results.alternatives:
+        params = load_vehicle(shipped("vehicles", vehicle)).to_params()
+        lines.append(f"- {pitch_authority(params).describe(vehicle)}")
+    lines += [
+        "",
+        "So a vehicle without pitch authority pitches over on paper_northbound's 1 m/s north step whatever the law "
+        "(the leveller's pitch moment has no thrusters to act through): it is the vehicle file's geometry and "
+        "hydrodynamics (thrusters below the centre, BG 2 cm, |Z_wdot| > |X_udot|) and its rank-5 allocation, not the "
+        "leveller or the allocator. The station cannot fix it in a 4-DOF law; what it can do is fly slower, so such a "
+        "vehicle also flies the same step with the north/east reference limited to 0.6 u_crit (below).",
         "",
     ]
     for vehicle, by_mission in results.alternatives.items():
