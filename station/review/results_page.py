@@ -156,14 +156,22 @@ def _tuning(results: Results) -> list[str]:
         f"factor). Every candidate flies the same {s['vehicles']} vehicles of the ensemble (damping x"
         f"{1 - spread.get('damping', 0):g}..{1 + spread.get('damping', 0):g}, mass x{1 - spread.get('mass', 0):g}.."
         f"{1 + spread.get('mass', 0):g}, added mass x{1 - spread.get('added_mass', 0):g}..{1 + spread.get('added_mass', 0):g}, "
-        f"current 0..{spread.get('current_m_s', 0):g} m/s from any direction, own sensor noise; the station's model "
+        f"current 0..{spread.get('current_m_s', 0):g} m/s from any direction, own sensor noise"
+        + (
+            f", measurement latency 0..{spread['latency_s']:g} s on top of the sensors' own (what the controller sees "
+            "arrives that much later, as the station's latency fault: gains tuned without it limit-cycled yaw at "
+            "0.15 s, tests/station/test_incidents.py)"
+            if spread.get("latency_s")
+            else ""
+        )
+        + "; the station's model "
         f"the nominal file); cost J = mean over them of IAE / |step| + {s['chatter_weight_s2']:g} s^2 x dead-band-free "
         f"command TV per second + {s['limit_cycle_weight_s']:g} s x peak-to-peak / limit-cycle bound, 100 s for a "
         "vehicle that diverged; each axis on its own mission (surge: paper_northbound, heave: depth_step, yaw: "
         "paper_yaw; sway flies surge's candidates, holding station, during the surge search). The winners are the "
         "shipped `configs/controllers/<kind>.toml` (one set). Procedure: `station/review/tuning.py` "
         "(`tune_ensemble`); record: [figures/tuning.json](figures/tuning.json)"
-        + (f"; it took {_duration(t['wall_s'])} on this shared machine (2 cores, 8 jobs)" if "wall_s" in t else "")
+        + (f"; it took {_duration(t['wall_s'])} on this shared machine (2 cores, 4 helpers' jobs)" if "wall_s" in t else "")
         + ".",
         "",
         "| controller | axis | mission | J start | J tuned | candidates | widenings | on the box edge | tuned gains |",
@@ -563,10 +571,12 @@ def render(results: Results) -> str:
         f"and `docs/figures/`; `{COMMAND} --tune` first re-tunes the shipped files over the ensemble (Tuning below). "
         "Nothing on this page is typed in by hand. Metric definitions: [metrics.md](metrics.md).",
         "",
-        f"**Reduced budget.** Issue 11 asks for a Monte Carlo of 1,000 vehicles; this machine has 2 cores shared by "
-        f"8 jobs, so this page flies **{cfg.runs} vehicles** per controller and mission ({cfg.fixed_k_runs} for the "
-        "fuzzy-against-fixed-k study), and the tuning flew the budget stated under Tuning. Medians are stable at this "
-        "size; p95 values and counts of rare failures are less so.",
+        f"**Reduced budget: {cfg.runs} vehicles, not 1,000.** Issue 11 asks for a Monte Carlo of 1,000 vehicles; "
+        f"this machine has 2 cores shared by 4 helpers' jobs, so this page flies **{cfg.runs} vehicles** per "
+        f"controller and mission ({cfg.fixed_k_runs} for the fuzzy-against-fixed-k study, {cfg.observer_runs} for "
+        "the observer study), and the tuning flew the budget stated under Tuning. At this run's measured rate the "
+        f"Monte Carlo alone would take about {_duration(mc_wall * 1000 / max(cfg.runs, 1))} at 1,000 vehicles. "
+        "Medians are stable at this size; p95 values and counts of rare failures are less so.",
         "",
         "## Issue 11's targets",
         "",
