@@ -78,14 +78,13 @@ def pick_bandwidth(
 ) -> tuple[float, dict[str, float]]:
     """The bandwidth with the lowest summed tuning cost over the tuning's ensemble."""
     cases = ensemble_cases(vehicle, tuning.vehicles, tuning.spread, seed=tuning.seed)
-    costs: dict[str, float] = {}
-    for bw in bandwidths:
-        dob = with_observer(config, bw)
-        total = 0.0
-        for axis, name in AXIS_MISSIONS.items():
-            ev = _fly(missions[name], dob, cases, batch, vehicle)
-            total += float(run_cost(ev, AXIS_INDEX[axis], tuning.chatter_weight_s2, tuning.limit_cycle_weight_s).mean())
-        costs[f"{bw:g}"] = total
+    configs = [with_observer(config, bw) for bw in bandwidths]
+    totals = np.zeros(len(configs))
+    for axis, name in AXIS_MISSIONS.items():  # every bandwidth in one batch, a block of rows each
+        result = run_batch(missions[name], configs, cases * len(configs), batch, nominal=vehicle)
+        cost = run_cost(evaluate(result.signals()), AXIS_INDEX[axis], tuning.chatter_weight_s2, tuning.limit_cycle_weight_s)
+        totals += cost.reshape(len(configs), len(cases)).mean(axis=1)
+    costs = {f"{bw:g}": float(t) for bw, t in zip(bandwidths, totals, strict=True)}
     best = min(costs, key=lambda k: costs[k])
     return float(best), costs
 
