@@ -14,8 +14,12 @@ tracemalloc costs: a tick took 1.1 ms of CPU without it and 6.2 ms with it (2026
 traces only the last part of the run; the block count watches all of it at no cost.
 
 ``test_soak_short`` (90 simulated seconds, ~5 faults) runs in the default suite;
-``test_soak_two_hours`` (7,200 simulated seconds, ~300 faults) is marked ``soak``:
-``python -m pytest -m soak tests/soak``.
+``test_soak_two_hours`` (7,200 simulated seconds, 380 faults) is marked ``soak``:
+``python -m pytest -m soak tests/soak``. Measured 2026-12-18 on the 2-core machine at load 6-10,
+nice 10: 53 min 18 s of wall time, 15 min 8 s of CPU; 380 faults injected and logged, 276 of
+them required a failsafe and reached it, 358 failsafe transitions, 278 re-arms; tracemalloc
+growth 270 kB over the last 600 s (bound 1,500 kB), allocated blocks +8,044 over 6,600 s (bound
+50,000). Before tracemalloc was cut to a window it never finished (a tick at 6.2 ms of CPU).
 """
 
 from __future__ import annotations
