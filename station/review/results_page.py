@@ -575,7 +575,7 @@ def render(results: Results) -> str:
         f"this machine has 2 cores shared by 4 helpers' jobs, so this page flies **{cfg.runs} vehicles** per "
         f"controller and mission ({cfg.fixed_k_runs} for the fuzzy-against-fixed-k study, {cfg.observer_runs} for "
         "the observer study), and the tuning flew the budget stated under Tuning. At this run's measured rate the "
-        f"Monte Carlo alone would take about {_duration(mc_wall * 1000 / max(cfg.runs, 1))} at 1,000 vehicles. "
+        f"Monte Carlo alone would take {_duration(mc_wall * 1000 / max(cfg.runs, 1))} at 1,000 vehicles. "
         "Medians are stable at this size; p95 values and counts of rare failures are less so.",
         "",
         "## Issue 11's targets",
