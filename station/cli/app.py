@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import Annotated
 
 import typer
@@ -51,8 +52,31 @@ def _root(
     """Topside control station for tethered ROVs."""
 
 
-def _register() -> None:
-    for name in COMMAND_MODULES:
+# The modules that register each command: a call imports only its command's modules (a
+# check-config does not pay for scipy.signal and matplotlib); help, no command or an unknown
+# one imports them all. tests/station/test_cli.py checks this table against the modules.
+COMMANDS: dict[str, tuple[str, ...]] = {
+    "check-config": ("station.cli.check_config",),
+    "sim": ("station.cli.sim",),
+    "run": ("station.cli.run",),
+    "bench": ("station.cli.bench",),
+    "recover": ("station.cli.recover",),
+    "sim-vehicle": ("station.cli.sim_vehicle", "station.cli.sim_vehicle_can"),
+    "report": ("station.cli.review",),
+    "compare": ("station.cli.review",),
+    "motor-test": ("station.cli.motor_test",),
+    "vehicle-params": ("station.cli.vehicle_params",),
+    "sweep": ("station.cli.sweep",),
+    "identify": ("station.cli.identify",),
+    "tune": ("station.cli.identify",),
+    "gamepad": ("station.cli.gamepad",),
+}
+
+
+def _register(argv: list[str] | None = None) -> None:
+    args = sys.argv[1:] if argv is None else argv
+    command = next((a for a in args if not a.startswith("-")), None)
+    for name in COMMANDS.get(command or "", COMMAND_MODULES):
         importlib.import_module(name)
 
 

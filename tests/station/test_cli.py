@@ -1,5 +1,6 @@
 """The command line as a user types it: real subprocesses of the installed entry point."""
 
+import os
 import shutil
 import signal
 import subprocess
@@ -25,9 +26,31 @@ def test_version():
     assert out.stdout.startswith("rov-station ")
 
 
+def test_each_command_imports_only_the_modules_that_register_it():
+    import importlib
+
+    from station.cli import app as cli
+
+    for name in cli.COMMAND_MODULES:
+        importlib.import_module(name)
+    registered: dict[str, set[str]] = {c.name: {c.callback.__module__} for c in cli.app.registered_commands}
+    for group in cli.app.registered_groups:
+        registered[group.name] = {c.callback.__module__ for c in group.typer_instance.registered_commands}
+    assert {k: set(v) for k, v in cli.COMMANDS.items()} == registered
+    assert {m for mods in cli.COMMANDS.values() for m in mods} == set(cli.COMMAND_MODULES)
+    probe = ("import sys; from station.cli import app; app._register(sys.argv[1:]); "
+             "print(sorted(m for m in sys.modules if m.startswith('station.cli.')))")
+    out = subprocess.run([sys.executable, "-c", probe, "check-config", "x.toml"], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "['station.cli.app', 'station.cli.check_config', 'station.cli.common']", out.stderr
+    out = subprocess.run([sys.executable, "-c", probe, "--help"], capture_output=True, text=True, timeout=60)
+    assert all(m in out.stdout for m in cli.COMMAND_MODULES), out.stdout
+
+
 def test_sim_writes_a_log_and_prints_a_summary(tmp_path):
     log = tmp_path / "first.mcap"
-    out = rov("sim", "--mission", "paper_yaw", "--duration", "20", "--out", str(log), "--no-progress")
+    # a terminal wide enough for the log's path on one line (pytest-xdist's tmp paths are longer)
+    out = rov("sim", "--mission", "paper_yaw", "--duration", "20", "--out", str(log), "--no-progress",
+              env={**os.environ, "COLUMNS": "200"})
     assert out.returncode == 0, out.stderr
     for word in ("surge", "sway", "heave", "yaw", "RMS", "overruns", str(log), "dropped"):
         assert word in out.stdout, word
