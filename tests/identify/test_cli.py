@@ -62,14 +62,13 @@ def test_identify_bad_input_exits_2(tmp_path):
     assert res.returncode == 2 and "junk.mcap" in res.stderr
 
 
-def test_identify_validation_and_tune_on_a_local_cluster(hidden_logs, tmp_path):
+def test_identify_validation_and_tune_on_a_local_cluster(hidden_logs, identified, tmp_path):
     """--workers: identify's replays and tune's candidates as tasks on a LocalCluster."""
     out = tmp_path / "G.toml"
     res = rov("identify", str(hidden_logs[0.0]), "--vehicle", "bluerov2_heavy", "--out", str(out), "--workers", "2")
     assert res.returncode == 0, res.stderr
     assert "LocalCluster, 2 worker processes" in res.stdout
-    here = tmp_path / "here.toml"
-    assert rov("identify", str(hidden_logs[0.0]), "--vehicle", "bluerov2_heavy", "--out", str(here)).returncode == 0
+    here = identified  # the same log identified in one process
     assert out.read_text().split("\n", 1)[1] == here.read_text().split("\n", 1)[1]  # all but the dated header line
     tuned = tmp_path / "C.toml"
     args = ["tune", "--vehicle", str(out), "--out", str(tuned), "--controller", "smc", "--axes", "heave",

@@ -41,11 +41,9 @@ def steady_depth_error(log) -> float:
     return float(np.nanmean(np.abs(depth[last] - ref[last])))
 
 
-def test_identify_tune_fly_holds_depth(hidden_logs, tmp_path):
+def test_identify_tune_fly_holds_depth(identified, tmp_path):
     true = write_hidden(tmp_path / "true.toml")
-    g, c = tmp_path / "G.toml", tmp_path / "C.toml"
-    res = rov("identify", str(hidden_logs[0.0]), "--vehicle", "bluerov2_heavy", "--out", str(g))
-    assert res.returncode == 0, res.stderr
+    g, c = identified, tmp_path / "C.toml"  # identify of the still-water log (tests/identify/conftest.py)
     res = rov("tune", "--vehicle", str(g), "--out", str(c), "--axes", "heave", "--members", "3",
               "--random", "3", "--refine", "3")
     assert res.returncode == 0, res.stderr

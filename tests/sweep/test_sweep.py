@@ -22,7 +22,7 @@ from station.sweep.tasks import build_tasks, design_points
 SMALL_STUDY = """
 name = "small"
 missions = ["depth_step"]
-duration_s = 6.0
+duration_s = 3.0
 seed = 3
 vehicles_per_point = 6
 vehicles_per_task = 3
