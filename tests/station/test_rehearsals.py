@@ -114,11 +114,13 @@ def test_can_rehearsal_arms_on_the_first_try_and_flies(can_vehicle, tmp_path):
 
 
 def test_can_vehicle_whose_status_comes_late_arms_once_it_does(can_vehicle, tmp_path):
-    # sensors at once, VEHICLE_STATUS 2 s after the station is first heard
-    vehicle = can_vehicle("--status-delay", "2.0")
+    # sensors at once, VEHICLE_STATUS 4 s after the station is first heard: later than the
+    # station's first pre-arm check even on a loaded machine (with 2 s, a run that took over 2 s
+    # from its connect to its first tick at load 12 found the status there already)
+    vehicle = can_vehicle("--status-delay", "4.0")
     config = station_file(tmp_path, "can_sim", "port = 29536", f"port = {vehicle.port}")
     out = tmp_path / "can.mcap"
-    proc = run_station(config, out, 7.0)
+    proc = run_station(config, out, 9.0)
     assert re.search(r"arm waiting for the pre-arm check .*no VEHICLE_STATUS from the vehicle yet", proc.stderr), \
         proc.stderr
     flew = check_flew(out, proc)

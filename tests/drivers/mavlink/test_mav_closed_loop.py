@@ -167,16 +167,23 @@ def test_fsmc_in_manual_control_then_the_vehicle_dies(vehicle_process) -> None:
         killed_at = loop.clock.now()
         after: list = []
         lost_at: list[float] = []
+        age_when_lost: list[float] = []
 
         def on_tick(result) -> None:
             after.append(result)
-            if not lost_at and "link_lost" in loop.driver.health(result.t_s).faults:
+            health = loop.driver.health(result.t_s)
+            if not lost_at and "link_lost" in health.faults:
                 lost_at.append(result.t_s)
+                age_when_lost.append(health.link_age_s)
 
         loop.run(duration_s=timeout + 1.0, on_tick=on_tick)
-        # the driver reports link loss once its timeout has passed, and the loop sees it at the next
-        # tick (allowing for the age of the last frame, a tick, and a blocked disarm's wait slice)
-        assert lost_at and timeout <= lost_at[0] - killed_at + 0.1 <= timeout + 0.5
+        # the driver reports link loss once its timeout has passed since the last frame, and the loop
+        # sees it at the next tick (allowing for a tick and a blocked disarm's wait slice). Timed from
+        # the last frame, not from the kill: on a loaded machine the vehicle may have sent its last
+        # one well before it was killed (seen: 0.13 s at load 12).
+        assert lost_at and timeout <= age_when_lost[0] <= timeout + 0.5, (age_when_lost, timeout)
+        last_frame_at = lost_at[0] - age_when_lost[0]
+        assert last_frame_at <= killed_at + 0.1  # nothing from the dead vehicle but what was already on its way
         failsafe = next(r for r in after if r.safety_state == SafetyState.FAILSAFE)
         assert failsafe.t_s <= lost_at[0] + 0.02  # stale sensors may trip it first; link loss at the latest
         assert all(r.commands.is_neutral for r in after if r.t_s >= failsafe.t_s)  # failsafe_action = neutral

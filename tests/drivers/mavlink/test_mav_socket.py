@@ -11,6 +11,7 @@ from drivers.mavlink import MavlinkDriver
 from drivers.mavlink.signing import load_signing_key
 from drivers.messages import DriverError, ThrusterCommands
 from sim.ardusub.settings import ArduSubSettings
+from tests.waiting import wait_until
 
 pytestmark = pytest.mark.integration
 
@@ -141,10 +142,15 @@ def test_junk_on_the_socket_is_counted_and_ignored(vehicle_thread, heavy) -> Non
                 other.encode(other.mav.heartbeat_encode(12, 3, 209, 19, 4, 3))]
         for data in junk * 5:
             stray.sendto(data, ("127.0.0.1", port))
-        settle(driver, 0.5)
-        c = driver.health(now()).counters
-        assert c["rx_bad_prefix"] >= 10 and c["rx_truncated"] >= 5 and c["rx_bad_crc"] >= 5
-        assert c["rx_other_system"] >= 5
+        neutral = ThrusterCommands.neutral(driver.n_thrusters)
+
+        def counted() -> bool:
+            c = driver.health(now()).counters  # a counter appears with its first count
+            return all(c.get(k, 0) >= n for k, n in (("rx_bad_prefix", 10), ("rx_truncated", 5), ("rx_bad_crc", 5),
+                                                       ("rx_other_system", 5)))
+
+        # every junk datagram counted (a condition with a deadline), writing neutral meanwhile
+        assert wait_until(counted, 10.0, every=lambda: driver.write(neutral)), driver.health(now()).counters
         assert driver.link.peer == peer  # the vehicle's address, not the stray's
         health = driver.health(now())
         assert health.ok and not driver.read(now()).armed
