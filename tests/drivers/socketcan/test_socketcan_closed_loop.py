@@ -220,20 +220,36 @@ def test_steps_over_socketcand_across_processes(vehicle_process, mission):
 def test_frozen_vehicle_process_is_a_failsafe_within_the_link_timeout(vehicle_process):
     proc, port = vehicle_process
     station = station_for(None, interface="socketcand", channel="rov0", host="127.0.0.1", port=port)
-    frozen_at = []
+    frozen_at: list[float] = []
+    results: list = []
+    loop = station.loop
 
-    def freeze(loop, result):
-        os.kill(proc.pid, signal.SIGSTOP)  # the vehicle's electronics hang: no frames at all
-        frozen_at.append(result.t_s)
+    def on_tick(result) -> None:
+        # arm at 0.4 s; once armed (the pre-arm check can take longer than 0.6 s on a loaded
+        # machine: frozen while still disarmed there is no failsafe to see) and 1 s in, freeze;
+        # stop once the link timeout and a margin have passed (a deadline of 15 s in all)
+        results.append(result)
+        t = result.t_s - results[0].t_s
+        if len(results) == 1 + round(0.4 / loop.period_s):
+            loop.arm()
+        if not frozen_at and t >= 1.0 and result.safety_state == SafetyState.ARMED:
+            os.kill(proc.pid, signal.SIGSTOP)  # the vehicle's electronics hang: no frames at all
+            frozen_at.append(result.t_s)
+        if (frozen_at and result.t_s - frozen_at[0] > LINK_TIMEOUT_S + 0.5) or t > 15.0:
+            loop.stop()
 
     try:
-        results, _ = run_script(station, [(0.4, lambda loop, r: loop.arm()), (1.0, freeze)], 1.8)
+        loop.run(16.0, on_tick=on_tick)
         causes = station.loop.supervisor.failsafe_causes
     finally:
         os.kill(proc.pid, signal.SIGCONT)
         station.close()
+    assert frozen_at, "the station never armed"
     failsafe = next(r for r in results if r.safety_state == SafetyState.FAILSAFE)
-    assert failsafe.t_s - frozen_at[0] <= LINK_TIMEOUT_S + 2 * station.loop.period_s
+    # seen at the tick after the timeout: two periods, plus however late those ticks ran (an
+    # overrun on a loaded machine: 0.03 s seen at load 6)
+    late = max(r.lateness_s for r in results if frozen_at[0] <= r.t_s <= failsafe.t_s)
+    assert failsafe.t_s - frozen_at[0] <= LINK_TIMEOUT_S + 2 * station.loop.period_s + late
     # On a loaded machine the vehicle may also have missed the station's heartbeat just before
     # it froze (and said so); link loss must be among the causes either way.
     assert any(c.startswith("link_lost") for c in causes), causes
@@ -242,9 +258,23 @@ def test_frozen_vehicle_process_is_a_failsafe_within_the_link_timeout(vehicle_pr
 def test_silent_station_across_processes_the_vehicle_reports_neutral(vehicle_process):
     proc, port = vehicle_process
     station = station_for(None, interface="socketcand", channel="rov0", host="127.0.0.1", port=port)
+    loop = station.loop
+    store = loop.driver.store
+    ticks: list = []
+
+    def on_tick(result) -> None:
+        # arm at 0.4 s, then tick until the vehicle says it is armed (the pre-arm check can take
+        # longer than the 0.6 s this gave it on a loaded machine), 10 s at most; then go silent
+        ticks.append(result)
+        if len(ticks) == 1 + round(0.4 / loop.period_s):
+            loop.arm()
+        status = store.latest("VEHICLE_STATUS")
+        armed = status is not None and status.values["Armed"] == 1
+        if (armed and len(ticks) * loop.period_s >= 1.0) or len(ticks) * loop.period_s > 10.0:
+            loop.stop()
+
     try:
-        run_script(station, [(0.4, lambda loop, r: loop.arm())], 1.0)
-        store = station.loop.driver.store
+        loop.run(11.0, on_tick=on_tick)
         status = store.latest("VEHICLE_STATUS")
         assert status is not None and status.values["Armed"] == 1 and status.values["CommandTimeout"] == 0
 
