@@ -94,8 +94,11 @@ def check_settled(station, results: list) -> None:
     final = results[-1]
     assert final.safety_state == SafetyState.ARMED, station.loop.supervisor.cause
     tail = results[-100:]  # the last 2 s of loop time
-    assert all(abs(r.state.position[2] - DEPTH_M) < 0.1 for r in tail)
-    assert all(abs(math.remainder(r.state.position[3] - HEADING_RAD, 2 * math.pi)) < math.radians(5) for r in tail)
+    depth_error = max(abs(r.state.position[2] - DEPTH_M) for r in tail)
+    heading_error = max(abs(math.remainder(r.state.position[3] - HEADING_RAD, 2 * math.pi)) for r in tail)
+    late = sum(r.lateness_s > 0.5 * station.loop.period_s for r in results)
+    assert depth_error < 0.1, (depth_error, f"{late} of {len(results)} ticks late")
+    assert heading_error < math.radians(5), (math.degrees(heading_error), f"{late} of {len(results)} ticks late")
     assert max(r.state.position[2] for r in results) < DEPTH_M + 0.25  # no big overshoot
 
 
