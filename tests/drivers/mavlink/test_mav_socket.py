@@ -147,9 +147,10 @@ def test_junk_on_the_socket_is_counted_and_ignored(vehicle_thread, heavy) -> Non
         def counted() -> bool:
             c = driver.health(now()).counters  # a counter appears with its first count
             return all(c.get(k, 0) >= n for k, n in (("rx_bad_prefix", 10), ("rx_truncated", 5), ("rx_bad_crc", 5),
-                                                       ("rx_other_system", 5)))
+                                                       ("rx_other_system", 5))) \
+                and math.isfinite(driver.read(now()).heading_rad)  # and the vehicle's own attitude is in
 
-        # every junk datagram counted (a condition with a deadline), writing neutral meanwhile
+        # every junk datagram counted and the vehicle heard (a condition with a deadline), writing neutral meanwhile
         assert wait_until(counted, 10.0, every=lambda: driver.write(neutral)), driver.health(now()).counters
         assert driver.link.peer == peer  # the vehicle's address, not the stray's
         health = driver.health(now())
