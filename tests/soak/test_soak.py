@@ -19,7 +19,9 @@ traces only the last part of the run; the block count watches all of it at no co
 nice 10: 53 min 18 s of wall time, 15 min 8 s of CPU; 380 faults injected and logged, 276 of
 them required a failsafe and reached it, 358 failsafe transitions, 278 re-arms; tracemalloc
 growth 270 kB over the last 600 s (bound 1,500 kB), allocated blocks +8,044 over 6,600 s (bound
-50,000). Before tracemalloc was cut to a window it never finished (a tick at 6.2 ms of CPU).
+50,000). Again on the final code at load 2-6: 18 min 7 s of wall time, 12 min 42 s of CPU, 277
+required failsafes reached, 268 kB, +8,030 blocks. Before tracemalloc was cut to a window it never
+finished (a tick at 6.2 ms of CPU).
 """
 
 from __future__ import annotations
