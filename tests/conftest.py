@@ -57,11 +57,14 @@ class ReadOutsideRepo(RuntimeError):
     """A test opened a file beside the repository (not an OSError: nothing swallows it)."""
 
 
-def _forbidden_roots() -> tuple[str, ...]:
-    parent = REPO.parent
+def _forbidden_roots(repo: Path = REPO, places: list[str] | None = None) -> tuple[str, ...]:
+    """The folders beside ``repo`` a test may not read: every sibling but the places the run
+    needs (default: the interpreter's prefixes, the temp dir, home, sys.path)."""
+    parent = repo.parent
     if parent == Path(parent.anchor):
         return ()  # a checkout at the top of the file system: nothing beside it to guard
-    places: list[str] = [sys.prefix, sys.base_prefix, sys.exec_prefix, tempfile.gettempdir(), str(Path.home()), *sys.path]
+    if places is None:
+        places = [sys.prefix, sys.base_prefix, sys.exec_prefix, tempfile.gettempdir(), str(Path.home()), *sys.path]
     allowed = [Path(p).resolve() for p in places if p]
     roots = []
     try:
@@ -69,10 +72,14 @@ def _forbidden_roots() -> tuple[str, ...]:
     except OSError:
         return ()
     for sibling in siblings:
-        if sibling.name.startswith(".") or sibling.resolve() == REPO:
+        if sibling.name.startswith(".") or sibling.resolve() == repo.resolve():
             continue
         resolved = sibling.resolve()
-        if any(a == resolved or resolved in a.parents for a in allowed):
+        # A place the run needs (the venv, the temp dir and pytest's basetemp in it, home's
+        # tool caches) or one inside it is allowed: a clone in /tmp has pytest's own
+        # /tmp/pytest-of-USER beside it. ../shared, the project's own notes, never is.
+        needed = any(a == resolved or resolved in a.parents or a in resolved.parents for a in allowed)
+        if needed and sibling.name != "shared":
             continue
         roots.append(str(sibling) + os.sep)
         if str(resolved) != str(sibling):

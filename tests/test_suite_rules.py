@@ -45,6 +45,18 @@ def test_the_repository_guards_its_real_neighbours():
         assert not root.startswith(str(rules.REPO) + os.sep)
 
 
+def test_a_clone_in_the_temp_dir_keeps_pytests_basetemp_and_guards_shared(tmp_path):
+    """A clone in /tmp has /tmp/pytest-of-USER beside it (pytest's and xdist's basetemp): a
+    place the run needs; a ../shared beside it is still refused."""
+    rules = _rules()
+    for name in ("repo", "shared", "pytest-of-ci", "other"):
+        (tmp_path / name).mkdir()
+    roots = rules._forbidden_roots(tmp_path / "repo", places=[str(tmp_path)])
+    assert roots == (str(tmp_path / "shared") + os.sep,)
+    roots = rules._forbidden_roots(tmp_path / "repo", places=[])
+    assert sorted(roots) == sorted(str(tmp_path / n) + os.sep for n in ("shared", "pytest-of-ci", "other"))
+
+
 def test_wait_until_returns_the_first_true_value_and_gives_up_at_the_deadline():
     t0 = time.monotonic()
     assert wait_until(lambda: time.monotonic() - t0 > 0.05 and "done", 5.0) == "done"
