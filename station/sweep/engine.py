@@ -135,7 +135,9 @@ def open_executor(cluster: str | None = None, workers: int | None = None, *, ret
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address="127.0.0.1:0" if _has_dashboard() else None,
+        # Always a free loopback port: None means distributed's default 8787, which two
+        # clusters at once (two sweeps, two test workers) fight over.
+        dashboard_address="127.0.0.1:0",
         silence_logs=40,  # errors only: workers' INFO lines would bury the progress bar
     )
     client = Client(local)
