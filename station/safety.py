@@ -22,6 +22,7 @@ from enum import Enum, IntEnum
 
 from drivers.messages import Health
 from station.estimator import EstimatedState
+from station.sensor_checks import SPECS
 
 
 class SafetyState(IntEnum):
@@ -44,6 +45,14 @@ class FailsafeAction(str, Enum):
 
 
 CAUTION = (FailsafeAction.NEUTRAL, FailsafeAction.SURFACE, FailsafeAction.HOLD_DEPTH)  # most cautious first
+
+# Cause kinds that take away what hold_depth and surface steer by (depth, heading, the link, a
+# finite state): with any of them the failsafe action is neutral. The sensor checks' names come
+# from station/sensor_checks.py, so a renamed cause cannot silently stop falling back.
+NEEDED_SIGNAL_LOST = frozenset(
+    {"depth_stale", "heading_stale", "nan", "driver_error", "link_lost"}
+    | {cause for name in ("depth", "heading") for cause in (SPECS[name].spike_cause, SPECS[name].frozen_cause)}
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,22 +155,11 @@ class Supervisor:
         neutral before surface before hold_depth), neutral when the action needs the very
         signal that failed."""
         action = self.settings.failsafe_action
+        kinds = {c.split(":")[0] for c in self.failsafe_causes}
         if self._cause_actions:
-            kinds = {c.split(":")[0] for c in self.failsafe_causes}
             candidates = [self._cause_actions.get(k, self.settings.failsafe_action) for k in kinds] or [action]
             action = min(candidates, key=CAUTION.index)
-        sensor_causes = {c.split(":")[0] for c in self.failsafe_causes}
-        if action != FailsafeAction.NEUTRAL and sensor_causes & {
-            "depth_stale",
-            "heading_stale",
-            "depth_spike",
-            "depth_frozen",
-            "heading_jump",
-            "heading_frozen",
-            "nan",
-            "driver_error",
-            "link_lost",
-        }:
+        if action != FailsafeAction.NEUTRAL and not kinds.isdisjoint(NEEDED_SIGNAL_LOST):
             return FailsafeAction.NEUTRAL
         return action
 
