@@ -20,6 +20,7 @@ from sim.can_vehicle import CanVehicle, RealtimeRunner, virtual_channel
 from sim.vehicle import SimVehicle
 from station.clock import RealClock
 from station.config.station import load_station
+from tests.waiting import wait_until
 
 pytestmark = pytest.mark.integration
 WAIT_S = 10.0
@@ -73,16 +74,6 @@ def link(request) -> Iterator[tuple[Driver, RealClock]]:
             bus.shutdown()
 
 
-def _wait(clock: RealClock, what, timeout_s: float = WAIT_S):
-    deadline = clock.now() + timeout_s
-    while clock.now() < deadline:
-        value = what()
-        if value:
-            return value
-        time.sleep(0.02)
-    return what()
-
-
 def test_every_driver_keeps_the_contract(link):
     driver, clock = link
     assert isinstance(driver, Driver)
@@ -94,14 +85,14 @@ def test_every_driver_keeps_the_contract(link):
             m = driver.read(clock.now())
             return m if math.isfinite(m.depth_m) and math.isfinite(m.heading_rad) else None
 
-        m = _wait(clock, fresh)
+        m = wait_until(fresh, WAIT_S)
         assert m is not None, "no depth and heading within the wait"
         now = clock.now()
         depth_age, attitude_age, _ = m.ages_s(now)
         assert 0.0 <= depth_age < 1.0 and 0.0 <= attitude_age < 1.0  # stamped on the station clock
         assert 0.0 <= m.depth_m < 2.0  # each simulated vehicle starts near the surface
         assert not m.armed
-        assert _wait(clock, lambda: driver.health(clock.now()).ok), driver.health(clock.now())
+        assert wait_until(lambda: driver.health(clock.now()).ok, WAIT_S), driver.health(clock.now())
 
         neutral = ThrusterCommands.neutral(8, clock.now())
         driver.write(neutral)  # disarmed: accepted, nothing moves
@@ -110,10 +101,10 @@ def test_every_driver_keeps_the_contract(link):
         for _ in range(10):
             driver.write(small)
             time.sleep(0.02)
-        armed = _wait(clock, lambda: driver.read(clock.now()).armed, 3.0)
+        armed = wait_until(lambda: driver.read(clock.now()).armed, 3.0)
         assert armed, "the vehicle never reported armed"
         driver.write(ThrusterCommands.neutral(8, clock.now()))
         driver.disarm()
-        assert _wait(clock, lambda: not driver.read(clock.now()).armed, 3.0)
+        assert wait_until(lambda: not driver.read(clock.now()).armed, 3.0)
         health = driver.health(clock.now())
         assert isinstance(health.counters, dict) and health.link_age_s < 1.0

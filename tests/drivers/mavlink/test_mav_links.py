@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from drivers.mavlink import MavlinkDriver
 from drivers.mavlink.wire import StreamFramer, WireCodec, mavlink, parse_endpoint
 from drivers.messages import ThrusterCommands
+from tests.waiting import wait_until
 
 pytestmark = pytest.mark.integration
 KEY = bytes(range(32))
@@ -26,18 +27,6 @@ KEY = bytes(range(32))
 def clock() -> Callable[[], float]:
     t0 = time.monotonic()
     return lambda: time.monotonic() - t0
-
-
-def wait_until(condition: Callable[[], bool], timeout_s: float, every: Callable[[], None] | None = None) -> bool:
-    """True once ``condition()`` holds, False after ``timeout_s`` (``every`` runs between checks)."""
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if condition():
-            return True
-        if every is not None:
-            every()
-        time.sleep(0.02)
-    return condition()
 
 
 # -- the stream framer ---------------------------------------------------------------------
