@@ -208,8 +208,11 @@ def test_one_wrench_in_floats_is_the_array_form_bit_for_bit() -> None:
     from station.config.vehicle import load_vehicle
     from station.runtime import thruster_chain
 
-    for name in ("bluerov2_heavy", "bluerov2"):
-        _, allocator = thruster_chain(load_vehicle(name).to_params())
+    # with the station's null-space bias and without one (the float path has a branch for each)
+    for name, bias in (("bluerov2_heavy", None), ("bluerov2", None), ("bluerov2_heavy", 0.0)):
+        params = load_vehicle(name).to_params()
+        _, allocator = thruster_chain(params) if bias is None else thruster_chain(params, null_bias_n=bias)
+        assert allocator._has_bias == (bias is None)
         rng = np.random.default_rng(1)
         taken = 0
         for k in range(3000):

@@ -177,3 +177,22 @@ def test_commands_one_is_normalised_and_pwm_bit_for_bit() -> None:
             got = np.array(normalised)
             assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
             assert list(pwm) == tmap.pwm_us(want).tolist()
+
+
+def test_commands_one_with_hysteresis_is_the_array_forms_with_their_branch_memory() -> None:
+    """With dead-band hysteresis commands_one hands over to normalised() (the branches are
+    state): a sequence through the dead band gives what normalised() and pwm_us() give on a
+    twin map fed the same sequence."""
+    from station.config.vehicle import load_vehicle
+    from station.runtime import thruster_chain
+
+    params = load_vehicle("bluerov2_heavy").to_params()
+    one, _ = thruster_chain(params, hysteresis_n=0.5)
+    twin, _ = thruster_chain(params, hysteresis_n=0.5)
+    rng = np.random.default_rng(4)
+    for k in range(400):
+        f = rng.normal(size=one.n_thrusters) * (0.4 if k % 2 else 5.0)  # across the dead band and back
+        normalised, pwm = one.commands_one(f.tolist())
+        want = twin.normalised(f)
+        assert np.array_equal(np.array(normalised), want)
+        assert list(pwm) == twin.pwm_us(want).tolist()
