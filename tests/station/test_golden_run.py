@@ -13,6 +13,11 @@ Bit-identical, not a tolerance: the rewritten paths do the same IEEE operations 
 order as the numpy ones they replaced (elementwise arithmetic, no reassociation; matrix
 products stay numpy calls). If a deliberate change of behaviour moves a digest, re-record
 with ``python tests/station/test_golden_run.py`` and say why in the commit.
+
+The digests hold on the platform they were checked on (numpy 2.4, x86-64 without AVX-512,
+OpenBLAS). On an AVX-512 CPU numpy's sin/cos are not libm's (tests/platform_bits.py) and every
+digest would move, so the test skips there; another numpy or BLAS may move them too (re-record
+there, and say so).
 """
 
 from __future__ import annotations
@@ -30,6 +35,9 @@ import pytest
 from station.config.station import load_station
 from station.logging.reader import read_run
 from station.runtime import build_station
+from tests.platform_bits import REASON, numpy_trig_is_libm
+
+pytestmark = pytest.mark.skipif(not numpy_trig_is_libm(), reason=REASON)
 
 # The controller files as shipped at e37434e, where the digests were recorded: the speed work
 # must keep these bit for bit, while the shipped gains may be re-tuned (issue 11).
@@ -147,7 +155,9 @@ def fly_plant() -> dict[str, str]:
     return out
 
 
-# recorded on e37434e (before the speed work) with ``python tests/station/test_golden_run.py``
+# recorded on e37434e (before the speed work) with ``python tests/station/test_golden_run.py``;
+# fsmc_yaw_faults' /events re-recorded at 03e692a (a write error failing 15 ticks is one event
+# and a recovery since station/repeated.py), every other digest as recorded
 GOLDEN: dict[str, dict[str, str]] = {
     "fsmc_northbound": {
         "/control/axes": "5224f22df55b0749",

@@ -23,6 +23,7 @@ from station.control.smc import (
     sliding_mode_step,
 )
 from station.control.switching import AxisSwitching
+from tests.platform_bits import REASON, numpy_trig_is_libm
 
 FIELDS = ("e1", "e2", "s", "k", "u", "force")
 
@@ -59,6 +60,7 @@ def _array_step(law, state: AxisState, ref: AxisReference, z, dt: float):  # typ
     return out, advance_integral(law.gains, law._bound, z, out, dt)
 
 
+@pytest.mark.skipif(not numpy_trig_is_libm(), reason=REASON)  # the float path's heading cos/sin are math's
 @pytest.mark.parametrize("kinds", [("sat",) * 4, ("sign",) * 4, ("tanh",) * 4, ("sat", "tanh", "sign", "sat")])
 @pytest.mark.parametrize("ki", [0.0, 0.4])
 @pytest.mark.parametrize("fuzzy", [True, False])
