@@ -9,11 +9,14 @@ import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from station.config.base import ConfigError
+
+if TYPE_CHECKING:  # imported when called: a command that does not fly one does not pay for it
+    from vehicle.params import VehicleParams
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -36,6 +39,13 @@ def bad_input(message: str) -> typer.Exit:
     """Print a one-line reason on stderr and return the exit to raise (code 2)."""
     typer.echo(f"rov-station: error: {message}", err=True)
     return typer.Exit(EXIT_BAD_INPUT)
+
+
+def could_not_start(reason: str) -> typer.Exit:
+    """Print why a run could not start (its log's disk, its driver's link) and return the exit
+    to raise (code 1): nothing moved."""
+    typer.echo(f"rov-station: error: could not start: {reason}", err=True)
+    return typer.Exit(EXIT_FAILURE)
 
 
 def config_error(exc: ConfigError) -> typer.Exit:
@@ -198,7 +208,7 @@ def log_problem(log: object) -> str | None:
     return f"{errors} write errors, the log is incomplete (last: {getattr(log, 'last_error', '')})"
 
 
-def flown_vehicle(vehicle: str, sim_scale: str | None) -> Any:
+def flown_vehicle(vehicle: str, sim_scale: str | None) -> VehicleParams:
     """The VehicleParams a simulated wire vehicle flies: the ``--vehicle`` file (or shipped
     name), scaled by ``--sim-scale`` when given. A bad file or scale exits 2 naming it."""
     from sim.perturb import parse_scale, scale_vehicle

@@ -28,6 +28,7 @@ from station.cli.common import (
     bad_input,
     check_out_file,
     config_error,
+    could_not_start,
     live_address,
     log_problem,
     positive_seconds,
@@ -74,14 +75,12 @@ def run_command(
     address, sink = live_address(live, resolved)
     try:
         station = build_station(resolved, lockstep=False, log_path=log_path, mirror=sink)
-    except LogWriteError as exc:  # a full disk at the start: nothing moved, nothing armed
-        typer.echo(f"rov-station: error: could not start: {exc}; nothing was armed", err=True)
-        raise typer.Exit(EXIT_FAILURE) from None
+    except LogWriteError as exc:  # a full disk at the start (an OSError, but not the user's input)
+        raise could_not_start(f"{exc}; nothing was armed") from None
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     except Exception as exc:  # the driver could not open its link
-        typer.echo(f"rov-station: error: could not start: {exc}", err=True)
-        raise typer.Exit(EXIT_FAILURE) from None
+        raise could_not_start(str(exc)) from None
     server = start_live(console, station, address, sink)
     pad = start_gamepad(console, station, gamepad, gamepad_map)
     loop = station.loop

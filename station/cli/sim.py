@@ -23,6 +23,7 @@ from station.cli.common import (
     bad_input,
     check_out_file,
     config_error,
+    could_not_start,
     live_address,
     log_problem,
     positive_seconds,
@@ -212,9 +213,8 @@ def sim_command(
             resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown,
             mirror=sink,
         )
-    except LogWriteError as exc:  # a full disk at the start: nothing moved, nothing armed
-        typer.echo(f"rov-station: error: could not start: {exc}; nothing was armed", err=True)
-        raise typer.Exit(EXIT_FAILURE) from None
+    except LogWriteError as exc:  # a full disk at the start (an OSError, but not the user's input)
+        raise could_not_start(f"{exc}; nothing was armed") from None
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None
     server = start_live(console, station, address, sink)
