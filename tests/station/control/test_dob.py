@@ -46,7 +46,8 @@ def test_the_estimate_is_bounded_starts_at_zero_and_resets() -> None:
     np.testing.assert_array_equal(law.disturbance, np.zeros(4))
 
 
-def test_without_a_bandwidth_the_law_is_unchanged() -> None:
+def test_the_shipped_file_has_no_observer_and_a_bandwidth_in_the_file_turns_it_on() -> None:
+    """(That the law without an observer is bit for bit the law before it: test_golden_run.)"""
     heavy = load_vehicle("bluerov2_heavy").to_params()
     shipped = load_controller("fsmc")
     data = shipped.model_dump(mode="json")
