@@ -43,3 +43,16 @@ def test_bad_station_files_name_the_key(tmp_path, text, key):
     with pytest.raises(ConfigError) as err:
         load_station(station)
     assert str(station.name) in str(err.value) and key in str(err.value)
+
+
+def test_the_sensor_section_and_the_checks_declare_the_same_keys_and_defaults():
+    """[safety.sensors] (validated) and SensorCheckSettings (what runs) each spell out the keys
+    and defaults: a default changed in one place only would make a station without the section
+    check otherwise than the estimator's own default."""
+    import dataclasses
+
+    from station.config.station import SensorChecksSection
+    from station.sensor_checks import SensorCheckSettings
+
+    assert set(SensorChecksSection.model_fields) == {f.name for f in dataclasses.fields(SensorCheckSettings)}
+    assert SensorChecksSection().settings() == SensorCheckSettings()
