@@ -67,7 +67,9 @@ class Allocation:
 def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Largest a in [0, 1] with lo <= base + a step <= hi for every thruster (last axis).
 
-    base must already lie within [lo, hi]."""
+    base must already lie within [lo, hi]. :meth:`Allocator._feasible_one` repeats it (and the
+    saturation flags of :meth:`Allocator.allocate`) in floats for one vehicle, the same bits
+    (tests/station/test_allocation.py): a change here is a change there."""
     bound = np.where(step > 0.0, hi, lo) - base  # the limit each thruster moves towards
     # a thruster that does not move (step 0) never binds: its room stays infinite
     with np.errstate(over="ignore"):  # a denormal step overflows to inf: unbounded room

@@ -131,7 +131,9 @@ class ThrusterMap:
     def normalised(self, thrust_n: np.ndarray) -> np.ndarray:
         """Normalised commands (..., n) for thrusts along each thruster's direction (..., n).
 
-        With hysteresis this advances each thruster's branch (see the module docstring)."""
+        With hysteresis this advances each thruster's branch (see the module docstring).
+        :meth:`commands_one` repeats this and :meth:`pwm_us` in floats for one vehicle (the
+        same bits, tests/station/test_thruster_map.py): a change here is a change there."""
         f = np.asarray(thrust_n, dtype=float)
         if f.shape[-1:] != (self.n_thrusters,):
             raise ValueError(f"thrust_n: expected shape (..., {self.n_thrusters}), got {f.shape}")
