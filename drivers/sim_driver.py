@@ -17,7 +17,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from drivers.base import DriverBase
-from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
+from drivers.messages import NAN, DriverError, Health, Measurement, ThrusterCommands, positional_maker
 from sim.floor import FloorParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample
 from sim.vehicle import SimVehicle
@@ -25,6 +25,11 @@ from vehicle.params import CurrentParams, VehicleParams
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(Measurement))
 assert _FIELDS[-2:] == ("armed", "mode") and len(_FIELDS) == 13, _FIELDS  # the order _collect builds
+_HEALTH_FIELDS = tuple(f.name for f in dataclasses.fields(Health))
+assert _HEALTH_FIELDS == ("ok", "link_age_s", "faults", "counters", "battery_v", "latency_s", "detail",
+                          "arm_blockers"), _HEALTH_FIELDS  # the order health() builds
+_make_measurement = positional_maker(Measurement)
+_make_health = positional_maker(Health)
 
 
 class SimDriverSettings(BaseModel):
@@ -69,6 +74,7 @@ class SimDriver(DriverBase):
         self.armed = False
         self._open = False
         self._latest = Measurement()
+        self._values = tuple(getattr(self._latest, name) for name in _FIELDS[:-2])  # all but armed, mode
         self._writes = 0
         self._samples = 0
         self.sim: SimVehicle | None = None
@@ -148,13 +154,10 @@ class SimDriver(DriverBase):
             self.sim.set_commands([0.0] * self.n_thrusters)
 
     def health(self, now_s: float) -> Health:
-        return Health(
-            ok=self._open,
-            link_age_s=0.0,
-            faults=() if self._open else ("closed",),
-            counters={"writes": self._writes, "samples": self._samples},
-            arm_blockers=() if self._open else ("the simulator is not open",),
-        )
+        is_open = self._open
+        return _make_health(is_open, 0.0, () if is_open else ("closed",),
+                            {"writes": self._writes, "samples": self._samples}, NAN, NAN, "",
+                            () if is_open else ("the simulator is not open",))
 
     # -- internals -----------------------------------------------------------------------
     def _require_open(self) -> SimVehicle:
@@ -169,19 +172,21 @@ class SimDriver(DriverBase):
         samples = self.sim.poll_sensors()
         if not samples and m.armed == self.armed:
             return
-        # the fields in Measurement's order (positional: cheaper than a dict of keywords)
-        (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid, altitude, dvl_t,
-         _, _) = (getattr(m, name) for name in _FIELDS)
+        # the fields in Measurement's order (positional: cheaper than a dict of keywords),
+        # kept beside it so that they need not be read back from it
+        (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid, altitude,
+         dvl_t) = self._values
         off = self._offset_s
+        self._samples += len(samples)
         for sample in samples:
-            self._samples += 1
-            if isinstance(sample, DepthSample):
+            if type(sample) is DepthSample:
                 depth, depth_t = sample.depth_m, sample.time_s + off
-            elif isinstance(sample, AttitudeSample):
+            elif type(sample) is AttitudeSample:
                 heading, roll, pitch = sample.heading_rad, sample.roll_rad, sample.pitch_rad
                 yaw_rate, attitude_t = sample.yaw_rate_rad_s, sample.time_s + off
-            elif isinstance(sample, DvlSample):
+            elif type(sample) is DvlSample:
                 dvl_v, dvl_valid = tuple(sample.velocity_m_s), sample.valid
                 altitude, dvl_t = sample.altitude_m, sample.time_s + off
-        self._latest = Measurement(depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid,
-                                   altitude, dvl_t, self.armed, "sim")
+        self._values = values = (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid,
+                                 altitude, dvl_t)
+        self._latest = _make_measurement(*values, self.armed, "sim")

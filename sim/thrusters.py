@@ -13,6 +13,7 @@ leaves the deadband). The lag is integrated exactly for a command held over the 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -91,6 +92,9 @@ class ThrusterBank:
         return np.interp(self._lagged, self._curve_command, self._curve_thrust)
 
     def set_commands(self, normalised: ArrayLike) -> None:
+        if type(normalised) is tuple and len(self._shape) == 1:  # one vehicle: a driver's command tuple
+            self._set_one(normalised)
+            return
         cmd = np.asarray(normalised, dtype=float)
         if cmd.shape != self._shape:
             raise ValueError(f"commands have shape {cmd.shape}: expected {self._shape}")
@@ -98,6 +102,21 @@ class ThrusterBank:
             raise ValueError("commands contain NaN or infinity: expected finite values in [-1, 1]")
         self._commands = np.minimum(np.maximum(cmd, -1.0), 1.0)  # = np.clip for finite values, cheaper
         self._target = self._commands * self._sign
+
+    def _set_one(self, normalised: tuple[float, ...]) -> None:
+        """set_commands for one vehicle in floats: the same checks and the same values
+        (np.maximum / np.minimum against -1 and 1 keep x when it is within, a tie included;
+        times the sign, +-1.0, exact either way)."""
+        if len(normalised) != self._shape[0]:
+            raise ValueError(f"commands have shape ({len(normalised)},): expected {self._shape}")
+        clipped = []
+        for x in normalised:
+            x = float(x)
+            if not math.isfinite(x):
+                raise ValueError("commands contain NaN or infinity: expected finite values in [-1, 1]")
+            clipped.append(-1.0 if x < -1.0 else (1.0 if x > 1.0 else x))
+        self._commands = commands = np.array(clipped)
+        self._target = commands * self._sign
 
     def advance(self, step_s: float, count: int) -> np.ndarray:
         """Advance ``count`` steps of ``step_s`` under the held command.

@@ -21,7 +21,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from drivers.messages import Measurement
+from drivers.messages import Measurement, positional_maker
 from station.sensor_checks import SensorChecks, SensorCheckSettings
 
 
@@ -80,6 +80,13 @@ class EstimatedState:
         return all(math.isfinite(x) for x in self.position + self.velocity)
 
 
+_STATE_FIELDS = ("time_s", "north_m", "east_m", "depth_m", "heading_rad", "u_m_s", "v_m_s", "w_m_s", "r_rad_s",
+                 "depth_age_s", "attitude_age_s", "dvl_age_s", "depth_stale", "heading_stale", "dvl_stale",
+                 "heave_source", "roll_rad", "pitch_rad", "roll_rate_rad_s", "pitch_rate_rad_s", "sensor_causes")
+assert tuple(f.name for f in dataclasses.fields(EstimatedState)) == _STATE_FIELDS  # the order update() builds
+_make_state = positional_maker(EstimatedState)
+
+
 class Estimator:
     """Latest values with ages; DVL dead reckoning; depth-derivative fallback for heave."""
 
@@ -122,7 +129,10 @@ class Estimator:
             causes = self.checks.causes()
         dt = 0.0 if self._last_time is None else max(0.0, now_s - self._last_time)
         self._last_time = now_s
-        depth_age, attitude_age, _ = m.ages_s(now_s)
+        t = m.depth_time_s  # m.ages_s(now_s), the two used
+        depth_age = math.inf if math.isnan(t) else now_s - t
+        t = m.attitude_time_s
+        attitude_age = math.inf if math.isnan(t) else now_s - t
         depth_stale = depth_age > s.depth_stale_s or not math.isfinite(m.depth_m)
         heading_stale = attitude_age > s.attitude_stale_s or not math.isfinite(m.heading_rad)
         # A DVL report without bottom lock carries no velocity: the last valid one is held
@@ -152,29 +162,10 @@ class Estimator:
             w, heave_source = w_dvl, "dvl"
         else:
             w, heave_source = self._w_depth, "depth"
-        return EstimatedState(
-            time_s=now_s,
-            north_m=self._north,
-            east_m=self._east,
-            depth_m=m.depth_m,
-            heading_rad=m.heading_rad,
-            u_m_s=self._u,
-            v_m_s=self._v,
-            w_m_s=w,
-            r_rad_s=m.yaw_rate_rad_s,
-            depth_age_s=depth_age,
-            attitude_age_s=attitude_age,
-            dvl_age_s=dvl_age,
-            depth_stale=depth_stale,
-            heading_stale=heading_stale,
-            dvl_stale=dvl_stale,
-            heave_source=heave_source,
-            roll_rad=m.roll_rad,
-            pitch_rad=m.pitch_rad,
-            roll_rate_rad_s=self._roll_rate,
-            pitch_rate_rad_s=self._pitch_rate,
-            sensor_causes=causes,
-        )
+        return _make_state(now_s, self._north, self._east, m.depth_m, m.heading_rad, self._u, self._v, w,
+                           m.yaw_rate_rad_s, depth_age, attitude_age, dvl_age, depth_stale, heading_stale,
+                           dvl_stale, heave_source, m.roll_rad, m.pitch_rad, self._roll_rate, self._pitch_rate,
+                           causes)
 
     def drain_events(self) -> list[tuple[float, str, str]]:
         """What the plausibility checks rejected or found frozen since the last call."""

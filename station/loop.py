@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from drivers.base import Driver
-from drivers.messages import Health, Measurement, ThrusterCommands
+from drivers.messages import Health, Measurement, ThrusterCommands, positional_maker
 from station.allocation import Allocator
 from station.clock import Clock
 from station.config.mission import MissionConfig
@@ -109,6 +109,15 @@ class Gated:
     saturated: np.ndarray
     scale: float
     commands: ThrusterCommands
+
+
+# positional constructors of the per-tick records (drivers.messages.positional_maker: the same
+# objects as their __init__ builds, without its object.__setattr__ per field)
+_make_result = positional_maker(TickResult)
+_make_actuation = positional_maker(Actuation)
+_make_gated = positional_maker(Gated)
+_make_axis_state = positional_maker(AxisState)
+_make_commands = positional_maker(ThrusterCommands)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -293,7 +302,7 @@ class ControlLoop:
         sup = self.supervisor
         if not (sup.armed and state.is_finite()):
             return self._idle
-        axis_state = AxisState(position=np.array(state.position), velocity=np.array(state.velocity))
+        axis_state = _make_axis_state(np.array(state.position), np.array(state.velocity))
         output = self.controller.update(axis_state, reference, self.period_s)
         force = output.force
         if sup.state == SafetyState.FAILSAFE:
@@ -316,10 +325,10 @@ class ControlLoop:
         alloc = self.allocator.allocate(tau)
         # one vehicle: the thruster map in floats (the same values as normalised() and pwm_us())
         normalised, pwm = self.thruster_map.commands_one(alloc.thrust_n.tolist())
-        commands = ThrusterCommands(normalised=normalised, pwm_us=pwm, wrench=w, time_s=t_s)
+        commands = _make_commands(normalised, pwm, w, t_s)
         scale = alloc.scale
-        return Actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated,
-                         float(scale) if scale.ndim == 0 else float(np.min(scale)), commands)
+        return _make_actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated,
+                               float(scale) if scale.ndim == 0 else float(np.min(scale)), commands)
 
     def _thrust_gate(self, t_s: float, act: Actuation) -> Gated:
         """The one place that decides whether this tick's thrust goes out, else neutral.
@@ -334,14 +343,14 @@ class ControlLoop:
         """
         sup = self.supervisor
         if not sup.armed:
-            return Gated(act.output, self._zero_wrench, self._zero_wrench, self._zero_thrust, self._no_saturation,
+            return _make_gated(act.output, self._zero_wrench, self._zero_wrench, self._zero_thrust, self._no_saturation,
                          act.scale, ThrusterCommands.neutral(self.n_thrusters, t_s))
         self._sync_driver_arming(t_s)
         if not (sup.armed and self._driver_armed and self._driver_request is None):
             commands = ThrusterCommands.neutral(self.n_thrusters, t_s)
         else:
             commands = self._neutral if act.commands is None else act.commands
-        return Gated(act.output, act.tau, act.achieved, act.thrust_n, act.saturated, act.scale, commands)
+        return _make_gated(act.output, act.tau, act.achieved, act.thrust_n, act.saturated, act.scale, commands)
 
     def _write(self, t_s: float, commands: ThrusterCommands) -> ThrusterCommands:
         """Send the gated commands; returns what went out (a failed write is a failsafe cause
@@ -379,7 +388,7 @@ class ControlLoop:
         self.stats.ticks += 1
         self.stats.compute_s.append(compute)
         self.stats.lateness_s.append(lateness)
-        result = TickResult(self._tick, t_s, state, reference, output, commands, self.supervisor.state,
+        result = _make_result(self._tick, t_s, state, reference, output, commands, self.supervisor.state,
                             compute, lateness, overrun)
         self.last_result = result
         self._tick += 1
@@ -637,7 +646,7 @@ class ControlLoop:
             return
         self._outcomes_running = True
         e1 = None if output is None else output.e1
-        trips = self.outcomes.update(t_s, state, e1, bool(saturated.any()), tracking=sup.state in ACTIVE_STATES)
+        trips = self.outcomes.update(t_s, state, e1, any(saturated.tolist()), tracking=sup.state in ACTIVE_STATES)
         for cause, action in trips:
             if action == "warn":
                 self._event(t_s, "warning", f"outcome limit (warn only): {cause}")

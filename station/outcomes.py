@@ -261,6 +261,9 @@ class OutcomeMonitor:
         self._osc = [WindowStats(n_window, limit / 4.0) for limit in self._ptp_limits]
         self._sat = ShareWindow(int(round(s.saturation.window_s / period_s)))
         self._warned: set[str] = set()  # kinds whose "warn" was already given (until they clear)
+        # the limits in radians, computed once (the same doubles as converting them each tick)
+        self._attitude_limit = math.radians(s.attitude.limit_deg)
+        self._spin_limit = math.radians(s.spin.limit_deg_s)
         self.peaks: dict[str, float] = {}
         self.reset()
 
@@ -293,46 +296,53 @@ class OutcomeMonitor:
         s = self.settings
         trips: list[tuple[str, str]] = []
         peaks = self.peaks
-        # attitude
+        # attitude (a Persist's update with a false condition only clears it: done here inline)
         a = s.attitude
         if a.action != "off":
             roll, pitch = abs(state.roll_rad), abs(state.pitch_rad)
             worst = max(roll, pitch)
             if worst > peaks["attitude"]:
                 peaks["attitude"] = worst
-            if self._attitude.update(t_s, worst > math.radians(a.limit_deg)):
+            if not worst > self._attitude_limit:
+                self._attitude.since = math.nan
+            elif self._attitude.update(t_s, True):
                 which = "roll" if roll >= pitch else "pitch"
                 trips.append((f"attitude: {which} {math.degrees(worst):.1f} deg beyond {a.limit_deg:g} deg "
                               f"for {a.duration_s:.2f} s", a.action))
         # spin
         sp = s.spin
-        if sp.action != "off" and math.isfinite(state.r_rad_s):
-            rate = abs(state.r_rad_s)
+        r = state.r_rad_s
+        if sp.action != "off" and math.isfinite(r):
+            rate = abs(r)
             if rate > peaks["spin"]:
                 peaks["spin"] = rate
-            if self._spin.update(t_s, rate > math.radians(sp.limit_deg_s)):
+            if not rate > self._spin_limit:
+                self._spin.since = math.nan
+            elif self._spin.update(t_s, True):
                 trips.append((f"spin: heading rate {math.degrees(rate):.0f} deg/s beyond {sp.limit_deg_s:g} deg/s "
                               f"for {sp.duration_s:.2f} s", sp.action))
         # depth
         d = s.depth
-        if d.action != "off" and math.isfinite(state.depth_m):
-            depth = state.depth_m
+        depth = state.depth_m
+        if d.action != "off" and math.isfinite(depth):
             if depth > peaks["depth"]:
                 peaks["depth"] = depth
             too_deep = depth > d.max_m
             near_floor = d.floor_m is not None and depth > d.floor_m - d.floor_margin_m
-            if self._depth.update(t_s, too_deep or near_floor):
+            if not (too_deep or near_floor):
+                self._depth.since = math.nan
+            elif self._depth.update(t_s, True):
                 if too_deep:
                     text = f"depth: {depth:.2f} m beyond the maximum {d.max_m:g} m"
                 else:
                     text = f"depth: {depth:.2f} m within {d.floor_margin_m:g} m of the floor at {d.floor_m:g} m"
                 trips.append((text, d.action))
-        if tracking and e1 is not None:
-            self._watch_errors(t_s, e1, trips)
-        if tracking and s.oscillation.action != "off":
-            self._watch_cycle(4, state.roll_rad, trips)
-            self._watch_cycle(5, state.pitch_rad, trips)
         if tracking:
+            if e1 is not None:
+                self._watch_errors(t_s, e1, trips)
+            if s.oscillation.action != "off":
+                self._watch_cycle(4, state.roll_rad, trips)
+                self._watch_cycle(5, state.pitch_rad, trips)
             sat = s.saturation
             if sat.action != "off":
                 self._sat.add(any_saturated)
@@ -342,27 +352,34 @@ class OutcomeMonitor:
                 if self._sat.full and share > sat.share:
                     trips.append((f"saturation: a thruster saturated in {100 * share:.0f} % of the last "
                                   f"{sat.window_s:g} s (limit {100 * sat.share:.0f} %)", sat.action))
+        if not trips:  # the common tick: what _filter_warnings does with no trip
+            if self._warned:
+                self._warned.clear()
+            return trips
         return self._filter_warnings(trips)
 
     def _watch_errors(self, t_s: float, e1: Sequence[float] | np.ndarray, trips: list[tuple[str, str]]) -> None:
         s = self.settings
         tr, osc = s.tracking, s.oscillation
         peaks = self.peaks
-        values = e1.tolist() if isinstance(e1, np.ndarray) else [float(x) for x in e1]
+        track_on, osc_on = tr.action != "off", osc.action != "off"
+        values = e1.tolist() if isinstance(e1, np.ndarray) else e1
+        limits, persists, isfinite = self._track_limits, self._tracking, math.isfinite
         for i in range(4):
             e = float(values[i])
-            if not math.isfinite(e):
+            if not isfinite(e):
                 continue
-            name = AXES[i]
-            if tr.action != "off":
+            if track_on:
                 mag = abs(e)
                 key = _TRACKING_KEYS[i]
                 if mag > peaks[key]:
                     peaks[key] = mag
-                if self._tracking[i].update(t_s, mag > self._track_limits[i]):
-                    trips.append((f"tracking: {name} error {_axis_text(i, mag)} beyond "
-                                  f"{_axis_text(i, self._track_limits[i])} for {tr.duration_s:g} s", tr.action))
-            if osc.action != "off":
+                if not mag > limits[i]:
+                    persists[i].since = math.nan
+                elif persists[i].update(t_s, True):
+                    trips.append((f"tracking: {AXES[i]} error {_axis_text(i, mag)} beyond "
+                                  f"{_axis_text(i, limits[i])} for {tr.duration_s:g} s", tr.action))
+            if osc_on:
                 self._watch_cycle(i, e, trips)
 
     def _watch_cycle(self, i: int, x: float, trips: list[tuple[str, str]]) -> None:
@@ -372,15 +389,16 @@ class OutcomeMonitor:
         osc = self.settings.oscillation
         w = self._osc[i]
         w.add(x)
-        ptp = w.peak_to_peak
-        if w.crossings < osc.min_crossings:
+        crossings = w._win_cross + w._cur_cross  # w.crossings; the span matters only past min_crossings
+        if crossings < osc.min_crossings:
             return
+        ptp = w.peak_to_peak
         key = _OSCILLATION_KEYS[i]
         if ptp > self.peaks[key]:
             self.peaks[key] = ptp
         if ptp > self._ptp_limits[i]:
             trips.append((f"oscillation: {OSC_AXES[i]} limit cycle, {_axis_text(i, ptp)} peak to peak with "
-                          f"{w.crossings} crossings in {osc.window_s:g} s (limit "
+                          f"{crossings} crossings in {osc.window_s:g} s (limit "
                           f"{_axis_text(i, self._ptp_limits[i])})", osc.action))
 
     def _filter_warnings(self, trips: list[tuple[str, str]]) -> list[tuple[str, str]]:

@@ -121,3 +121,30 @@ def test_bad_commands_are_refused(heavy: VehicleParams, bad: list[float]) -> Non
     v = SimVehicle(heavy)
     with pytest.raises(ValueError, match="commands"):
         v.set_commands(bad)
+
+
+def test_one_vehicle_command_tuple_sets_the_same_state_as_an_array(heavy: VehicleParams) -> None:
+    """set_commands with a driver's tuple (the float path) leaves the bank in the very state
+    the array path does, bit for bit: clipping at and beyond +-1, negative zero, ints."""
+    n = heavy.n_thrusters
+    values = [(-1.5, -1.0, -0.0, 0.0, 0.3, 1.0, 1.7, 1e-300), (0, 1, -1, 2, -2, 0, 0, 0)]
+    for command in values:
+        command = tuple(command[:n]) + (0.0,) * max(0, n - len(command))
+        banks = [ThrusterBank(heavy.thrusters, heavy.thrust_curve, heavy.allocation_array()) for _ in range(2)]
+        banks[0].set_commands(command)
+        banks[1].set_commands(np.array(command, dtype=float))
+        for a, b in ((banks[0]._commands, banks[1]._commands), (banks[0]._target, banks[1]._target)):
+            assert a.dtype == b.dtype and a.shape == b.shape
+            assert a.tobytes() == b.tobytes()
+        wrench = [bank.advance(0.005, 2).tobytes() for bank in banks]
+        assert wrench[0] == wrench[1]
+
+
+@pytest.mark.parametrize("bad", [(math.nan,), (math.inf,)])
+def test_one_vehicle_command_tuple_refuses_what_the_array_path_refuses(heavy: VehicleParams, bad: tuple[float]) -> None:
+    bank = ThrusterBank(heavy.thrusters, heavy.thrust_curve, heavy.allocation_array())
+    n = heavy.n_thrusters
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        bank.set_commands(bad + (0.0,) * (n - 1))
+    with pytest.raises(ValueError, match="shape"):
+        bank.set_commands((0.0,) * (n + 1))
