@@ -77,7 +77,11 @@ class EstimatedState:
         return (self.u_m_s, self.v_m_s, self.w_m_s, self.r_rad_s)
 
     def is_finite(self) -> bool:
-        return all(math.isfinite(x) for x in self.position + self.velocity)
+        """Position and velocity all finite (several times a tick: no tuples, no generator)."""
+        isfinite = math.isfinite
+        return (isfinite(self.north_m) and isfinite(self.east_m) and isfinite(self.depth_m)
+                and isfinite(self.heading_rad) and isfinite(self.u_m_s) and isfinite(self.v_m_s)
+                and isfinite(self.w_m_s) and isfinite(self.r_rad_s))
 
 
 _STATE_FIELDS = ("time_s", "north_m", "east_m", "depth_m", "heading_rad", "u_m_s", "v_m_s", "w_m_s", "r_rad_s",
