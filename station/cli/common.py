@@ -16,6 +16,8 @@ import typer
 from station.config.base import ConfigError
 
 if TYPE_CHECKING:  # imported when called: a command that does not fly one does not pay for it
+    from rich.console import Console
+
     from vehicle.params import VehicleParams
 
 EXIT_OK = 0
@@ -33,6 +35,13 @@ SimScaleOption = Annotated[str | None, typer.Option(
     help="Fly the vehicle file scaled: damping=F,mass=F,added_mass=F (e.g. damping=0.6,mass=1.3): a hull unlike its file.")]
 GamepadMapOption = Annotated[str, typer.Option(
     "--gamepad-map", metavar="MAP", help="Gamepad mapping: xbox | playstation | logitech_f310 | a file (configs/gamepads).")]
+
+
+def print_whole(console: Console, text: str) -> None:
+    """A line that names a file, printed as it is: never wrapped at the console's width (80
+    columns in a pipe put a newline inside the path) nor read as markup (rich would drop a
+    "[run]" in the path as a style tag)."""
+    console.print(text, soft_wrap=True, markup=False)
 
 
 def bad_input(message: str) -> typer.Exit:

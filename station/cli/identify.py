@@ -15,7 +15,7 @@ import typer
 from rich.console import Console
 
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, bad_input, config_error
+from station.cli.common import EXIT_FAILURE, bad_input, config_error, print_whole
 from station.config.base import ConfigError
 from station.config.vehicle import load_vehicle
 from station.identify.data import IdentDataError
@@ -102,13 +102,13 @@ def identify_command(
         sources = ", ".join(Path(s).name for s in result.ident.sources)
         written = write_vehicle(out, result.identified, result.changes, header, sources)
     page = write_report(result, directory, written=written, command=command)
-    console.print(f"report: {page}")
+    print_whole(console, f"report: {page}")
     if written is None:
         typer.echo(
             f"rov-station: error: {out} not written: {result.verdict()}", err=True
         )
         raise typer.Exit(EXIT_FAILURE)
-    console.print(f"vehicle file: {written}")
+    print_whole(console, f"vehicle file: {written}")
 
 
 @app.command("tune")
@@ -166,7 +166,7 @@ def tune_command(
         console.print(f"{t.axis}: cost {t.shipped_cost:.4g} (start) -> {t.tuned_cost:.4g} (tuned)  {t.gains}")
     command = "rov-station tune " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     write_tuned(result, out, settings, command + f" (ensemble of {members} around {g.name}, {len(spread)} intervals)")
-    console.print(f"controller file: {out}")
+    print_whole(console, f"controller file: {out}")
     if any(t.failed_runs or not math.isfinite(t.tuned_cost) for t in result.axes.values()):
         typer.echo(f"rov-station: error: {out}: some axis has no candidate that held on every ensemble member", err=True)
         raise typer.Exit(EXIT_FAILURE)

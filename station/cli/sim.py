@@ -27,6 +27,7 @@ from station.cli.common import (
     live_address,
     log_problem,
     positive_seconds,
+    print_whole,
     start_gamepad,
     start_live,
     stop_on_signals,
@@ -116,9 +117,9 @@ def print_summary(console: Console, station: Station, summary: RunSummary, wall_
     )
     console.print(f"safety: {loop.supervisor.state.name} ({loop.supervisor.cause})")
     if station.log_removed:
-        console.print(f"log: none (no tick ran; {station.log_path} removed)")
+        print_whole(console, f"log: none (no tick ran; {station.log_path} removed)")
     elif station.log is not None:
-        console.print(f"log: {station.log_path}  ({station.log.written} messages, {station.log.dropped} dropped)")
+        print_whole(console, f"log: {station.log_path}  ({station.log.written} messages, {station.log.dropped} dropped)")
 
 
 @app.command("sim")

@@ -47,13 +47,15 @@ def test_each_command_imports_only_the_modules_that_register_it():
 
 
 def test_sim_writes_a_log_and_prints_a_summary(tmp_path):
-    log = tmp_path / "first.mcap"
-    # a terminal wide enough for the log's path on one line (pytest-xdist's tmp paths are longer)
+    # a path longer than a pipe's 80 columns, with brackets: printed whole on one line, as it is
+    log = tmp_path / ("a-folder-name-long-enough-" * 3) / "[run]" / "first.mcap"
+    log.parent.mkdir(parents=True)
     out = rov("sim", "--mission", "paper_yaw", "--duration", "20", "--out", str(log), "--no-progress",
-              env={**os.environ, "COLUMNS": "200"})
+              env={**os.environ, "COLUMNS": "80"})
     assert out.returncode == 0, out.stderr
-    for word in ("surge", "sway", "heave", "yaw", "RMS", "overruns", str(log), "dropped"):
+    for word in ("surge", "sway", "heave", "yaw", "RMS", "overruns", "dropped"):
         assert word in out.stdout, word
+    assert f"log: {log}  (" in out.stdout, out.stdout
     run = read_run(log)
     assert len(run.messages["/loop"]) == 1000
 
