@@ -53,6 +53,8 @@ NEEDED_SIGNAL_LOST = frozenset(
     {"depth_stale", "heading_stale", "nan", "driver_error", "link_lost"}
     | {cause for name in ("depth", "heading") for cause in (SPECS[name].spike_cause, SPECS[name].frozen_cause)}
 )
+# The DVL's check causes: a failsafe only when the station needs the DVL (require_dvl).
+DVL_CHECK_CAUSES = frozenset({SPECS["dvl"].spike_cause, SPECS["dvl"].frozen_cause})
 
 
 @dataclass(frozen=True, slots=True)
@@ -243,7 +245,7 @@ class Supervisor:
         if self.settings.require_dvl and state.dvl_stale:
             causes.append(f"dvl_stale: age {state.dvl_age_s:.2f} s")
         for cause in state.sensor_causes:  # spikes, jumps, frozen values (station/sensor_checks.py)
-            if self.settings.require_dvl or not cause.startswith("dvl_"):
+            if self.settings.require_dvl or cause.split(":")[0] not in DVL_CHECK_CAUSES:
                 causes.append(cause)
         if not state.depth_stale and not state.heading_stale and not state.is_finite():
             causes.append("nan: non-finite value in the estimated state")
