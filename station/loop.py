@@ -841,6 +841,8 @@ class ControlLoop:
 
     def _publish_transitions(self) -> None:
         transitions = self.supervisor.drain_transitions()
+        if not transitions:  # the common tick (effective_action is not free)
+            return
         action = self.supervisor.effective_action.value
         for tr in transitions:
             if self.logger is not None:

@@ -329,6 +329,8 @@ class RunLog:
         if self.fatal_error is not None and self._mirror is None:
             return True  # nothing is queued any more
         limit = int(self._maxsize * fraction)
+        if len(self._queue) <= limit:  # the common call (a lockstep tick): room already
+            return True
         deadline = time.monotonic() + timeout_s
         while len(self._queue) > limit:
             if time.monotonic() > deadline or not self._thread.is_alive():
