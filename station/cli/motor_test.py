@@ -28,10 +28,11 @@ import typer
 
 from drivers import Driver, DriverError, create_driver
 from station.cli.app import app
-from station.cli.common import EXIT_FAILURE, EXIT_OK, bad_input, config_error, stop_on_signals
+from station.cli.common import EXIT_FAILURE, EXIT_OK, bad_input, config_error, could_not_start, stop_on_signals
 from station.clock import Clock, RealClock
 from station.config.base import ConfigError
 from station.config.station import load_station
+from station.logging.writer import LogWriteError
 from station.motor_test import (
     SIGNAL_REASON,
     THRUST_FRACTION_MAX,
@@ -110,6 +111,8 @@ def motor_test_command(
                 "thrusters": ",".join(params.thrusters[i].name for i in indices),
                 "thrust_fraction": str(settings.thrust_fraction), "seconds": str(settings.seconds),
                 "pause_s": str(settings.pause_s)})
+        except LogWriteError as exc:  # a full disk: not the user's input, and nothing has spun
+            raise could_not_start(f"{exc}; nothing was armed") from None
         except OSError as exc:
             raise bad_input(f"--out {out}: {exc}") from None
     code = _run(driver, clock, params, settings, indices, log, f"spin thrusters on {params.name} via {label}?", yes,

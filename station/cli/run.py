@@ -75,7 +75,7 @@ def run_command(
     address, sink = live_address(live, resolved)
     try:
         station = build_station(resolved, lockstep=False, log_path=log_path, mirror=sink)
-    except LogWriteError as exc:  # a full disk at the start (an OSError, but not the user's input)
+    except LogWriteError as exc:  # a full disk at the start: not the user's input
         raise could_not_start(f"{exc}; nothing was armed") from None
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None

@@ -214,7 +214,7 @@ def sim_command(
             resolved, lockstep=not realtime, log_path=log_path, driver_overrides=overrides, sim_vehicle=flown,
             mirror=sink,
         )
-    except LogWriteError as exc:  # a full disk at the start (an OSError, but not the user's input)
+    except LogWriteError as exc:  # a full disk at the start: not the user's input
         raise could_not_start(f"{exc}; nothing was armed") from None
     except (ValueError, OSError) as exc:
         raise bad_input(str(exc)) from None

@@ -47,9 +47,15 @@ from station.logging.schemas import EVENTS_TOPIC, FRAME_TRANSFORM_SCHEMA, LOG_SC
 from station.logging.viewer_schema import viewer_schema
 
 
-class LogWriteError(OSError):
+class LogWriteError(Exception):
     """The log's file cannot be written at the start (disk full, file too large): the run
-    does not start. The text names the path and the errno."""
+    does not start. The text names the path and the errno; ``errno`` keeps the number. Not an
+    OSError on purpose: callers map OSError to bad input (exit 2), and a full disk is not the
+    user's input (exit 1)."""
+
+    def __init__(self, message: str, errno: int | None = None) -> None:
+        super().__init__(message)
+        self.errno = errno
 
 
 class Mirror(Protocol):
@@ -399,9 +405,7 @@ class RunLog:
             text = describe_os_error(self.path, error)
             self._guard(backend.close)
             self._backend = None
-            exc = LogWriteError(f"cannot write the run log: {text}")
-            exc.errno = error.errno
-            raise exc
+            raise LogWriteError(f"cannot write the run log: {text}", error.errno)
 
     def _check_fatal(self) -> None:
         """After each batch: the file's first write error stops the writing (one error)."""

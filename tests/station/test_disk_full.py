@@ -47,6 +47,7 @@ def rov(*args: str, preexec=None, timeout: float = 180) -> subprocess.CompletedP
 @pytest.mark.parametrize("command", [
     ["sim", "--mission", "paper_yaw", "--duration", "3", "--no-progress"],
     ["run", "--config", "sim", "--arm", "--duration", "3", "--no-panel"],
+    ["motor-test", "--config", "sim", "--seconds", "0.2", "--pause", "0.1", "--settle", "0", "--yes"],
 ])
 def test_a_full_disk_at_the_start_refuses_to_start_and_arms_nothing(command):
     out = rov(*command, "--out", str(DEV_FULL))
