@@ -94,13 +94,6 @@ _C0 = float(INPUT_CENTRES[0])
 _SMALL = 8  # one vehicle's 4 axes: plain floats (a numpy call on 4 elements costs more than the arithmetic)
 
 
-def _grid_float(x: float) -> tuple[int, float]:
-    """:func:`_grid` for one float, with the same operations (NaN: index 0, t NaN)."""
-    position = (x - _C0) / HALF_WIDTH
-    lower = min(int(position if position > 0.0 else 0.0), _N_SETS - 2)
-    return lower, position - lower
-
-
 def _adapt_floats(e_norm: np.ndarray, de_norm: np.ndarray) -> np.ndarray:
     """:func:`adapt_saturated_gain` of a few values in Python floats: the same IEEE operations
     in the same order as the array form, so the same bits (tests/station/control)."""
@@ -113,7 +106,7 @@ def adapt_saturated_floats(e_norm: Sequence[float], de_norm: Sequence[float]) ->
     c0, half, top = _C0, HALF_WIDTH, _N_SETS - 2
     out = []
     for e, de in zip(e_norm, de_norm):
-        # _grid_float of e and de, inlined
+        # _grid's cell and offset of e, then of de, in floats (NaN: cell 0, offset NaN)
         position = (e - c0) / half
         i = min(int(position if position > 0.0 else 0.0), top)
         t_e = position - i

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -149,21 +149,6 @@ class FuzzyGain:
         k_norm = adapt_saturated_gain(normalise(e1, self.slope_e), normalise(e2, self.slope_de))
         return self.k_min + (self.k_max - self.k_min) * k_norm
 
-    def gain_floats(self, e1: Sequence[float], e2: Sequence[float]) -> list[float]:
-        """:meth:`gain` for one vehicle's four axes in floats (the same bits)."""
-        k_min, k_max = self.k_min.tolist(), self.k_max.tolist()
-        se, sd = self.slope_e.tolist(), self.slope_de.tolist()
-        e = [_clip1(se[i] * e1[i]) for i in range(4)]
-        de = [_clip1(sd[i] * e2[i]) for i in range(4)]
-        k_norm = adapt_saturated_floats(e, de)
-        return [k_min[i] + (k_max[i] - k_min[i]) * k_norm[i] for i in range(4)]
-
-
-def _clip1(x: float) -> float:
-    """np.minimum(np.maximum(x, -1), 1) of one float (NaN stays NaN)."""
-    x = -1.0 if x < -1.0 else x
-    return 1.0 if x > 1.0 else x
-
 
 def sliding_mode_step(
     model: NominalModel,
@@ -242,7 +227,7 @@ class _SlidingLaw(ABC):
         """One step of length dt_s (s): the time since the previous step (integral only)."""
         position = state.position
         if (type(position) is np.ndarray and position.shape == (4,) and position.dtype == np.float64
-                and getattr(self, "_observer", None) is None):  # a law the float path does not know: arrays
+                and self._observer is None):  # a law the float path does not know: arrays
             return self._update_one(state, ref, dt_s)
         e1, e2, xdd_d = axis_errors(state, ref)
         k = self._gain(e1, e2)
