@@ -47,7 +47,7 @@ class RecordingSim(SimDriver):
     """The sim driver, recording every call; optional faults injected by the test."""
 
     instances: list[RecordingSim] = []
-    unhealthy_after_writes: int | None = None
+    unhealthy_after_spins: int | None = None  # unhealthy once this many writes spun a thruster
     fail_arm = False
     fail_write_at: int | None = None  # this write (1-based) raises once
     sigterm_at_write: int | None = None
@@ -83,8 +83,8 @@ class RecordingSim(SimDriver):
         super().close()
 
     def health(self, now_s: float) -> Health:
-        writes = sum(1 for c in self.calls if c[0] == "write")
-        if self.unhealthy_after_writes is not None and writes >= self.unhealthy_after_writes:
+        spins = sum(1 for c in self.calls if c[0] == "write" and not c[1].is_neutral)
+        if self.unhealthy_after_spins is not None and spins >= self.unhealthy_after_spins:
             return Health(ok=False, faults=("link_lost",), detail="injected by the test")
         return super().health(now_s)
 
@@ -237,7 +237,9 @@ def test_refused_prompt_spins_nothing(recording, answer: str) -> None:
 
 
 def test_unhealthy_driver_stops_the_test_neutral_last(recording) -> None:
-    recording.unhealthy_after_writes = 6
+    # counted in spinning writes, not all writes: on a loaded machine T1's 0.2 s may hold only a
+    # few sends, and a count of all writes then fell in the pause after T1 ("T1: done")
+    recording.unhealthy_after_spins = 1
     result = invoke("--config", "sim", *FAST, "--yes")
     assert result.exit_code == 1
     assert "motor test stopped: driver unhealthy: link_lost (injected by the test)" in result.stderr
@@ -389,8 +391,16 @@ def test_passthrough_motor_test_drives_each_servo_in_turn(ardusub_process: int, 
     cls = type("RecordingMavlinkForTest", (RecordingMavlink,), {"instances": []})
     _register(monkeypatch, "mavlink", cls)
     station_file = tmp_path / "mavlink_sim.toml"
-    station_file.write_text(shipped("station", "mavlink_sim").read_text().replace(
-        "udpout:127.0.0.1:14551", f"udpout:127.0.0.1:{ardusub_process}"))
+    # the link and staleness limits widened: this test checks which servo each command drives, and
+    # on a loaded 2-core machine the two processes were starved past the pool's 1 s (link_lost)
+    text = shipped("station", "mavlink_sim").read_text()
+    for pool, loose in (("udpout:127.0.0.1:14551", f"udpout:127.0.0.1:{ardusub_process}"),
+                        ("link_timeout_s = 1.0", "link_timeout_s = 5.0"),
+                        ("depth_stale_s = 0.5", "depth_stale_s = 2.0"),
+                        ("attitude_stale_s = 0.5", "attitude_stale_s = 2.0")):
+        assert pool in text, pool
+        text = text.replace(pool, loose)
+    station_file.write_text(text)
     result = invoke("--config", str(station_file), "--thruster", "T1", "--thruster", "T6",
                     "--seconds", "0.6", "--pause", "0.3", "--yes")
     assert result.exit_code == 0, result.output + result.stderr
