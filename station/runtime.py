@@ -172,8 +172,10 @@ def build_station(
         from station.logging.writer import RunLog
 
         try:
+            # lockstep has no deadline: the tick writes the log itself (no writer thread to
+            # take turns with at the GIL); the live view's mirror needs the thread
             run_log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
-                             overwrite=True, mirror=mirror)
+                             overwrite=True, mirror=mirror, synchronous=lockstep and mirror is None)
             run_log.start()
         except BaseException:
             driver.close()

@@ -44,7 +44,8 @@ class TickLogger:
         self, run_log: Any, thruster_names: Sequence[str], controller_name: str, t0_ns: int, *, lossless: bool = False
     ) -> None:
         """``lossless``: wait for room in the log queue instead of dropping (lockstep runs,
-        which have no deadline; a real-time tick must never wait, so it drops and counts)."""
+        which have no deadline; a real-time tick must never wait, so it drops and counts);
+        with a synchronous run log, write it after each tick instead (RunLog.pump)."""
         from station.logging.schemas import TOPICS
 
         self.log = run_log
@@ -52,6 +53,8 @@ class TickLogger:
         self.controller_name = controller_name
         self.t0_ns = t0_ns
         self.lossless = lossless
+        # a synchronous run log (lockstep, station/runtime.py) is written by the tick itself
+        self._pump = getattr(run_log, "pump", None) if lossless else None
         self._next_model_ns: int | None = None
         self._model_parts: tuple[bytes, bytes] | None = None  # /vehicle/model's JSON around its timestamp
         self._ch = {
@@ -134,6 +137,8 @@ class TickLogger:
             (safety_state, armed, cause, failsafe_action), model,
         )
         self.log.log_record(self._expand, record, MESSAGES_PER_TICK)
+        if self._pump is not None:
+            self._pump()
 
     def _expand(self, record: tuple[Any, ...]) -> list[tuple[int, int, Any]]:
         """The messages of one tick's record (runs on the log's writer thread)."""

@@ -105,6 +105,13 @@ class RunLog:
     mirror: another sink (the live server, station/live/server.py) that gets every channel
     and every encoded message too, on the writer thread; its failures never stop the log.
 
+    synchronous: no writer thread; the caller writes what is queued by calling :meth:`pump`
+    (a batch at a time, and the flush every ``flush_interval_s``) and :meth:`close`. For a
+    lockstep run, which has no deadline: the tick and a writer thread only took turns at the
+    GIL, and the turns themselves cost CPU (lockstep CPU a tick 7-13 % lower without them,
+    docs/bench.md). Not with a mirror. ``close`` must then not be called from a signal
+    handler that may interrupt :meth:`pump`.
+
     ``/tf`` (foxglove.FrameTransform) and ``/events`` (foxglove.Log) channels always exist.
     Use as a context manager (start on enter, close on exit) or call start() and close().
     """
@@ -121,7 +128,10 @@ class RunLog:
         overwrite: bool = False,
         poll_interval_s: float = 0.002,
         mirror: Mirror | None = None,
+        synchronous: bool = False,
     ) -> None:
+        _require(not (synchronous and mirror is not None), "synchronous", synchronous,
+                 "False with a mirror (the live view is written from the writer thread)")
         _require(isinstance(queue_size, int) and queue_size >= 1, "queue_size", queue_size, "an integer >= 1")
         for key, value in (("flush_interval_s", flush_interval_s), ("poll_interval_s", poll_interval_s)):
             ok = isinstance(value, (int, float)) and math.isfinite(value) and value > 0
@@ -139,6 +149,9 @@ class RunLog:
         self._options = {"chunk_size": chunk_size, "compression": compression, "overwrite": overwrite}
         self._backend_name = backend
         self._mirror = mirror
+        self._synchronous = bool(synchronous)
+        self._next_flush = 0.0  # synchronous: when pump() finishes the open chunk next
+        self._unflushed = False
         self._backend: Backend | None = None
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -177,6 +190,9 @@ class RunLog:
         except BaseException:
             self._failed = True
             raise
+        if self._synchronous:
+            self._next_flush = time.monotonic() + self._flush_interval_s
+            return self
         self._thread = threading.Thread(target=self._run, name=f"runlog:{self.path.name}", daemon=True)
         self._thread.start()
         return self
@@ -201,6 +217,26 @@ class RunLog:
         self._stop.set()
         if self._thread is not threading.current_thread():
             self._thread.join()
+
+    def pump(self) -> None:
+        """A synchronous log's writing, called by its producer (once a tick): what is queued
+        once a batch (``DRAIN_BATCH`` items) is waiting, the open chunk finished every
+        ``flush_interval_s``, the first write error taken as for the writer thread. Does
+        nothing for a threaded log, or before start or after close."""
+        if not self._synchronous or self._backend is None or self._closed or self._failed:
+            return
+        if len(self._queue) >= DRAIN_BATCH:
+            self._unflushed = self._drain(None) > 0 or self._unflushed
+        now = time.monotonic()
+        if now >= self._next_flush:
+            if self._queue:
+                self._unflushed = self._drain(None) > 0 or self._unflushed
+            if self._unflushed and self.fatal_error is None:
+                self._guard(self._backend.flush)
+                self._unflushed = False
+            self._next_flush = now + self._flush_interval_s
+        if self.fatal_error is None:
+            self._check_fatal()
 
     def __enter__(self) -> RunLog:
         return self.start()
