@@ -31,7 +31,9 @@ SIGNAL_FIELDS: dict[str, tuple[tuple[str, ...], str]] = {
     "heading": (("heading_rad", "roll_rad", "pitch_rad", "yaw_rate_rad_s"), "attitude_time_s"),
     "dvl": (("dvl_velocity_m_s", "dvl_valid", "altitude_m"), "dvl_time_s"),
 }
-TIME_FIELDS = ("depth_time_s", "attitude_time_s", "dvl_time_s")
+# the sender's own time stamp of each signal: held with its receive time when the signal goes stale
+SAMPLE_FIELDS = {"depth": "depth_sample_s", "heading": "attitude_sample_s", "dvl": "dvl_sample_s"}
+TIME_FIELDS = ("depth_time_s", "attitude_time_s", "dvl_time_s", *SAMPLE_FIELDS.values())
 NAN3 = (math.nan, math.nan, math.nan)
 
 
@@ -178,7 +180,7 @@ class FaultyDriver(DriverBase):
             return m
         values, time_field = SIGNAL_FIELDS[spec.signal]
         if kind == "stale":
-            return dataclasses.replace(m, **{f: getattr(held, f) for f in (*values, time_field)})
+            return dataclasses.replace(m, **{f: getattr(held, f) for f in (*values, time_field, SAMPLE_FIELDS[spec.signal])})
         if kind == "frozen":
             return dataclasses.replace(m, **{f: getattr(held, f) for f in values})
         if kind == "nan":

@@ -50,6 +50,10 @@ class Measurement:
     dvl_velocity_m_s: body-frame (u, v, w) over ground, m/s; meaningful only when dvl_valid.
     altitude_m: height above the bottom from the DVL, NaN when unknown.
     *_time_s: station-clock time at which each signal was measured (NaN if never).
+    *_sample_s: the sender's own time stamp of the same sample (seconds on the vehicle's or
+        the bus's clock, e.g. ATTITUDE.time_boot_ms / 1000; NaN when its message has none).
+        Untrusted and on another clock: only the sensor checks' rate limits use it, through
+        station.sensor_checks.SampleClock; ages always use the *_time_s.
     """
 
     depth_m: float = NAN
@@ -65,6 +69,9 @@ class Measurement:
     dvl_time_s: float = NAN
     armed: bool = False  # the vehicle's own armed state as it reports it
     mode: str = ""  # the vehicle's own mode name, when it has one
+    depth_sample_s: float = NAN
+    attitude_sample_s: float = NAN
+    dvl_sample_s: float = NAN
 
     def ages_s(self, now_s: float) -> tuple[float, float, float]:
         """Age in seconds of (depth, attitude, dvl) at ``now_s``; inf for a signal never seen."""

@@ -24,7 +24,9 @@ from sim.vehicle import SimVehicle
 from vehicle.params import CurrentParams, VehicleParams
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(Measurement))
-assert _FIELDS[-2:] == ("armed", "mode") and len(_FIELDS) == 13, _FIELDS  # the order _collect builds
+# the order _collect builds; the sender's sample times (last three) stay NaN: the simulator's
+# samples are stamped when measured, so receive time is sample time
+assert _FIELDS[11:] == ("armed", "mode", "depth_sample_s", "attitude_sample_s", "dvl_sample_s"), _FIELDS
 _HEALTH_FIELDS = tuple(f.name for f in dataclasses.fields(Health))
 assert _HEALTH_FIELDS == ("ok", "link_age_s", "faults", "counters", "battery_v", "latency_s", "detail",
                           "arm_blockers"), _HEALTH_FIELDS  # the order health() builds
@@ -74,7 +76,7 @@ class SimDriver(DriverBase):
         self.armed = False
         self._open = False
         self._latest = Measurement()
-        self._values = tuple(getattr(self._latest, name) for name in _FIELDS[:-2])  # all but armed, mode
+        self._values = tuple(getattr(self._latest, name) for name in _FIELDS[:11])  # all but armed, mode and the sample times
         self._writes = 0
         self._samples = 0
         self.sim: SimVehicle | None = None
@@ -189,4 +191,4 @@ class SimDriver(DriverBase):
                 altitude, dvl_t = sample.altitude_m, sample.time_s + off
         self._values = values = (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid,
                                  altitude, dvl_t)
-        self._latest = _make_measurement(*values, self.armed, "sim")
+        self._latest = _make_measurement(*values, self.armed, "sim", math.nan, math.nan, math.nan)

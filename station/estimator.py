@@ -185,7 +185,7 @@ class Estimator:
         t, v = m.depth_time_s, m.depth_m
         if (t != seen_t[0] or v != seen_v[0]) and math.isfinite(t) and math.isfinite(v):
             seen_t[0], seen_v[0] = t, v
-            if checks.depth.check((v,), t, driven, abs(w[2]) >= force):
+            if checks.depth.check((v,), t, driven, abs(w[2]) >= force, m.depth_sample_s):
                 held[0] = None
             else:
                 good = checks.depth.good
@@ -193,7 +193,7 @@ class Estimator:
         t, v = m.attitude_time_s, m.heading_rad
         if (t != seen_t[1] or v != seen_v[1]) and math.isfinite(t) and math.isfinite(v):
             seen_t[1], seen_v[1] = t, v
-            if checks.heading.check((v,), t, driven, abs(w[5]) >= cs.frozen_min_moment_n_m):
+            if checks.heading.check((v,), t, driven, abs(w[5]) >= cs.frozen_min_moment_n_m, m.attitude_sample_s):
                 held[1] = None
             else:
                 good = checks.heading.good
@@ -203,7 +203,7 @@ class Estimator:
                 and all(map(math.isfinite, uvw))):
             seen_t[2], seen_v[2] = t, uvw
             commanded = abs(w[0]) >= force or abs(w[1]) >= force
-            held[2] = None if checks.dvl.check(tuple(uvw), t, driven, commanded) else {"dvl_valid": False}
+            held[2] = None if checks.dvl.check(tuple(uvw), t, driven, commanded, m.dvl_sample_s) else {"dvl_valid": False}
         if held[0] is None and held[1] is None and held[2] is None:
             return m
         changes: dict[str, object] = {}

@@ -26,6 +26,18 @@ say what was rejected: the first sample of a run of rejections, then at most one
 and when samples are accepted again. Pure functions for the single checks: :func:`step_size`,
 :func:`implausible_step`.
 
+Two clocks: ages, persistence and the frozen check run on the station's receive time; the
+rate limits run on the **sample time** the sender stamped on each sample (MAVLink
+``ATTITUDE.time_boot_ms`` and the like), when it has one. A burst of queued samples delivered
+together (a link hiccup, a starved receive thread) has receive times a few microseconds apart
+but sample times as far apart as they were measured: judged by receive time, honest motion
+would look like a jump. Sample times are untrusted bytes on another clock (:class:`SampleClock`):
+each is mapped onto the receive clock by the smallest receive-minus-sample offset seen so
+far and never later than its own receive time; a missing, repeated or backward sample time
+(a reboot, a wrap of ``time_boot_ms``, a reordered packet) falls back to the receive time for
+that sample and re-anchors the offset. So a sender can never widen a band beyond the
+receive time elapsed since the last accepted sample's mapped time.
+
 What it cannot see: a lasting offset smaller than ``max_rate * (interval + persist_s) + tolerance``
 (heading at 50 Hz: 120 deg/s x 0.22 s + 3 deg = 29.4 deg) is let in once ``(offset - tolerance) / max_rate`` has passed,
 and a spike within the tolerance band is flown on.
@@ -78,6 +90,39 @@ def implausible_step(step: float, dt_s: float, max_rate: float, tolerance: float
     return step > max_rate * min(max(dt_s, 0.0), cap_s) + tolerance
 
 
+class SampleClock:
+    """One sender's sample times (seconds on its own clock) mapped onto the receive clock.
+
+    ``judged(sample_s, recv_s)``: ``sample_s + offset`` with ``offset`` the smallest
+    ``recv - sample`` seen since the last re-anchor (the delivery with the least latency), so
+    the mapped time is never after ``recv_s``; differences between mapped times are the
+    sender's own sample intervals. ``recv_s`` itself when ``sample_s`` is not a finite number,
+    or is not after the previous sample time (reboot, wrap, reordering, a stuck clock): the
+    offset is then re-anchored on this sample.
+    """
+
+    __slots__ = ("offset", "last_sample_s")
+
+    def __init__(self) -> None:
+        self.offset = math.nan
+        self.last_sample_s = math.nan
+
+    def judged(self, sample_s: float, recv_s: float) -> float:
+        if not (math.isfinite(sample_s) and math.isfinite(recv_s)):
+            self.offset = self.last_sample_s = math.nan
+            return recv_s
+        offset = recv_s - sample_s
+        last = self.last_sample_s
+        self.last_sample_s = sample_s
+        if not sample_s > last or self.offset != self.offset:  # backward, repeated, or no anchor yet
+            self.offset = offset
+            return recv_s
+        if offset < self.offset:
+            self.offset = offset
+            return recv_s
+        return sample_s + self.offset
+
+
 @dataclass(frozen=True, slots=True)
 class _Spec:
     name: str  # depth | heading | dvl
@@ -105,13 +150,16 @@ class SignalCheck:
         self.tolerance = tolerance
         self.settings = settings
         self._cap = settings.persist_s
+        self.clock = SampleClock()  # kept across resets: it is about the sender's clock
         self.reset()
         self.events: list[tuple[float, str, str]] = []
 
     def reset(self) -> None:
         self.good: tuple[float, ...] | None = None  # the last accepted value and its time
         self.good_t = math.nan
-        self._reject_since: float | None = None  # sample time of the first rejection of the run
+        self.good_tj = math.nan  # its sample time on the receive clock (SampleClock): the rate limits
+        self._reject_since: float | None = None  # receive time of the first rejection of the run
+        self._reject_since_j = math.nan  # the same, sample time (SampleClock)
         self._rejected = 0  # in this run
         self._unsummarised = 0
         self._summary_t = math.nan
@@ -131,51 +179,54 @@ class SignalCheck:
             return f"{value[0] * s:.3f} {self.spec.unit}"
         return "(" + ", ".join(f"{v * s:.3f}" for v in value) + f") {self.spec.unit}"
 
-    def check(self, value: tuple[float, ...], t_s: float, driven: bool, commanded: bool = True) -> bool:
-        """One new sample ``value`` measured at ``t_s``; True to accept it. ``driven``: the
+    def check(self, value: tuple[float, ...], t_s: float, driven: bool, commanded: bool = True,
+              sample_s: float = math.nan) -> bool:
+        """One new sample ``value`` received at ``t_s``; True to accept it. ``driven``: the
         vehicle is armed and thrust is going out; ``commanded``: its force on this signal's
-        axes is at least the frozen check's minimum (the signal must change)."""
+        axes is at least the frozen check's minimum (the signal must change); ``sample_s``: the
+        sender's own time stamp of the sample (its clock, seconds; NaN: none), for the rate
+        limits (module docstring, "Two clocks")."""
+        tj = t_s if sample_s != sample_s else self.clock.judged(sample_s, t_s)
         if not driven:
             if self._dirty:
                 if self._reject_since is not None:
                     self._recovered(t_s, "not driven")
                 self.reset()
-            self.good, self.good_t = value, t_s
+            self.good, self.good_t, self.good_tj = value, t_s, tj
             return True
         self._dirty = True
         accept = True
         good = self.good
         if good is not None:
-            dt = t_s - self.good_t
+            dt = tj - self.good_tj
             if dt < 0.0:  # an older sample (latency): nothing to judge it against
                 return True
             # implausible_step, inline (every tick); the time the band grows with: all of it after
             # a gap (the vehicle may have moved that far), within a run of rejections at most
             # persist_s more than at its first (a lasting offset is not let in as time passes)
-            since = self._reject_since
-            cap = dt if since is None else since - self.good_t + self._cap
+            cap = dt if self._reject_since is None else self._reject_since_j - self.good_tj + self._cap
             step = step_size(good, value, self.spec.angle)
             if step > self.max_rate * (dt if dt < cap else cap) + self.tolerance:
                 accept = False
-                self._reject(value, t_s, step, dt if dt < cap else cap)
+                self._reject(value, t_s, tj, step, dt if dt < cap else cap)
         if accept:
             if self._reject_since is not None:
                 self._recovered(t_s, "within limits")
             if self._unsummarised:
                 self._summarise(t_s)
-            self.good, self.good_t = value, t_s
+            self.good, self.good_t, self.good_tj = value, t_s, tj
         self._check_frozen(value, t_s, commanded)
         return accept
 
-    def _reject(self, value: tuple[float, ...], t_s: float, step: float, band_dt: float) -> None:
+    def _reject(self, value: tuple[float, ...], t_s: float, tj: float, step: float, band_dt: float) -> None:
         s, spec = self.spec.scale, self.spec
-        dt = t_s - self.good_t
+        dt = tj - self.good_tj
         allowed = (self.max_rate * band_dt + self.tolerance) * s
         what = (f"{self._fmt(value)}, a step of {step * s:.3g} {spec.unit} in {dt:.2f} s "
                 f"(at most {allowed:.3g} {spec.unit} at {self.max_rate * s:g} {spec.rate_unit})")
         self._rejected += 1
         if self._reject_since is None:
-            self._reject_since = t_s
+            self._reject_since, self._reject_since_j = t_s, tj
         if not t_s - self._summary_t < SUMMARY_INTERVAL_S:  # never reported, or a second ago
             more = f" ({self._unsummarised} more since the last report)" if self._unsummarised else ""
             assert self.good is not None

@@ -1,8 +1,11 @@
 """The latest value of every vehicle signal, written by the receive thread, read by the station.
 
 Every value carries the station-clock time (``now()``) at which its message was received, so
-the station can compute ages. Readers get immutable snapshots; one condition variable lets a
-command wait for its COMMAND_ACK or for the heartbeat to show a new state.
+the station can compute ages, and, when its message has one, the vehicle's own time stamp
+(``time_boot_ms``, ``usec``: ``Measurement.*_sample_s``), which the sensor checks' rate limits
+use (a burst of queued messages received together was not measured together). Readers get
+immutable snapshots; one condition variable lets a command wait for its COMMAND_ACK or for the
+heartbeat to show a new state.
 """
 
 from __future__ import annotations
@@ -123,39 +126,43 @@ class TelemetryStore:
         self._m = replace(
             self._m, heading_rad=tm.wrap_pi(msg.yaw), roll_rad=float(msg.roll), pitch_rad=float(msg.pitch),
             yaw_rate_rad_s=float(msg.yawspeed), attitude_time_s=now_s,
+            attitude_sample_s=tm.sample_time_s(msg.time_boot_ms, 1e-3),
         )
 
-    def _depth(self, depth_m: float, now_s: float) -> None:
-        self._m = replace(self._m, depth_m=depth_m, depth_time_s=now_s)
+    def _depth(self, depth_m: float, now_s: float, sample_s: float) -> None:
+        self._m = replace(self._m, depth_m=depth_m, depth_time_s=now_s, depth_sample_s=sample_s)
 
     def _vfr_hud(self, msg: Message, now_s: float) -> None:
-        if self._s.depth_source == "vfr_hud":
-            self._depth(tm.depth_from_vfr_hud(msg.alt), now_s)
+        if self._s.depth_source == "vfr_hud":  # VFR_HUD has no time stamp
+            self._depth(tm.depth_from_vfr_hud(msg.alt), now_s, NAN)
 
     def _global_position(self, msg: Message, now_s: float) -> None:
         if self._s.depth_source == "global_position_int":
-            self._depth(tm.depth_from_relative_alt(msg.relative_alt), now_s)
+            self._depth(tm.depth_from_relative_alt(msg.relative_alt), now_s, tm.sample_time_s(msg.time_boot_ms, 1e-3))
 
     def _pressure2(self, msg: Message, now_s: float) -> None:
         if self._s.depth_source == "scaled_pressure2":
             s = self._s
-            self._depth(tm.depth_from_pressure(msg.press_abs, s.surface_pressure_pa, s.fluid_density_kg_m3), now_s)
+            self._depth(tm.depth_from_pressure(msg.press_abs, s.surface_pressure_pa, s.fluid_density_kg_m3), now_s,
+                        tm.sample_time_s(msg.time_boot_ms, 1e-3))
 
-    def _velocity_ned(self, velocity: tuple[float, float, float], now_s: float, valid: bool) -> None:
+    def _velocity_ned(self, velocity: tuple[float, float, float], now_s: float, valid: bool, sample_s: float) -> None:
         m = self._m
         if math.isnan(m.heading_rad):
             return  # no attitude yet: cannot rotate into the body frame
         body = tm.ned_to_body(velocity, m.roll_rad, m.pitch_rad, m.heading_rad)
-        self._m = replace(m, dvl_velocity_m_s=body, dvl_valid=valid, dvl_time_s=now_s)
+        self._m = replace(m, dvl_velocity_m_s=body, dvl_valid=valid, dvl_time_s=now_s, dvl_sample_s=sample_s)
 
     def _local_position(self, msg: Message, now_s: float) -> None:
         if self._s.dvl_source == "local_position_ned":
             valid = self._ekf_velocity_ok is not False
-            self._velocity_ned((float(msg.vx), float(msg.vy), float(msg.vz)), now_s, valid)
+            self._velocity_ned((float(msg.vx), float(msg.vy), float(msg.vz)), now_s, valid,
+                               tm.sample_time_s(msg.time_boot_ms, 1e-3))
 
     def _vision_speed(self, msg: Message, now_s: float) -> None:
-        if self._s.dvl_source == "vision_speed_estimate":
-            self._velocity_ned((float(msg.x), float(msg.y), float(msg.z)), now_s, True)
+        if self._s.dvl_source == "vision_speed_estimate":  # usec: UNIX time or time since boot
+            self._velocity_ned((float(msg.x), float(msg.y), float(msg.z)), now_s, True,
+                               tm.sample_time_s(msg.usec, 1e-6))
 
     def _ekf_status(self, msg: Message, now_s: float) -> None:
         self._ekf_velocity_ok = bool(msg.flags & EKF_VELOCITY_OK)

@@ -69,6 +69,15 @@ def ned_to_body(velocity_ned: tuple[float, float, float], roll: float, pitch: fl
     return float(body[0]), float(body[1]), float(body[2])
 
 
+def sample_time_s(raw: object, unit_s: float) -> float:
+    """A message's own time stamp (``time_boot_ms`` with ``unit_s`` 1e-3, ``usec`` with 1e-6)
+    in seconds; NaN when it is not a non-negative integer (untrusted bytes). Wraps and
+    reboots are left to the reader (station.sensor_checks.SampleClock)."""
+    if type(raw) is not int or raw < 0:
+        return math.nan
+    return raw * unit_s
+
+
 def battery_volts(millivolts: int) -> float:
     """SYS_STATUS / BATTERY_STATUS millivolts to volts; NaN for "unknown" (UINT16_MAX)."""
     return math.nan if millivolts in (UINT16_UNKNOWN, -1) else millivolts / 1000.0

@@ -2,7 +2,8 @@
 
 Values arrive in DBC units and leave in SI (the DBC unit says how, see ``dbc.UNITS``);
 heading is wrapped to (-pi, pi]. Each Measurement time is the station-clock arrival of the
-frame that carried it; a field fed by two frames (heading and yaw rate) takes the older.
+frame that carried it, each sample time (``*_sample_s``) the frame's bus-side time stamp; a
+field fed by two frames (heading and yaw rate) takes the older of each.
 """
 
 from __future__ import annotations
@@ -61,6 +62,12 @@ class MeasurementReader:
             return NAN, NAN
         return float(latest.values[where[1]]) * where[2], latest.time_s
 
+    def _stamp(self, snap: Mapping[str, Latest], field: str) -> float:
+        """The bus-side time stamp of the frame a mapped field came from; NaN if none."""
+        where = self._fields.get(field)
+        latest = None if where is None else snap.get(where[0])
+        return NAN if latest is None else latest.sample_s
+
     def measurement(self, snap: Mapping[str, Latest]) -> Measurement:
         depth, depth_t = self._value(snap, "depth_m")
         heading, heading_t = self._value(snap, "heading_rad")
@@ -82,6 +89,11 @@ class MeasurementReader:
             altitude = NAN
         if not math.isnan(dvl_t) and not dvl_t - altitude_t <= self._altitude_max_age_s:
             altitude = NAN
+        heading_s = self._stamp(snap, "heading_rad")
+        attitude_s = _oldest(heading_s, self._stamp(snap, "yaw_rate_rad_s")) if "yaw_rate_rad_s" in self._fields \
+            else heading_s
+        dvl_s = (_oldest(*(self._stamp(snap, f"dvl_velocity_m_s[{i}]") for i in range(3)))
+                 if "dvl_velocity_m_s[0]" in self._fields else NAN)
         status = snap.get(self._status_message)
         status_armed = status is not None and self._armed is not None and bool(status.values[self._armed])
         return Measurement(
@@ -97,6 +109,9 @@ class MeasurementReader:
             altitude_m=altitude,
             dvl_time_s=dvl_t,
             armed=status_armed,
+            depth_sample_s=self._stamp(snap, "depth_m"),
+            attitude_sample_s=attitude_s,
+            dvl_sample_s=dvl_s,
         )
 
     # -- the vehicle status frame ----------------------------------------------------------

@@ -2,8 +2,12 @@
 
 Every received frame is classified by the :class:`~drivers.socketcan.codec.RxCodec` and
 counted; valid frames replace the latest values of their message, stamped with the station
-clock at arrival. Error frames feed the bus health (bus-off, error rate). Readers take
-snapshots from the tick thread; waiters (arming) block on a condition, never on a sleep.
+clock at arrival and with the frame's own bus-side time stamp (python-can's ``timestamp``: the
+kernel's on SocketCAN, the server's on socketcand; the DBC carries no sample time), which the
+sensor checks' rate limits use: frames queued in the socket while the receive thread waited
+for the CPU were on the bus at their own times, not at the time the thread took them. Error
+frames feed the bus health (bus-off, error rate). Readers take snapshots from the tick thread;
+waiters (arming) block on a condition, never on a sleep.
 """
 
 from __future__ import annotations
@@ -27,11 +31,22 @@ ERROR_BACKOFF_S = 0.05  # after the bus itself raised: give the interface room b
 @dataclass(frozen=True, slots=True)
 class Latest:
     """One message's latest valid values (physical, DBC units), its arrival time on the
-    station clock and its sequence number (1 for the first, +1 per valid frame)."""
+    station clock, its sequence number (1 for the first, +1 per valid frame) and its bus-side
+    time stamp (another clock, untrusted; NaN when the frame had none)."""
 
     time_s: float
     values: Mapping[str, float]
     seq: int
+    sample_s: float = math.nan
+
+
+def bus_time_s(raw: object) -> float:
+    """A frame's bus-side time stamp in seconds; NaN unless a finite positive number (0 is
+    python-can's "none")."""
+    if not isinstance(raw, (int, float)) or isinstance(raw, bool):
+        return math.nan
+    value = float(raw)
+    return value if math.isfinite(value) and value > 0.0 else math.nan
 
 
 class FrameStore(can.Listener):
@@ -70,7 +85,8 @@ class FrameStore(can.Listener):
             self._counts[kind.value] += 1
             if kind is RxKind.OK:
                 previous = self._latest.get(name)
-                self._latest[name] = Latest(t, values, 1 if previous is None else previous.seq + 1)
+                self._latest[name] = Latest(t, values, 1 if previous is None else previous.seq + 1,
+                                            bus_time_s(msg.timestamp))
                 self.version += 1
                 self.last_valid_s = t
                 self.bus_off = False  # a frame got through: the bus is up
