@@ -35,10 +35,20 @@ def test_connect_request_rates_arm_mode_disarm(vehicle_process, heavy) -> None:
     now = clock()
     driver = MavlinkDriver({"connection": vp.address}, vehicle=heavy, now=now)
     with driver:
-        settle(driver, 2.0)
-        rates = driver.message_rates_hz(window_s=1.5)
-        for name, rate in driver.settings.message_rates_hz.items():
-            assert rates[name] == pytest.approx(rate, rel=0.25), name
+        # every requested rate reached over a 2.5 s window, to one message or 25 % (where the
+        # window's edges fall; 2 Hz is 4 to 6 messages, 1 Hz would be 2 or 3). Waited for with
+        # a deadline: a vehicle process starved of CPU at load 8 sends late for a while
+        window = 2.5
+        wanted = driver.settings.message_rates_hz
+
+        def off_rate() -> list[tuple[str, float, float]]:
+            rates = driver.message_rates_hz(window_s=window)
+            return [(name, rates.get(name, 0.0), rate) for name, rate in wanted.items()
+                    if abs(rates.get(name, 0.0) - rate) * window > max(1.0, 0.25 * rate * window)]
+
+        settle(driver, window)
+        neutral = ThrusterCommands.neutral(driver.n_thrusters)
+        assert wait_until(lambda: not off_rate(), 20.0, every=lambda: driver.write(neutral)), off_rate()
         health = driver.health(now())
         assert health.ok and health.faults == () and health.link_age_s < 0.2
         assert 0.0 < health.latency_s < 0.05  # TIMESYNC round trip over loopback
