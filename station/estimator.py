@@ -193,7 +193,8 @@ class Estimator:
         t, v = m.attitude_time_s, m.heading_rad
         if (t != seen_t[1] or v != seen_v[1]) and math.isfinite(t) and math.isfinite(v):
             seen_t[1], seen_v[1] = t, v
-            if checks.heading.check((v,), t, driven, abs(w[5]) >= cs.frozen_min_moment_n_m, m.attitude_sample_s):
+            if checks.heading.check((v,), t, driven, abs(w[5]) >= cs.frozen_min_moment_n_m, m.attitude_sample_s,
+                                    m.yaw_rate_rad_s):
                 held[1] = None
             else:
                 good = checks.heading.good

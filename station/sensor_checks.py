@@ -6,7 +6,13 @@ before the estimator takes it in:
 
 - **spike / jump**: the step from the last accepted sample is more than the vehicle can do in
   the time between them: ``max_rate * dt + tolerance`` (depth rate in m/s, yaw rate in deg/s,
-  DVL acceleration in m/s^2). After a gap all of ``dt`` counts (the vehicle may have moved that
+  DVL acceleration in m/s^2). For the heading, ``max_rate`` follows the vehicle's own yaw rate
+  (the gyro, ``Measurement.yaw_rate_rad_s``, at this sample and the last accepted one):
+  ``RATE_MARGIN`` times the faster of the two, at least ``max_yaw_rate_deg_s`` and at most
+  ``max_spin_rate_deg_s``. A BlueROV2 (Heavy) at full yaw turns at 269-275 deg/s in the
+  simulator: a fixed 120 deg/s band tripped it, a fixed 360 deg/s band would let a compass jump
+  of 82 deg in; a compass that jumps while the gyro says the vehicle is still is held to 120.
+  After a gap all of ``dt`` counts (the vehicle may have moved that
   far); within a run of rejections ``dt`` grows by at most ``persist_s`` beyond its value at the
   first rejection, so a lasting offset is not let in just because time passed. The sample is
   **rejected** and the last accepted one held (its age grows: a signal rejected for long goes
@@ -49,6 +55,7 @@ import math
 from dataclasses import dataclass
 
 SUMMARY_INTERVAL_S = 1.0  # at most one "N more rejected" event per signal per second
+RATE_MARGIN = 1.25  # the heading band's rate over the gyro's: its noise, bias and the turn's acceleration
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,7 +64,8 @@ class SensorCheckSettings:
 
     max_depth_rate_m_s: float = 2.0
     depth_tolerance_m: float = 0.05
-    max_yaw_rate_deg_s: float = 120.0
+    max_yaw_rate_deg_s: float = 120.0  # the heading band while the gyro reports a slower turn (or none)
+    max_spin_rate_deg_s: float = 360.0  # the most the gyro can widen it to (top rate 275 deg/s, x 1.3)
     heading_tolerance_deg: float = 3.0
     max_acceleration_m_s2: float = 5.0
     dvl_tolerance_m_s: float = 0.1
@@ -144,9 +152,11 @@ SPECS = {
 class SignalCheck:
     """The checks of one signal over its samples; ``check`` says whether to accept a sample."""
 
-    def __init__(self, spec: _Spec, max_rate: float, tolerance: float, settings: SensorCheckSettings) -> None:
+    def __init__(self, spec: _Spec, max_rate: float, tolerance: float, settings: SensorCheckSettings,
+                 max_spin: float = 0.0) -> None:
         self.spec = spec
         self.max_rate = max_rate  # in the signal's own units (rad/s for the heading)
+        self.max_spin = max_spin  # the most a measured rate widens the band to (0: never)
         self.tolerance = tolerance
         self.settings = settings
         self._cap = settings.persist_s
@@ -158,6 +168,7 @@ class SignalCheck:
         self.good: tuple[float, ...] | None = None  # the last accepted value and its time
         self.good_t = math.nan
         self.good_tj = math.nan  # its sample time on the receive clock (SampleClock): the rate limits
+        self.good_rate = 0.0  # |measured rate| at it (gyro), for the band
         self._reject_since: float | None = None  # receive time of the first rejection of the run
         self._reject_since_j = math.nan  # the same, sample time (SampleClock)
         self._rejected = 0  # in this run
@@ -180,19 +191,22 @@ class SignalCheck:
         return "(" + ", ".join(f"{v * s:.3f}" for v in value) + f") {self.spec.unit}"
 
     def check(self, value: tuple[float, ...], t_s: float, driven: bool, commanded: bool = True,
-              sample_s: float = math.nan) -> bool:
+              sample_s: float = math.nan, rate: float = math.nan) -> bool:
         """One new sample ``value`` received at ``t_s``; True to accept it. ``driven``: the
         vehicle is armed and thrust is going out; ``commanded``: its force on this signal's
         axes is at least the frozen check's minimum (the signal must change); ``sample_s``: the
         sender's own time stamp of the sample (its clock, seconds; NaN: none), for the rate
-        limits (module docstring, "Two clocks")."""
+        limits (module docstring, "Two clocks"); ``rate``: the signal's own measured rate of
+        change (the gyro's yaw rate for the heading; NaN: none), which widens the band up to
+        ``max_spin``."""
         tj = t_s if sample_s != sample_s else self.clock.judged(sample_s, t_s)
+        r = abs(rate) if rate == rate else 0.0
         if not driven:
             if self._dirty:
                 if self._reject_since is not None:
                     self._recovered(t_s, "not driven")
                 self.reset()
-            self.good, self.good_t, self.good_tj = value, t_s, tj
+            self.good, self.good_t, self.good_tj, self.good_rate = value, t_s, tj, r
             return True
         self._dirty = True
         accept = True
@@ -206,24 +220,30 @@ class SignalCheck:
             # persist_s more than at its first (a lasting offset is not let in as time passes)
             cap = dt if self._reject_since is None else self._reject_since_j - self.good_tj + self._cap
             step = step_size(good, value, self.spec.angle)
-            if step > self.max_rate * (dt if dt < cap else cap) + self.tolerance:
+            max_rate = self.max_rate
+            if self.max_spin > max_rate:  # the gyro widens the band (heading)
+                fast = RATE_MARGIN * (r if r > self.good_rate else self.good_rate)
+                if fast > max_rate:
+                    max_rate = fast if fast < self.max_spin else self.max_spin
+            if step > max_rate * (dt if dt < cap else cap) + self.tolerance:
                 accept = False
-                self._reject(value, t_s, tj, step, dt if dt < cap else cap)
+                self._reject(value, t_s, tj, step, dt if dt < cap else cap, max_rate)
         if accept:
             if self._reject_since is not None:
                 self._recovered(t_s, "within limits")
             if self._unsummarised:
                 self._summarise(t_s)
-            self.good, self.good_t, self.good_tj = value, t_s, tj
+            self.good, self.good_t, self.good_tj, self.good_rate = value, t_s, tj, r
         self._check_frozen(value, t_s, commanded)
         return accept
 
-    def _reject(self, value: tuple[float, ...], t_s: float, tj: float, step: float, band_dt: float) -> None:
+    def _reject(self, value: tuple[float, ...], t_s: float, tj: float, step: float, band_dt: float,
+                max_rate: float) -> None:
         s, spec = self.spec.scale, self.spec
         dt = tj - self.good_tj
-        allowed = (self.max_rate * band_dt + self.tolerance) * s
+        allowed = (max_rate * band_dt + self.tolerance) * s
         what = (f"{self._fmt(value)}, a step of {step * s:.3g} {spec.unit} in {dt:.2f} s "
-                f"(at most {allowed:.3g} {spec.unit} at {self.max_rate * s:g} {spec.rate_unit})")
+                f"(at most {allowed:.3g} {spec.unit} at {max_rate * s:.4g} {spec.rate_unit})")
         self._rejected += 1
         if self._reject_since is None:
             self._reject_since, self._reject_since_j = t_s, tj
@@ -292,7 +312,7 @@ class SensorChecks:
         self.settings = s = settings
         self.depth = SignalCheck(SPECS["depth"], s.max_depth_rate_m_s, s.depth_tolerance_m, s)
         self.heading = SignalCheck(SPECS["heading"], math.radians(s.max_yaw_rate_deg_s),
-                                   math.radians(s.heading_tolerance_deg), s)
+                                   math.radians(s.heading_tolerance_deg), s, math.radians(s.max_spin_rate_deg_s))
         self.dvl = SignalCheck(SPECS["dvl"], s.max_acceleration_m_s2, s.dvl_tolerance_m_s, s)
         self.signals = (self.depth, self.heading, self.dvl)
 

@@ -111,6 +111,8 @@ class SensorChecksSection(ConfigModel):
     max_depth_rate_m_s: float = Field(default=2.0, gt=0.0, le=100.0)
     depth_tolerance_m: float = Field(default=0.05, ge=0.0, le=100.0)
     max_yaw_rate_deg_s: float = Field(default=120.0, gt=0.0, le=3600.0)
+    # the gyro's yaw rate x 1.25 widens the heading band up to this (docs/safety.md)
+    max_spin_rate_deg_s: float = Field(default=360.0, gt=0.0, le=3600.0)
     heading_tolerance_deg: float = Field(default=3.0, ge=0.0, le=180.0)
     max_acceleration_m_s2: float = Field(default=5.0, gt=0.0, le=1000.0)
     dvl_tolerance_m_s: float = Field(default=0.1, ge=0.0, le=100.0)
