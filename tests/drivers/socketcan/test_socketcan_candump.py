@@ -17,7 +17,9 @@ from sim.vehicle import SimVehicle
 
 
 def fields(m):
-    return {f.name: getattr(m, f.name) for f in dataclasses.fields(m) if not f.name.endswith("_time_s")}
+    """The values, not the times: arrival (station clock) and bus time stamps (a replay is on
+    the bus at replay time) differ between a run and its replay."""
+    return {f.name: getattr(m, f.name) for f in dataclasses.fields(m) if not f.name.endswith(("_time_s", "_sample_s"))}
 
 
 def same(a, b):

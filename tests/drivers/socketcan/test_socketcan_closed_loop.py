@@ -96,11 +96,17 @@ def steps_scenario(station):
     return results
 
 
-def check_steps(results):
+def check_steps(results, station=None):
     at_end = [r for r in results if r.safety_state == SafetyState.MISSION]
     assert at_end, "never reached MISSION"
     failsafe = [r for r in results if r.safety_state == SafetyState.FAILSAFE]
-    assert not failsafe, f"failsafe at {failsafe[0].t_s - results[0].t_s:.2f} s"
+    if failsafe:  # say why (a flake at load 8 once went uncaptured)
+        first, cause = failsafe[0], "" if station is None else station.loop.supervisor.cause
+        s = first.state
+        late = sum(r.lateness_s > 0.02 for r in results)
+        raise AssertionError(f"failsafe at {first.t_s - results[0].t_s:.2f} s: {cause!r}; ages depth "
+                             f"{s.depth_age_s:.3f} attitude {s.attitude_age_s:.3f} dvl {s.dvl_age_s:.3f} s, "
+                             f"sensor causes {s.sensor_causes}; {late} of {len(results)} ticks late")
     last = at_end[-1]
     assert last.state.depth_m == pytest.approx(1.0, abs=0.08)
     assert math.degrees(last.state.heading_rad) == pytest.approx(30.0, abs=3.0)
@@ -138,7 +144,7 @@ def test_steps_over_the_bus(in_process_vehicle, mission, tmp_path):
         assert not vehicle.armed and np.all(vehicle.applied_commands == 0.0)
     finally:
         station.close()
-    check_steps(results)
+    check_steps(results, station)
     run = read_run(tmp_path / "can.mcap")
     health = [m for _, m in run.messages["/vehicle/health"]]
     assert health and health[-1]["counters"]["rx_frames"] > 500 and health[-1]["counters"]["rx_bad_length"] == 0
@@ -213,7 +219,7 @@ def test_steps_over_socketcand_across_processes(vehicle_process, mission):
         health = station.loop.driver.health(station.loop.clock.now())
     finally:
         station.close()
-    check_steps(results)
+    check_steps(results, station)
     assert health.counters["rx_frames"] > 500 and health.counters["rx_stale_counter"] == 0
 
 
