@@ -61,9 +61,12 @@ def mission(tmp_path):
     return path
 
 
-def station_for(mission_path, log_path=None, **driver):
+def station_for(mission_path, log_path=None, link_timeout_s=None, **driver):
+    """The can_sim station on ``driver``; ``link_timeout_s`` shorter than the file's 0.5 s only
+    for the tests of link loss (a vehicle process starved for 0.3 s at load 9 is a true
+    link_lost, and failed the steps tests)."""
     resolved = load_station("can_sim", mission=str(mission_path) if mission_path else None)
-    overrides = {"link_timeout_s": LINK_TIMEOUT_S, **driver}
+    overrides = dict(driver) if link_timeout_s is None else {"link_timeout_s": link_timeout_s, **driver}
     return build_station(resolved, lockstep=False, log_path=log_path, driver_overrides=overrides)
 
 
@@ -92,6 +95,15 @@ def steps_scenario(station):
         (0.6, lambda loop, r: loop.start_mission(mission)),
         (6.6, lambda loop, r: loop.request(Request("disarm"))),
     ]
+    sup = station.loop.supervisor
+    trip, sup.trips_seen = sup.trip, []
+
+    def recording_trip(t_s, cause, *args, **kwargs):  # every cause as it came (disarm clears them)
+        if sup.state not in (SafetyState.DISARMED, SafetyState.FAILSAFE):
+            sup.trips_seen.append(cause)
+        return trip(t_s, cause, *args, **kwargs)
+
+    sup.trip = recording_trip
     results, _ = run_script(station, script, 7.0)
     return results
 
@@ -101,7 +113,7 @@ def check_steps(results, station=None):
     assert at_end, "never reached MISSION"
     failsafe = [r for r in results if r.safety_state == SafetyState.FAILSAFE]
     if failsafe:  # say why (a flake at load 8 once went uncaptured)
-        first, cause = failsafe[0], "" if station is None else station.loop.supervisor.cause
+        first, cause = failsafe[0], () if station is None else getattr(station.loop.supervisor, "trips_seen", ())[:3]
         s = first.state
         late = sum(r.lateness_s > 0.02 for r in results)
         raise AssertionError(f"failsafe at {first.t_s - results[0].t_s:.2f} s: {cause!r}; ages depth "
@@ -153,7 +165,7 @@ def test_steps_over_the_bus(in_process_vehicle, mission, tmp_path):
 
 def test_silent_vehicle_is_a_failsafe_within_the_link_timeout(in_process_vehicle):
     vehicle, bus = in_process_vehicle
-    station = station_for(None, **bus)
+    station = station_for(None, link_timeout_s=LINK_TIMEOUT_S, **bus)
     muted_at = []
 
     def mute(loop, result):
@@ -225,9 +237,11 @@ def test_steps_over_socketcand_across_processes(vehicle_process, mission):
 
 def test_frozen_vehicle_process_is_a_failsafe_within_the_link_timeout(vehicle_process):
     proc, port = vehicle_process
-    station = station_for(None, interface="socketcand", channel="rov0", host="127.0.0.1", port=port)
+    station = station_for(None, link_timeout_s=LINK_TIMEOUT_S, interface="socketcand", channel="rov0",
+                          host="127.0.0.1", port=port)
     frozen_at: list[float] = []
     results: list = []
+    tickets: list = []
     loop = station.loop
 
     def on_tick(result) -> None:
@@ -237,7 +251,10 @@ def test_frozen_vehicle_process_is_a_failsafe_within_the_link_timeout(vehicle_pr
         results.append(result)
         t = result.t_s - results[0].t_s
         if len(results) == 1 + round(0.4 / loop.period_s):
-            loop.arm()
+            tickets.append(loop.arm())
+        elif (not frozen_at and tickets and tickets[-1].outcome is not None
+              and result.safety_state == SafetyState.DISARMED):
+            tickets.append(loop.arm())  # refused (the vehicle process starved past 0.3 s at load 9): again
         if not frozen_at and t >= 1.0 and result.safety_state == SafetyState.ARMED:
             os.kill(proc.pid, signal.SIGSTOP)  # the vehicle's electronics hang: no frames at all
             frozen_at.append(result.t_s)
