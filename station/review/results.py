@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import pickle
 import subprocess
 import sys
 import tempfile
@@ -173,6 +174,7 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Ex
         specs.append(ControllerSpec(kind, load_controller(path), _rel(path)))
     comparisons: dict[str, dict[str, CompareResult]] = {}
     start = time.perf_counter()
+    wall["nominal"] = wall["monte_carlo"] = 0.0
     for name, mission in missions.items():
         scenarios = {
             "nominal": CompareSettings(runs=1, seed=cfg.seed, batch=batch),
@@ -183,20 +185,35 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Ex
             plural = "s" if settings.runs > 1 else ""
             log(f"{name}: {label} ({settings.runs} vehicle{plural} x {len(specs)} controllers)")
             on = executor if settings.runs > 1 else None  # one vehicle is not worth a task
+            began = time.perf_counter()
             result = compare(specs, mission, vehicle, settings, sim_vehicle=flown, executor=on)
             write_compare(result, cfg.figures / name / label)
+            wall[label] += time.perf_counter() - began
             comparisons[name][label] = result
     wall["comparisons"] = time.perf_counter() - start
-    chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed, flown)
-    write_compare(chatter, cfg.figures / "chattering")
-    check = crosscheck(cfg, specs[0].source, log) if cfg.crosscheck else None
+
+    def timed(section: str, work: Callable[[], Any]) -> Any:
+        began = time.perf_counter()
+        done = work()
+        wall[section] = time.perf_counter() - began
+        return done
+
+    def chattering() -> CompareResult:
+        chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed, flown)
+        write_compare(chatter, cfg.figures / "chattering")
+        return chatter
+
+    chatter = timed("chattering", chattering)
+    check = timed("crosscheck", lambda: crosscheck(cfg, specs[0].source, log)) if cfg.crosscheck else None
     start = time.perf_counter()
-    off = off_design(cfg, specs, missions, vehicle, batch, log)
-    alternatives = alternative_vehicles(cfg, specs, missions, batch, log)
-    fixed = fixed_k_study(cfg, specs, missions, vehicle, batch, flown, log, executor)
-    deadband = deadband_study(cfg, specs, missions["depth_step"], vehicle, batch, log)
+    off = timed("off_design", lambda: off_design(cfg, specs, missions, vehicle, batch, log))
+    alternatives = timed("vehicles", lambda: alternative_vehicles(cfg, specs, missions, batch, log))
+    fixed = timed("fixed_k", lambda: fixed_k_study(cfg, specs, missions, vehicle, batch, flown, log, executor))
+    deadband = timed("deadband", lambda: deadband_study(cfg, specs, missions["depth_step"], vehicle, batch, log))
     observed = ObserverSettings(cfg.observer_runs, cfg.seed + 3, cfg.observer_bandwidths)
-    observer = observer_study(specs, missions, vehicle, batch, cfg.tuning, cfg.spread, observed, log)
+    observer = timed(
+        "observer", lambda: observer_study(specs, missions, vehicle, batch, cfg.tuning, cfg.spread, observed, log)
+    )
     cfg.figures.mkdir(parents=True, exist_ok=True)
     (cfg.figures / "observer.json").write_text(json.dumps(observer, indent=1) + "\n")
     wall["studies"] = time.perf_counter() - start
@@ -364,7 +381,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--cluster", default=None, help="Dask scheduler address (tcp://HOST:8786) for tuning and Monte Carlo")
     parser.add_argument("--workers", type=int, default=None, help="a LocalCluster of this many worker processes (0: here)")
+    parser.add_argument(
+        "--keep",
+        type=Path,
+        default=None,
+        help="also pickle what the page is made of to this file (the page can then be re-rendered with --render)",
+    )
+    parser.add_argument(
+        "--render",
+        type=Path,
+        default=None,
+        help="write the page from a run kept with --keep, flying nothing (the page's text from this checkout)",
+    )
     args = parser.parse_args(argv)
+    if args.render is not None:
+        with args.render.open("rb") as fh:
+            kept: Results = pickle.load(fh)
+        print(write_page(kept))
+        return 0
     try:
         check_workers(args.workers)
     except ValueError as exc:
@@ -411,6 +445,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         results = run_all(cfg, log=log, executor=executor)
     results.wall_s["total"] = time.perf_counter() - start
+    if args.keep is not None:
+        with args.keep.open("wb") as fh:
+            pickle.dump(results, fh)
     path = write_page(results)
     print(path)
     return 0

@@ -309,8 +309,10 @@ def _targets(results: Results) -> list[str]:
     """Issue 11's numbers, each reached or not, from the Monte Carlo."""
     runs = results.config.runs
     lines = [
-        f"Issue 11 asks these of a 1,000-vehicle Monte Carlo over the ensemble; this page flies **{runs}** vehicles "
-        "per controller and mission (the machine is shared: see Setup). Each line says whether it is reached here.",
+        f"Issue 11 asks these of a 1,000-vehicle Monte Carlo over the ensemble; this page flies **{runs:,}** vehicles "
+        "per controller and mission"
+        + (" (the machine is shared: see Setup)" if runs < 1000 else "")
+        + ". Each line says whether it is reached here.",
         "",
         "| target | fsmc | smc | pid |",
         "|---|---|---|---|",
@@ -555,6 +557,43 @@ def _observer(results: Results) -> list[str]:
     return lines
 
 
+WALL_SECTIONS = (
+    ("nominal", "nominal runs"),
+    ("monte_carlo", "Monte Carlo"),
+    ("chattering", "sgn(s) study"),
+    ("crosscheck", "station-loop cross-check"),
+    ("off_design", "off-design"),
+    ("vehicles", "other vehicle files"),
+    ("fixed_k", "fuzzy against fixed k"),
+    ("deadband", "dead band"),
+    ("observer", "observer study"),
+)
+
+
+def _budget(results: Results, mc_wall: float) -> list[str]:
+    """The vehicle count of each part of the page, and where the generator's time went."""
+    cfg = results.config
+    counts = (
+        f"the Monte Carlo flies **{cfg.runs:,} vehicles** per controller and mission; the fuzzy-against-fixed-k "
+        f"study {cfg.fixed_k_runs:,}, the observer study {cfg.observer_runs:,}, the dead-band study 6; the nominal, "
+        "off-design and other-vehicle runs one vehicle each"
+    )
+    if cfg.runs >= 1000:
+        head = f"**Vehicle counts:** {counts} (issue 11 asks for 1,000 in the Monte Carlo)."
+    else:
+        head = (
+            f"**Reduced budget: {cfg.runs:,} vehicles, not 1,000.** Issue 11 asks for a Monte Carlo of 1,000 "
+            f"vehicles; this machine has 2 cores shared by 4 helpers' jobs, so {counts}, and the tuning flew the "
+            "budget stated under Tuning. At this run's measured rate the Monte Carlo alone would take "
+            f"{_duration(mc_wall * 1000 / max(cfg.runs, 1))} at 1,000 vehicles. Medians are stable at this size; "
+            "p95 values and counts of rare failures are less so."
+        )
+    split = [f"{label} {_duration(results.wall_s[key])}" for key, label in WALL_SECTIONS if key in results.wall_s]
+    if not split:
+        return [head]
+    return [head, "", f"Where this run's time went (wall, shared machine): {', '.join(split)}."]
+
+
 def render(results: Results) -> str:
     cfg = results.config
     b = results.batch
@@ -571,12 +610,7 @@ def render(results: Results) -> str:
         f"and `docs/figures/`; `{COMMAND} --tune` first re-tunes the shipped files over the ensemble (Tuning below). "
         "Nothing on this page is typed in by hand. Metric definitions: [metrics.md](metrics.md).",
         "",
-        f"**Reduced budget: {cfg.runs} vehicles, not 1,000.** Issue 11 asks for a Monte Carlo of 1,000 vehicles; "
-        f"this machine has 2 cores shared by 4 helpers' jobs, so this page flies **{cfg.runs} vehicles** per "
-        f"controller and mission ({cfg.fixed_k_runs} for the fuzzy-against-fixed-k study, {cfg.observer_runs} for "
-        "the observer study), and the tuning flew the budget stated under Tuning. At this run's measured rate the "
-        f"Monte Carlo alone would take {_duration(mc_wall * 1000 / max(cfg.runs, 1))} at 1,000 vehicles. "
-        "Medians are stable at this size; p95 values and counts of rare failures are less so.",
+        *_budget(results, mc_wall),
         "",
         "## Issue 11's targets",
         "",
@@ -687,7 +721,13 @@ def render(results: Results) -> str:
         "- Gains come from one seeded random search per controller and axis over a small ensemble (see Tuning); "
         "another seed or budget can reorder close results. Gains still on their box's edge after the widening rounds "
         "are listed in the Tuning table.",
-        f"- {cfg.runs} Monte Carlo vehicles, not the 1,000 issue 11 asks for (shared machine).",
+        *(
+            [f"- {cfg.runs:,} Monte Carlo vehicles, not the 1,000 issue 11 asks for (shared machine)."]
+            if cfg.runs < 1000
+            else []
+        ),
+        f"- The studies fly fewer vehicles than the Monte Carlo: {cfg.fixed_k_runs:,} for fuzzy against fixed k, "
+        f"{cfg.observer_runs:,} for the observer; their p95 values and rare-failure counts are less certain.",
         "- The paper gives no gains, membership shapes or vehicle data; every such number is ours "
         "(configs/controllers, station/control/fuzzy.py).",
         "- Reference shaping: the missions' own [shaping] limits; rise and settling times include the reference's travel.",
