@@ -33,6 +33,7 @@ from station.review.evaluate import (
     evaluate,
     tracking_error,
 )
+from station.review.metrics import steady_state_error
 from station.sweep.batches import run_batch_on
 from station.sweep.engine import Executor
 from vehicle.params import VehicleParams
@@ -97,7 +98,9 @@ class ControllerOutcome:
     """One controller's runs: per-run metrics, and over time (T, 4) the median error, the
     5/50/95 % error band (3, T, 4), the median position and the median reaching gain k;
     per run, the horizontal distance (m) between the true and the estimated position at the
-    end (the dead-reckoning error the controller cannot see)."""
+    end (the dead-reckoning error the controller cannot see), and (N, 4) the steady-state
+    error of the estimate against the reference (the controller's own error: what it acts on;
+    the true error, in ``evaluation``, adds the estimator's drift to it)."""
 
     spec: ControllerSpec
     evaluation: Evaluation
@@ -106,6 +109,7 @@ class ControllerOutcome:
     median_k: np.ndarray
     wall_s: float
     final_estimate_error_m: np.ndarray
+    estimate_steady_state: np.ndarray | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,6 +125,16 @@ class CompareResult:
     @property
     def vehicle_steps(self) -> int:
         return int(self.t_s.size * self.settings.runs)
+
+
+def estimate_steady_state(t_s: np.ndarray, reference: np.ndarray, estimate: np.ndarray, settings: MetricSettings) -> np.ndarray:
+    """(N, 4) steady-state error (as the metrics take it, same window) of what the controller
+    saw against the reference."""
+    start = t_s[0] if settings.start_s is None else settings.start_s
+    end = t_s[-1] if settings.end_s is None else settings.end_s
+    mask = (t_s >= start) & (t_s <= end)
+    e = tracking_error(np.asarray(reference, dtype=float)[mask], np.asarray(estimate, dtype=float)[mask])
+    return steady_state_error(t_s[mask], e, settings.steady_window_s)
 
 
 def compare(
@@ -164,6 +178,7 @@ def compare(
         error = tracking_error(reference, result.position.astype(float))
         band = np.percentile(error, QUANTILES, axis=1)
         drift = result.position[-1, :, :2].astype(float) - result.estimate[-1, :, :2]
+        own = estimate_steady_state(t_s, reference, result.estimate, settings.metrics)
         outcomes.append(
             ControllerOutcome(
                 spec,
@@ -173,6 +188,7 @@ def compare(
                 np.median(result.k, axis=1),
                 wall,
                 np.hypot(drift[:, 0], drift[:, 1]),
+                own,
             )
         )
     assert t_s is not None and reference is not None
@@ -199,6 +215,8 @@ def summarise(outcome: ControllerOutcome) -> dict[str, Any]:
     stepped = ev.step_amplitude != 0
     for i, axis in enumerate(AXES):
         axes[axis] = {name: _stats(np.atleast_1d(ev.axes[name][..., i])) for name in AXIS_METRICS}
+        if outcome.estimate_steady_state is not None:
+            axes[axis]["estimate_steady_state_error"] = _stats(np.atleast_2d(outcome.estimate_steady_state)[:, i])
     run = {name: _stats(np.atleast_1d(ev.run[name])) for name in RUN_METRICS}
     run["final_estimate_error_m"] = _stats(outcome.final_estimate_error_m)
     settling = np.atleast_2d(ev.axes["settling_time_s"])

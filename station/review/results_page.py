@@ -266,16 +266,23 @@ def _p95(v: np.ndarray) -> float:
     return float(np.percentile(finite, 95)) if finite.size else math.nan
 
 
+def _own_p95(o: ControllerOutcome, axis: int) -> float:
+    """p95 steady-state error of the estimate against the reference (NaN when not recorded)."""
+    return math.nan if o.estimate_steady_state is None else _p95(np.atleast_2d(o.estimate_steady_state)[:, axis])
+
+
 def _every_axis(results: Results) -> list[str]:
     """FSMC against SMC and PID on IAE of every axis (Monte Carlo, paired), with each
     controller's p95 steady-state error and limit-cycle peak-to-peak, and roll/pitch."""
     lines = [
         "Every controlled axis, not only the stepped one (Monte Carlo, paired; p95 over the vehicles). Steady-state "
-        "error and peak-to-peak are over the last 5 s; heading in degrees.",
+        "error and peak-to-peak are over the last 5 s; heading in degrees. Steady state is of the true position; "
+        "'of the estimate' is the same error of what the controller saw (the true error adds the estimator's drift, "
+        "which no controller can see).",
         "",
         "| mission | axis | IAE FSMC vs SMC | IAE FSMC vs PID | steady-state p95 fsmc / smc / pid "
-        "| peak-to-peak p95 fsmc / smc / pid |",
-        "|---|---|---|---|---|---|",
+        "| of the estimate (controller's own) p95 fsmc / smc / pid | peak-to-peak p95 fsmc / smc / pid |",
+        "|---|---|---|---|---|---|---|",
     ]
     for name, pair in results.comparisons.items():
         mc = pair["monte_carlo"]
@@ -289,13 +296,14 @@ def _every_axis(results: Results) -> list[str]:
                 cells.append(v.text())
             ss = " / ".join(_fmt(scale * _p95(values(by[k], "steady_state_error", axis))) for k in ("fsmc", "smc", "pid"))
             p2p = " / ".join(_fmt(scale * _p95(values(by[k], "limit_cycle_p2p", axis))) for k in ("fsmc", "smc", "pid"))
-            lines.append(f"| {name} | {axis_name} | {cells[0]} | {cells[1]} | {ss} {unit} | {p2p} {unit} |")
+            own = " / ".join(_fmt(scale * _own_p95(by[k], axis)) for k in ("fsmc", "smc", "pid"))
+            lines.append(f"| {name} | {axis_name} | {cells[0]} | {cells[1]} | {ss} {unit} | {own} {unit} | {p2p} {unit} |")
         for i, att in enumerate(ATTITUDE_NAMES):
             worst = []
             for k in ("fsmc", "smc", "pid"):
                 a = by[k].evaluation.attitude
                 worst.append(_fmt(math.degrees(_p95(np.atleast_2d(a["max_abs"])[:, i]))) if a else "-")
-            lines.append(f"| {name} | {att} (largest, p95) | | | {' / '.join(worst)} deg | |")
+            lines.append(f"| {name} | {att} (largest, p95) | | | {' / '.join(worst)} deg | | |")
     return lines
 
 
@@ -303,6 +311,53 @@ def _counts(result: CompareResult, label: str) -> tuple[int, int]:
     o = next(o for o in result.outcomes if o.spec.label == label)
     ev = o.evaluation
     return int(np.sum(np.atleast_1d(ev.run["diverged"]) > 0)), int(np.sum(np.atleast_1d(ev.run["limit_cycle"]) > 0))
+
+
+def _steady_state_note(results: Results) -> list[str]:
+    """Where the true steady state misses its bound, how much of it the controller could see."""
+    missed = _missed_steady_state(results)
+    if not missed:
+        return []
+    parts = []
+    for (name, axis), by in missed.items():
+        cells = ", ".join(f"{k} {100 * t:.2g} cm true / {100 * o:.2g} cm on the estimate" for k, (t, o) in by.items())
+        parts.append(f"{name} {axis} ({cells})")
+    drift = []
+    for name in sorted({n for n, _ in missed}):
+        mc = results.comparisons[name]["monte_carlo"]
+        drift.append(
+            f"{name}: "
+            + ", ".join(f"{o.spec.label} {100 * _p95(o.final_estimate_error_m):.2g} cm" for o in mc.outcomes)
+        )
+    own_ok = all(math.isfinite(o) and o <= 0.02 for by in missed.values() for _, o in by.values())
+    lines = [
+        "",
+        "Steady state, where the true error misses 2 cm at p95: " + "; ".join(parts) + ". Estimator drift at the end "
+        "(true against dead-reckoned horizontal position, p95): " + "; ".join(drift) + ".",
+    ]
+    if own_ok and {n for n, _ in missed} == {"depth_step"}:
+        lines[-1] += (
+            " The controllers hold their estimate within 2 cm there: the miss is the estimate's, not the control "
+            "law's. depth_step starts at the surface, above the DVL's minimum depth (no bottom lock), so the "
+            "estimator holds north/east still (station/estimator.py: no dead reckoning while the DVL is stale) while "
+            "the current carries the vehicle, for the first few seconds of the dive; once the DVL locks, dead "
+            "reckoning goes on from the held position and nothing on the vehicle (no absolute position fix) can see "
+            "the offset. No control law can reach 2 cm on these axes with these sensors; what would is an absolute "
+            "fix (USBL, or GPS at the surface) or starting the mission below the DVL's minimum depth."
+        )
+    return lines
+
+
+def _missed_steady_state(results: Results) -> dict[tuple[str, str], dict[str, tuple[float, float]]]:
+    missed: dict[tuple[str, str], dict[str, tuple[float, float]]] = {}
+    for name, pair in results.comparisons.items():
+        for o in pair["monte_carlo"].outcomes:
+            for axis in range(3):  # position axes; heading's own bound is 1 deg and is stated in the table
+                p95 = _p95(values(o, "steady_state_error", axis))
+                own = _own_p95(o, axis)
+                if p95 > 0.02:
+                    missed.setdefault((name, AXES[axis]), {})[o.spec.label] = (p95, own)
+    return missed
 
 
 def _targets(results: Results) -> list[str]:
@@ -336,16 +391,27 @@ def _targets(results: Results) -> list[str]:
     ss_cells = {}
     for k in ("fsmc", "smc", "pid"):
         worst_pos = worst_yaw = 0.0
-        for pair in results.comparisons.values():
+        own_pos = own_yaw = 0.0
+        where = ""
+        for name, pair in results.comparisons.items():
             o = next(o for o in pair["monte_carlo"].outcomes if o.spec.label == k)
             for axis in range(4):
                 p95 = _p95(values(o, "steady_state_error", axis))
+                own = _own_p95(o, axis)
                 if axis == 3:
                     worst_yaw = max(worst_yaw, math.degrees(p95))
+                    own_yaw = max(own_yaw, math.degrees(own)) if math.isfinite(own) else own_yaw
                 else:
-                    worst_pos = max(worst_pos, p95)
+                    if p95 > worst_pos:
+                        worst_pos, where = p95, f"{name} {AXES[axis]}"
+                    own_pos = max(own_pos, own) if math.isfinite(own) else own_pos
         ok = worst_pos <= 0.02 and worst_yaw <= 1.0
-        ss_cells[k] = f"{'reached' if ok else 'NOT reached'}: worst p95 {100 * worst_pos:.2g} cm, {worst_yaw:.2g} deg"
+        ss_cells[k] = (
+            f"{'reached' if ok else 'NOT reached'}: worst p95 {100 * worst_pos:.2g} cm"
+            + (f" ({where})" if not ok and where else "")
+            + f", {worst_yaw:.2g} deg; estimate against reference (the controller's own error) worst p95 "
+            f"{100 * own_pos:.2g} cm, {own_yaw:.2g} deg"
+        )
     lines.append(
         "| steady state within 2 cm and 1 deg at p95 (every axis, every mission; currents up to the ensemble's) | "
         + " | ".join(ss_cells[k] for k in ("fsmc", "smc", "pid"))
@@ -615,6 +681,7 @@ def render(results: Results) -> str:
         "## Issue 11's targets",
         "",
         *_targets(results),
+        *_steady_state_note(results),
         "",
         "## In short",
         "",
