@@ -342,8 +342,12 @@ def _steady_state_note(results: Results) -> list[str]:
             "estimator holds north/east still (station/estimator.py: no dead reckoning while the DVL is stale) while "
             "the current carries the vehicle, for the first few seconds of the dive; once the DVL locks, dead "
             "reckoning goes on from the held position and nothing on the vehicle (no absolute position fix) can see "
-            "the offset. No control law can reach 2 cm on these axes with these sensors; what would is an absolute "
-            "fix (USBL, or GPS at the surface) or starting the mission below the DVL's minimum depth."
+            "the offset. During the descent the dead reckoning adds an error of its own: it turns the DVL's body-frame "
+            "(u, v) into north/east by the heading alone, so the few degrees of roll and pitch of the dive fold part "
+            "of the descent rate into the horizontal (a few cm/s while descending). No control law can reach 2 cm on "
+            "these axes with these sensors; what would is an absolute fix (USBL, or GPS at the surface) or starting "
+            "the mission below the DVL's minimum depth, and, for the second part, dead reckoning with the full "
+            "attitude."
         )
     return lines
 
@@ -550,6 +554,131 @@ def _fixed_k(results: Results) -> list[str]:
             )
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines += ["", "Verdict words are FSMC's (better: the adapter helps)."]
+    fsmc = next((sp for sp in results.specs if sp.label == "fsmc"), None)
+    if fsmc is not None:
+        data = fsmc.config.model_dump(mode="json")
+        ranges = {ax: data[ax]["k_max"] / data[ax]["k_min"] for ax in AXES if "k_max" in data.get(ax, {})}
+        narrow = [ax for ax, r in ranges.items() if r < 1.5]
+        text = (
+            "Adaptation range of the shipped FSMC, k_max / k_min: "
+            + ", ".join(f"{ax} {r:.3g}" for ax, r in ranges.items())
+            + "."
+        )
+        if narrow:
+            text += (
+                f" On {' and '.join(narrow)} the range is under 1.5: the tuning chose what is in effect a fixed k there, "
+                "so the fuzzy rules do not earn their place there (a verdict on such a mission is the surface's, "
+                "not the adapter's); they are judged on the axes with a wide range."
+            )
+        lines += ["", text]
+    return lines
+
+
+def _ensemble_cases(results: Results, result: CompareResult) -> list[Any] | None:
+    """The Monte Carlo's vehicles again (same vehicle, spread, count and seed: the same draws)."""
+    s = result.settings
+    if s.spread is None or s.runs < 2:
+        return None
+    from station.config.vehicle import load_vehicle
+    from station.paths import shipped
+    from station.plant import simulated_vehicle
+    from station.review.ensemble import ensemble_cases
+
+    cfg = results.config
+    vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
+    flown = simulated_vehicle(vehicle, cfg.sim_vehicle, None) or vehicle
+    return [vehicle, ensemble_cases(flown, s.runs, s.spread, seed=s.seed)]
+
+
+DOF_INDEX = {"surge": 0, "sway": 1, "heave": 2, "yaw": 5}
+
+
+def _failures(results: Results) -> list[str]:
+    """Every diverged or limit-cycling Monte Carlo run: which vehicle, which axis, how."""
+    rows = []
+    surge_scale: list[float] = []
+    all_surge: np.ndarray | None = None
+    tipped = 0
+    cached: dict[tuple[int, int], list[Any] | None] = {}
+    for name, pair in results.comparisons.items():
+        mc = pair["monte_carlo"]
+        key = (mc.settings.runs, mc.settings.seed)
+        if key not in cached:
+            cached[key] = _ensemble_cases(results, mc)
+        drawn = cached[key]
+        for o in mc.outcomes:
+            ev = o.evaluation
+            bad = np.nonzero((np.atleast_1d(ev.run["diverged"]) > 0) | (np.atleast_1d(ev.run["limit_cycle"]) > 0))[0]
+            p2p = np.atleast_2d(ev.axes["limit_cycle_p2p"])
+            limits = np.asarray((0.05, 0.05, 0.05, math.radians(2.0)))
+            for i in bad:
+                word = "diverged" if ev.run["diverged"][i] > 0 else "limit cycle"
+                beyond = ", ".join(
+                    f"{AXES[a]} {_fmt(p2p[i, a] * (math.degrees(1.0) if a == 3 else 1.0))} {UNITS[a] if a != 3 else 'deg'}"
+                    for a in range(4)
+                    if p2p[i, a] > limits[a]
+                )
+                att = ev.attitude.get("max_abs") if ev.attitude else None
+                worst_att = "-" if att is None else " / ".join(f"{math.degrees(x):.0f}" for x in np.atleast_2d(att)[i])
+                if att is not None and math.degrees(float(np.max(np.atleast_2d(att)[i]))) > 45.0:
+                    tipped += 1
+                vehicle_cells = "- | - | -"
+                if drawn is not None:
+                    nominal, cases = drawn
+                    case = cases[i]
+                    q0 = np.asarray(nominal.quadratic_damping, dtype=float)
+                    q = np.asarray(case.params.quadratic_damping, dtype=float)
+                    scale = {ax: q[j] / q0[j] if q0[j] else math.nan for ax, j in DOF_INDEX.items()}
+                    surge_scale.append(scale["surge"])
+                    cur = case.current_ned_m_s
+                    speed = math.hypot(cur[0], cur[1])
+                    towards = math.degrees(math.atan2(cur[1], cur[0])) % 360.0
+                    vehicle_cells = (
+                        ", ".join(f"{scale[ax]:.2f}" for ax in DOF_INDEX)
+                        + f" | {case.params.mass_kg / nominal.mass_kg:.2f}"
+                        + f" | {speed:.2f} towards {towards:.0f}"
+                    )
+                    if all_surge is None:
+                        all_surge = np.array(
+                            [c.params.quadratic_damping[0] / nominal.quadratic_damping[0] for c in cases], dtype=float
+                        )
+                rows.append(f"| {name} | {o.spec.label} | {int(i)} | {word} | {beyond or '-'} | {vehicle_cells} | {worst_att} |")
+    if not rows:
+        return ["No Monte Carlo run diverged or limit-cycled."]
+    smc_failures = sum(1 for r in rows if r.split(" | ")[1] == "smc")
+    lines = [
+        "Every Monte Carlo run that diverged or limit-cycled (peak-to-peak over the last 5 s beyond 5 cm / 2 deg), "
+        "with its vehicle as the ensemble drew it (damping and mass as multiples of the file's; the current in m/s "
+        "and the compass direction it flows towards):",
+        "",
+        "| mission | controller | vehicle | verdict | axes beyond the bound (peak-to-peak) | damping surge, sway, heave, "
+        "yaw | mass | current | largest roll / pitch (deg) |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *rows,
+    ]
+    if surge_scale and all_surge is not None:
+        top = max(surge_scale)
+        share = int(np.sum(all_surge <= top + 1e-12))
+        lines += [
+            "",
+            f"Every one of these vehicles has surge damping at most x{top:.2f} of the file's (the ensemble spans "
+            f"x{all_surge.min():.2f}..x{all_surge.max():.2f}; {share} of its {all_surge.size:,} vehicles are at or "
+            f"below x{top:.2f}); {tipped} of the {len(rows)} runs rolled or pitched beyond 45 deg.",
+        ]
+        if top < 0.7:
+            lines[-1] += (
+                " This is issue 11's mechanism at the ensemble's low-damping end: the sliding laws' model term "
+                "(equation 21's alpha) and PID's model feed-forward cancel the file's drag; a hull with about half of "
+                "it gets the difference as negative damping, growing with speed, the surge loop saturates at its force "
+                "limit and cycles; a cycle that grows into pitch or roll tips the vehicle over and the run diverges."
+            )
+            gains = {sp.label: sp.config.model_dump(mode="json").get("surge", {}) for sp in results.specs}
+            fsmc, smc = gains.get("fsmc", {}), gains.get("smc", {})
+            if "k_max" in fsmc and "k" in smc and smc_failures == 0:
+                lines[-1] += (
+                    f" The shipped FSMC's surge reaching gain is k {fsmc['k_min']:.3g}..{fsmc['k_max']:.3g}; SMC's "
+                    f"fixed surge k is {smc['k']:.3g}, and SMC neither diverged nor cycled on any vehicle."
+                )
     return lines
 
 
@@ -737,6 +866,10 @@ def render(results: Results) -> str:
         "### Every axis",
         "",
         *_every_axis(results),
+        "",
+        "### Diverged and limit-cycling runs",
+        "",
+        *_failures(results),
         "",
         "## Off-design vehicle",
         "",

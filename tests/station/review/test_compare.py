@@ -14,8 +14,8 @@ from station.cli.app import app
 from station.config.mission import load_mission
 from station.config.vehicle import load_vehicle
 from station.review.batch import BatchSettings
-from station.review.compare import CompareSettings, compare, resolve_controllers, write_compare
-from station.review.evaluate import AXIS_METRICS, RUN_METRICS
+from station.review.compare import CompareSettings, compare, estimate_steady_state, resolve_controllers, write_compare
+from station.review.evaluate import AXIS_METRICS, RUN_METRICS, MetricSettings
 
 BATCH = BatchSettings(plant="4dof", physics_dt_s=0.01)
 RUNNER = CliRunner()
@@ -51,7 +51,7 @@ def test_one_row_per_controller_and_reproducible(tmp_path: Path) -> None:
     assert first == again
     assert first["controllers"] != other["controllers"]
     surge = first["controllers"]["fsmc"]["axes"]["surge"]
-    assert set(surge) == set(AXIS_METRICS)
+    assert set(surge) == {*AXIS_METRICS, "estimate_steady_state_error"}
     assert set(surge["iae"]) == {"mean", "median", "p95"}
     assert surge["iae"]["mean"] > 0
     assert set(first["controllers"]["pid"]["run"]) == {*RUN_METRICS, "final_estimate_error_m"}
@@ -156,3 +156,34 @@ def test_compare_command_sim_vehicle_and_scale(tmp_path: Path) -> None:
     assert doc["scenario"]["sim_vehicle"] == "bluerov2_heavy_wu2018 (scaled)"
     bad = RUNNER.invoke(app, [*args, "--sim-vehicle", "bluerov2", "--no-progress"])
     assert bad.exit_code == 2 and "thrusters" in bad.output
+
+
+def test_estimate_steady_state_is_the_error_of_what_the_controller_saw() -> None:
+    t = np.linspace(0.0, 10.0, 501)
+    reference = np.zeros((t.size, 4))
+    reference[:, 3] = np.pi - 0.001
+    estimate = np.zeros((t.size, 2, 4))
+    estimate[:, 0, 0] = 0.03  # 3 cm north, all the time
+    estimate[:, 1, 3] = np.where(t >= 5.0, -np.pi + 0.001, 0.0)  # 0.002 rad across the wrap; only the last 5 s count
+    own = estimate_steady_state(t, reference, estimate, MetricSettings())
+    assert own.shape == (2, 4)
+    np.testing.assert_allclose(own[0], [0.03, 0.0, 0.0, np.pi - 0.001], atol=1e-9)
+    np.testing.assert_allclose(own[1, 3], 0.002, atol=1e-3)
+
+
+def test_depth_step_drift_before_bottom_lock_is_the_estimates_not_the_controllers() -> None:
+    """From the surface the DVL has no lock: the current carries the vehicle while the estimate
+    holds still; the controller then holds its estimate, so the true offset is the estimator's."""
+    result = compare(
+        resolve_controllers("fsmc"),
+        load_mission("depth_step"),
+        load_vehicle("bluerov2_heavy").to_params(),
+        CompareSettings(runs=1, current_m_s=0.2, seed=1, batch=BATCH),
+    )
+    o = result.outcomes[0]
+    true_sway = float(np.atleast_2d(o.evaluation.axes["steady_state_error"])[0, 1])
+    assert o.estimate_steady_state is not None
+    own_sway = float(o.estimate_steady_state[0, 1])
+    assert true_sway > 0.2  # the current flows east for seconds before the DVL locks
+    assert own_sway < 0.02
+    assert abs(float(o.final_estimate_error_m[0]) - true_sway) < 0.03

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import pytest
 
 from station.config.controller import load_controller
 from station.review.results import ResultsConfig, load_tuning, run_all
+from station.review.results import main as results_main
 from station.review.results_page import describe, write_page
 from station.review.tuning import TuningSettings
 
@@ -74,6 +76,23 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
             assert f"figures/{mission}/{scenario}/envelopes.png" in page
     assert (tmp_path / "docs" / "figures" / "crosscheck" / "summary.json").exists()
     assert any("crosscheck" in line for line in lines)
+    # the generator's time by section, and each part's vehicle count
+    assert {"nominal", "monte_carlo", "off_design", "vehicles", "fixed_k", "deadband", "observer"} <= set(results.wall_s)
+    assert "Where this run's time went" in page and "### Diverged and limit-cycling runs" in page
+    # the controller's own steady state (estimate against reference) beside the true one
+    for pair in results.comparisons.values():
+        for o in pair["monte_carlo"].outcomes:
+            assert o.estimate_steady_state is not None and o.estimate_steady_state.shape == (3, 4)
+    summary = json.loads((tmp_path / "docs" / "figures" / "depth_step" / "monte_carlo" / "compare.json").read_text())
+    assert "estimate_steady_state_error" in summary["controllers"]["fsmc"]["axes"]["surge"]
+    assert "of the estimate (controller's own)" in page
+    # kept and re-rendered without flying: the same page; at 1,000 vehicles no reduced-budget line
+    kept = tmp_path / "kept.pkl"
+    kept.write_bytes(pickle.dumps(results))
+    assert results_main(["--render", str(kept)]) == 0
+    assert (tmp_path / "docs" / "results.md").read_text() == page
+    full = write_page(replace(results, config=replace(cfg, runs=1000, docs=tmp_path / "full"))).read_text()
+    assert "Reduced budget" not in full and "**1,000 vehicles**" in full and "not the 1,000" not in full
     # without --tune the record is read back
     assert load_tuning(replace(cfg, tune=False)) == tuning
     with pytest.raises(FileNotFoundError, match="--tune"):
