@@ -285,8 +285,12 @@ def markdown(result: CompareResult, summaries: dict[str, dict[str, Any]]) -> str
         f"# {sc['mission']} on {sc['vehicle']}{flew}: {', '.join(summaries)}",
         "",
         (
-            f"{runs} vehicles, mass/added mass/damping +-{sc['perturb'] * 100:g} %,"
-            f" current 0..{sc['current_m_s']:g} m/s in a random direction"
+            (
+                f"{runs} vehicles of the ensemble ({sc['ensemble']})"
+                if sc["ensemble"] is not None
+                else f"{runs} vehicles, mass/added mass/damping +-{sc['perturb'] * 100:g} %,"
+                f" current 0..{sc['current_m_s']:g} m/s in a random direction"
+            )
             if runs > 1
             else f"nominal vehicle, current {sc['current_m_s']:g} m/s flowing east"
         )
@@ -362,11 +366,12 @@ def figures(result: CompareResult, out: Path) -> list[Path]:
     return paths
 
 
-def write_compare(result: CompareResult, out: Path) -> list[Path]:
-    """Write compare.json, compare.md and the figures into ``out``; returns the paths."""
+def write_compare(result: CompareResult, out: Path, *, with_figures: bool = True) -> list[Path]:
+    """Write compare.json, compare.md and (unless ``with_figures`` is False) the figures into
+    ``out``; returns the paths."""
     out.mkdir(parents=True, exist_ok=True)
     summaries = {o.spec.label: summarise(o) for o in result.outcomes}
     doc = {"scenario": scenario(result), "controllers": summaries}
     (out / "compare.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     (out / "compare.md").write_text(markdown(result, summaries))
-    return [out / "compare.json", out / "compare.md", *figures(result, out)]
+    return [out / "compare.json", out / "compare.md", *(figures(result, out) if with_figures else [])]

@@ -353,6 +353,21 @@ def deadband_study(
     return rows
 
 
+def rewrite_tables(results: Results) -> None:
+    """compare.json and compare.md of every comparison of a kept run, from this checkout's
+    code (the figures stay as the run drew them)."""
+    figures = results.config.figures
+    for name, pair in results.comparisons.items():
+        for label, result in pair.items():
+            write_compare(result, figures / name / label, with_figures=False)
+    for name, result in results.off_design.items():
+        write_compare(result, figures / "off_design" / name, with_figures=False)
+    for name, result in results.fixed_k.items():
+        write_compare(result, figures / "fixed_k" / name, with_figures=False)
+    if results.chattering is not None:
+        write_compare(results.chattering, figures / "chattering", with_figures=False)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     parser.add_argument("--docs", type=Path, default=ResultsConfig.docs, help="docs folder to write (default docs/)")
@@ -397,6 +412,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.render is not None:
         with args.render.open("rb") as fh:
             kept: Results = pickle.load(fh)
+        rewrite_tables(kept)
         print(write_page(kept))
         return 0
     try:

@@ -241,7 +241,7 @@ def _mission_section(name: str, pair: dict[str, CompareResult], runs: int) -> li
         "",
         *_stat_table(nominal),
         "",
-        f"Monte Carlo, {runs} vehicles (median [p95]):",
+        f"Monte Carlo, {runs:,} vehicles (median [p95]):",
         "",
         *_stat_table(mc),
         "",
@@ -819,7 +819,7 @@ def render(results: Results) -> str:
         for other in ("smc", "pid"):
             lines.append(
                 f"- {_sentence(name, other, verdicts(pair['monte_carlo'], other))}"
-                f" ({pair['monte_carlo'].settings.runs} ensemble vehicles, stepped axis, paired.)"
+                f" ({pair['monte_carlo'].settings.runs:,} ensemble vehicles, stepped axis, paired.)"
             )
     lines += [
         "",
@@ -839,7 +839,7 @@ def render(results: Results) -> str:
         "- The controllers see the vehicle file's sensors (rates, latency, bias, noise, dropouts, DVL loss near the "
         "surface and in its periodic-cycling gap) through the station estimator's rules, vectorised "
         "(station/review/sensing.py); the metrics judge the true simulated position.",
-        f"- Nominal: the nominal vehicle, no current, seed {cfg.seed}. Monte Carlo: {cfg.runs} vehicles of the "
+        f"- Nominal: the nominal vehicle, no current, seed {cfg.seed}. Monte Carlo: {cfg.runs:,} vehicles of the "
         f"ensemble ({cfg.spread.describe()}; station/review/ensemble.py), seed {cfg.seed}; the station's model is the "
         "nominal file; every controller flies the same vehicles, one vectorised batch each.",
         f"- Thrusters: the allocator's null-space bias ({b.null_bias_n:g} N) and the thruster map's dead-band "
@@ -849,7 +849,7 @@ def render(results: Results) -> str:
         + ".",
         f"- Batch speed in this run: {mc_steps:,} vehicle-steps in {mc_wall:.0f} s "
         f"({mc_steps / max(mc_wall, 1e-9):,.0f} per second, on a machine shared with other jobs); "
-        f"paper_northbound at {north_mc.settings.runs} vehicles x "
+        f"paper_northbound at {north_mc.settings.runs:,} vehicles x "
         f"{north_mc.t_s.size} ticks took {walls} ({labels}).",
         f"- rov-station {station.__version__}, Python {platform.python_version()}, numpy {np.__version__}.",
         "",

@@ -86,11 +86,14 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "docs" / "figures" / "depth_step" / "monte_carlo" / "compare.json").read_text())
     assert "estimate_steady_state_error" in summary["controllers"]["fsmc"]["axes"]["surge"]
     assert "of the estimate (controller's own)" in page
+    md = (tmp_path / "docs" / "figures" / "depth_step" / "monte_carlo" / "compare.md").read_text()
+    assert "3 vehicles of the ensemble (damping x0.5..1.5" in md  # not the unused +-perturb
     # kept and re-rendered without flying: the same page; at 1,000 vehicles no reduced-budget line
     kept = tmp_path / "kept.pkl"
     kept.write_bytes(pickle.dumps(results))
     assert results_main(["--render", str(kept)]) == 0
     assert (tmp_path / "docs" / "results.md").read_text() == page
+    assert (tmp_path / "docs" / "figures" / "depth_step" / "monte_carlo" / "compare.md").read_text() == md
     full = write_page(replace(results, config=replace(cfg, runs=1000, docs=tmp_path / "full"))).read_text()
     assert "Reduced budget" not in full and "**1,000 vehicles**" in full and "not the 1,000" not in full
     # without --tune the record is read back
