@@ -329,16 +329,19 @@ def _steady_state_note(results: Results) -> list[str]:
             f"{name}: "
             + ", ".join(f"{o.spec.label} {100 * _p95(o.final_estimate_error_m):.2g} cm" for o in mc.outcomes)
         )
-    own_ok = all(math.isfinite(o) and o <= 0.02 for by in missed.values() for _, o in by.values())
     lines = [
         "",
         "Steady state, where the true error misses 2 cm at p95: " + "; ".join(parts) + ". Estimator drift at the end "
         "(true against dead-reckoned horizontal position, p95): " + "; ".join(drift) + ".",
     ]
-    if own_ok and {n for n, _ in missed} == {"depth_step"}:
+    dive = [by for (name, axis), by in missed.items() if name == "depth_step" and axis in ("surge", "sway")]
+    if dive and all(math.isfinite(o) and o < t / 2 for by in dive for t, o in by.values()):
+        within = all(o <= 0.02 for by in dive for _, o in by.values())
         lines[-1] += (
-            " The controllers hold their estimate within 2 cm there: the miss is the estimate's, not the control "
-            "law's. depth_step starts at the surface, above the DVL's minimum depth (no bottom lock), so the "
+            " On depth_step's surge and sway the controllers' own error (the estimate against the reference) is "
+            + ("within 2 cm: the miss there is the estimate's, not the control law's. " if within else
+               "under half the true error: most of the miss there is the estimate's, not the control law's. ")
+            + "depth_step starts at the surface, above the DVL's minimum depth (no bottom lock), so the "
             "estimator holds north/east still (station/estimator.py: no dead reckoning while the DVL is stale) while "
             "the current carries the vehicle, for the first few seconds of the dive; once the DVL locks, dead "
             "reckoning goes on from the held position and nothing on the vehicle (no absolute position fix) can see "
