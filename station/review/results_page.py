@@ -334,6 +334,15 @@ def _steady_state_note(results: Results) -> list[str]:
         "Steady state, where the true error misses 2 cm at p95: " + "; ".join(parts) + ". Estimator drift at the end "
         "(true against dead-reckoned horizontal position, p95): " + "; ".join(drift) + ".",
     ]
+    theirs = [
+        f"{k} on {name} {axis}" for (name, axis), by in missed.items() for k, (_, o) in by.items() if math.isfinite(o) and o <= 0.02
+    ]
+    if theirs:
+        lines[-1] += (
+            f" Of these {sum(len(by) for by in missed.values())} misses, {len(theirs)} have the controller's own error "
+            "(the estimate against the reference) within 2 cm at p95, so the rest of the miss is the estimator's drift, which no "
+            "controller can see: " + ", ".join(theirs) + "."
+        )
     dive = [by for (name, axis), by in missed.items() if name == "depth_step" and axis in ("surge", "sway")]
     if dive and all(math.isfinite(o) and o < t / 2 for by in dive for t, o in by.values()):
         within = all(o <= 0.02 for by in dive for _, o in by.values())
