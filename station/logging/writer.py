@@ -1,4 +1,5 @@
-"""One MCAP file per run, written on its own thread so that logging never blocks the tick.
+"""One MCAP file per run, written on its own thread so that logging never blocks the tick
+(a lockstep run, which has no deadline, writes it from the tick instead: ``synchronous``).
 
 The caller's side of :meth:`RunLog.log` is a length check and a ``deque.append`` (well
 under a microsecond); JSON encoding (NaN -> null, numpy -> lists) and writing happen on the
