@@ -419,7 +419,8 @@ def _rhs_source(rhs: RigidBodyRhs, y: Sequence[str], out: Sequence[str], still: 
     if rhs._surface:
         L += [
             f"sub{t} = 0.5 + {down} * {_lit(rhs._inv_height)}",
-            f"buoy{t} = {_lit(rhs._buoyancy)} * (0.0 if sub{t} < 0.0 else (sub{t} if sub{t} < 1.0 else 1.0))",
+            # clip_float's order: a NaN depth stays NaN (min(x, 1.0) returns x unless 1.0 < x)
+            f"buoy{t} = {_lit(rhs._buoyancy)} * (0.0 if sub{t} < 0.0 else (1.0 if 1.0 < sub{t} else sub{t}))",
         ]
         buoy = f"buoy{t}"
     else:

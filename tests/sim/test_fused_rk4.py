@@ -31,6 +31,18 @@ def test_the_fused_step_is_the_rk4_of_the_rhs_bit_for_bit(vehicle: str, still: b
         assert step(y, tau, current, dt) == want
 
 
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
+def test_a_non_finite_state_goes_through_the_fused_step_as_through_the_rhs(bad: float) -> None:
+    """A NaN or infinite depth (a diverged run) is not clipped into a finite buoyancy: the fused
+    step returns what RK4 of the RHS returns (NaN where it has NaN)."""
+    rhs = RigidBodyRhs(RigidBody.from_params(load_vehicle("bluerov2_heavy").to_params()))
+    y = [0.1, 0.0, bad, 0.0, 0.0, 0.3, 0.2, 0.0, 0.1, 0.0, 0.0, 0.1]
+    tau = [5.0, 0.0, 3.0, 0.0, 0.0, 1.0]
+    want = rk4_step_floats(lambda _t, s: rhs(s, tau, None), 0.0, y, 0.01)
+    got = fused_rk4(rhs, True)(y, tau, None, 0.01)
+    assert np.array_equal(np.array(got), np.array(want), equal_nan=True)
+
+
 def test_the_batch_rhs_has_no_fused_step() -> None:
     params = load_vehicle("bluerov2_heavy").to_params()
     with pytest.raises(ValueError, match="one-vehicle"):
