@@ -17,7 +17,7 @@ exactly for the same seed and sequence of calls.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Literal
 
 import numpy as np
@@ -101,9 +101,9 @@ class SimVehicle:
             m_z = heave_mass(body.mass, body.added[..., 2])
             check_floor(floor, m_z, physics_dt_s)
             self._rhs = FloorContact(self._rhs, floor, m_z, body.hull_height, batch=False)  # type: ignore[assignment]
-        # the plain 6-DOF RK4 step as one generated function per current case (the same bits)
-        rhs = self._rhs
-        self._fused = {still: fused_rk4(rhs, still) for still in (True, False)} if isinstance(rhs, RigidBodyRhs) else None
+        # the plain 6-DOF RK4 step as one generated function per current case (the same bits),
+        # each generated at its first use (~10 ms apiece; most runs only ever need one)
+        self._fused: dict[bool, Callable[..., list[float]]] | None = {} if isinstance(self._rhs, RigidBodyRhs) else None
         current_rng, depth_rng, ahrs_rng, dvl_rng = (
             np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
         )
@@ -163,7 +163,9 @@ class SimVehicle:
         wrenches = self._thrusters.advance(h, count).tolist()
         current = None if self._current.is_still else self._current.velocity_ned_m_s.tolist()
         rhs = self._rhs
-        fused = None if self._fused is None else self._fused[current is None]
+        fused = None if self._fused is None else self._fused.get(current is None)
+        if fused is None and self._fused is not None:
+            fused = self._fused[current is None] = fused_rk4(rhs, current is None)  # type: ignore[arg-type]
         observe = self._sensors.observe
         t0 = self._time_s
         t, y = t0, self._y
