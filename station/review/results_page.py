@@ -631,6 +631,8 @@ def _failures(results: Results) -> list[str]:
                     if p2p[i, a] > limits[a]
                 )
                 att = ev.attitude.get("max_abs") if ev.attitude else None
+                if att is not None and np.atleast_2d(att).shape[0] != p2p.shape[0]:
+                    att = None  # not one row per vehicle: not shown
                 worst_att = "-" if att is None else " / ".join(f"{math.degrees(x):.0f}" for x in np.atleast_2d(att)[i])
                 if att is not None and math.degrees(float(np.max(np.atleast_2d(att)[i]))) > 45.0:
                     tipped += 1

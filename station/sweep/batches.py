@@ -49,6 +49,8 @@ def join_results(parts: Sequence[BatchResult]) -> BatchResult:
         values = [getattr(p, f.name) for p in parts]
         if f.name in _PER_TICK_AND_VEHICLE:
             joined[f.name] = np.concatenate(values, axis=1)
+        elif f.name == "attitude":  # (T, N, 2) or None (a plant without roll/pitch)
+            joined[f.name] = None if values[0] is None else np.concatenate(values, axis=1)
         elif f.name in _PER_VEHICLE:
             joined[f.name] = np.concatenate(values, axis=0)
         else:

@@ -218,7 +218,8 @@ def test_a_batch_cut_into_chunks_equals_the_single_batch() -> None:
     whole = run_batch(mission, controller, cases, batch, nominal=params, duration_s=4.0)
     parts = run_batch_on(InProcessExecutor(), mission, controller, cases, batch, nominal=params, duration_s=4.0, chunk=2)
     assert parts.position.shape == whole.position.shape == (whole.t_s.size, 5, 4)
-    for name in ("position", "estimate", "s", "k", "force", "commands", "saturated", "failsafe_events"):
+    assert whole.attitude is not None and parts.attitude is not None  # every chunk's, not the first's alone
+    for name in ("position", "estimate", "s", "k", "force", "commands", "saturated", "failsafe_events", "attitude"):
         np.testing.assert_array_equal(getattr(parts, name), getattr(whole, name), err_msg=name)
     with pytest.raises(ValueError, match="chunk = 0"):
         run_batch_on(InProcessExecutor(), mission, controller, cases, batch, nominal=params, chunk=0)
