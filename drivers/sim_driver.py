@@ -26,7 +26,9 @@ from vehicle.params import CurrentParams, VehicleParams
 _FIELDS = tuple(f.name for f in dataclasses.fields(Measurement))
 # the order _collect builds; the sender's sample times (last three) stay NaN: the simulator's
 # samples are stamped when measured, so receive time is sample time
-assert _FIELDS[11:] == ("armed", "mode", "depth_sample_s", "attitude_sample_s", "dvl_sample_s"), _FIELDS
+assert _FIELDS == ("depth_m", "depth_time_s", "heading_rad", "roll_rad", "pitch_rad", "yaw_rate_rad_s",
+                   "attitude_time_s", "dvl_velocity_m_s", "dvl_valid", "altitude_m", "dvl_time_s", "armed", "mode",
+                   "depth_sample_s", "attitude_sample_s", "dvl_sample_s"), _FIELDS
 _HEALTH_FIELDS = tuple(f.name for f in dataclasses.fields(Health))
 assert _HEALTH_FIELDS == ("ok", "link_age_s", "faults", "counters", "battery_v", "latency_s", "detail",
                           "arm_blockers"), _HEALTH_FIELDS  # the order health() builds

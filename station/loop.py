@@ -276,7 +276,7 @@ class ControlLoop:
         except Exception as exc:
             self._fault(t_s, f"driver_error: read: {exc}", self._read_failures)
             return Measurement(), None
-        if self._read_failures.failures:
+        if self._read_failures.failing:
             self._report(t_s, self._read_failures.succeeded(t_s))
         return measurement, health
 
@@ -328,7 +328,7 @@ class ControlLoop:
         commands = _make_commands(normalised, pwm, w, t_s)
         scale = alloc.scale
         return _make_actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated,
-                               float(scale) if scale.ndim == 0 else float(np.min(scale)), commands)
+                               float(scale), commands)  # one vehicle: a 0-d scale
 
     def _thrust_gate(self, t_s: float, act: Actuation) -> Gated:
         """The one place that decides whether this tick's thrust goes out, else neutral.
@@ -362,7 +362,7 @@ class ControlLoop:
             self._fault(t_s, f"driver_error: write: {exc}", self._write_failures)
             commands = ThrusterCommands.neutral(self.n_thrusters, t_s)
         else:
-            if self._write_failures.failures:
+            if self._write_failures.failing:
                 self._report(t_s, self._write_failures.succeeded(t_s))
         if not self.supervisor.armed:
             self._sync_driver_arming(t_s)
@@ -626,7 +626,7 @@ class ControlLoop:
         :func:`station.safety.prearm_problems`."""
         sup = self.supervisor
         extra = () if self.outcomes is None else tuple(self.outcomes.instant_problems(state))
-        failure = getattr(self.logger, "failure", None)
+        failure = None if self.logger is None else self.logger.failure
         if failure is not None:
             extra += (f"the run log cannot be written: {failure}",)
         return prearm_problems(state, health, sup.state, require_dvl=sup.settings.require_dvl,
@@ -834,7 +834,7 @@ class ControlLoop:
                 self._event(t_s, level, text, kind="event", source="vehicle")
         for _, level, text in self.estimator.drain_events():  # rejected, frozen samples
             self._event(t_s, level, text, kind="sensor")
-        failure = None if self._log_failure_told else getattr(self.logger, "failure", None)
+        failure = None if self._log_failure_told or self.logger is None else self.logger.failure
         if failure is not None:
             self._log_failure_told = True
             self._event(t_s, "error", f"log: {failure}; writing stopped, control goes on", kind="log")
