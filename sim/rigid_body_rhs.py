@@ -17,7 +17,9 @@ State: y = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r].
 
 from __future__ import annotations
 
+import linecache
 import math
+import weakref
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -500,6 +502,11 @@ def fused_rk4(rhs: RigidBodyRhs, still: bool) -> Callable[..., list[float]]:
     body.append("    return [" + ", ".join(
         f"y{i} + h6 * (k1_{i} + 2.0 * (k2_{i} + k3_{i}) + k4_{i})" for i in range(12)) + "]")
     namespace: dict[str, Any] = {"cos": math.cos, "sin": math.sin}
-    exec(compile("\n".join(body), f"<fused_rk4 {id(rhs):x}>", "exec"), namespace)  # noqa: S102
+    source = "\n".join(body) + "\n"
+    filename = f"<fused_rk4 {'still' if still else 'current'} {id(rhs):x}>"
+    # the source kept where tracebacks, pdb and profilers look for it (it has no file)
+    linecache.cache[filename] = (len(source), None, source.splitlines(keepends=True), filename)
+    exec(compile(source, filename, "exec"), namespace)  # noqa: S102
     step: Callable[..., list[float]] = namespace["step"]
+    weakref.finalize(step, linecache.cache.pop, filename, None)  # dropped with the function
     return step

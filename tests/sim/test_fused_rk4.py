@@ -43,6 +43,29 @@ def test_a_non_finite_state_goes_through_the_fused_step_as_through_the_rhs(bad: 
     assert np.array_equal(np.array(got), np.array(want), equal_nan=True)
 
 
+def test_a_traceback_through_the_fused_step_shows_its_source() -> None:
+    import traceback
+
+    rhs = RigidBodyRhs(RigidBody.from_params(load_vehicle("bluerov2_heavy").to_params()))
+    with pytest.raises(ValueError) as err:
+        fused_rk4(rhs, True)([0.0] * 11, [0.0] * 6, None, 0.01)  # 11 states: cannot unpack
+    text = "".join(traceback.format_exception(err.value))
+    assert "<fused_rk4 still" in text and "= y" in text  # the generated line, not a blank
+
+
+def test_the_kept_source_goes_with_its_function() -> None:
+    import gc
+    import linecache
+
+    rhs = RigidBodyRhs(RigidBody.from_params(load_vehicle("bluerov2_heavy").to_params()))
+    steps = [fused_rk4(rhs, still) for still in (True, False)]
+    names = [step.__code__.co_filename for step in steps]
+    assert all(name in linecache.cache for name in names)
+    del steps
+    gc.collect()
+    assert not any(name in linecache.cache for name in names)  # no growth over many vehicles
+
+
 def test_the_batch_rhs_has_no_fused_step() -> None:
     params = load_vehicle("bluerov2_heavy").to_params()
     with pytest.raises(ValueError, match="one-vehicle"):
