@@ -608,8 +608,9 @@ DOF_INDEX = {"surge": 0, "sway": 1, "heave": 2, "yaw": 5}
 def _failures(results: Results) -> list[str]:
     """Every diverged or limit-cycling Monte Carlo run: which vehicle, which axis, how."""
     rows = []
-    surge_scale: list[float] = []
-    all_surge: np.ndarray | None = None
+    worst_scale: list[float] = []  # each failed run's lower of surge and sway damping, as drawn
+    worst_axes: list[str] = []  # its mission
+    horizontal: np.ndarray | None = None  # every drawn vehicle's lower of surge and sway damping
     tipped = 0
     cached: dict[tuple[int, int], list[Any] | None] = {}
     for name, pair in results.comparisons.items():
@@ -643,7 +644,12 @@ def _failures(results: Results) -> list[str]:
                     q0 = np.asarray(nominal.quadratic_damping, dtype=float)
                     q = np.asarray(case.params.quadratic_damping, dtype=float)
                     scale = {ax: q[j] / q0[j] if q0[j] else math.nan for ax, j in DOF_INDEX.items()}
-                    surge_scale.append(scale["surge"])
+                    worst_scale.append(min(scale["surge"], scale["sway"]))
+                    worst_axes.append(name)
+                    if horizontal is None:
+                        horizontal = np.array(
+                            [min(c.params.quadratic_damping[0] / q0[0], c.params.quadratic_damping[1] / q0[1]) for c in cases]
+                        )
                     cur = case.current_ned_m_s
                     speed = math.hypot(cur[0], cur[1])
                     towards = math.degrees(math.atan2(cur[1], cur[0])) % 360.0
@@ -652,14 +658,9 @@ def _failures(results: Results) -> list[str]:
                         + f" | {case.params.mass_kg / nominal.mass_kg:.2f}"
                         + f" | {speed:.2f} towards {towards:.0f}"
                     )
-                    if all_surge is None:
-                        all_surge = np.array(
-                            [c.params.quadratic_damping[0] / nominal.quadratic_damping[0] for c in cases], dtype=float
-                        )
                 rows.append(f"| {name} | {o.spec.label} | {int(i)} | {word} | {beyond or '-'} | {vehicle_cells} | {worst_att} |")
     if not rows:
         return ["No Monte Carlo run diverged or limit-cycled."]
-    smc_failures = sum(1 for r in rows if r.split(" | ")[1] == "smc")
     lines = [
         "Every Monte Carlo run that diverged or limit-cycled (peak-to-peak over the last 5 s beyond 5 cm / 2 deg), "
         "with its vehicle as the ensemble drew it (damping and mass as multiples of the file's; the current in m/s "
@@ -670,28 +671,32 @@ def _failures(results: Results) -> list[str]:
         "|---|---|---|---|---|---|---|---|---|",
         *rows,
     ]
-    if surge_scale and all_surge is not None:
-        top = max(surge_scale)
-        share = int(np.sum(all_surge <= top + 1e-12))
+    if worst_scale and horizontal is not None:
+        top = max(worst_scale)
+        share = int(np.sum(horizontal <= top + 1e-12))
+        counted = ", ".join(f"{worst_axes.count(n)} on {n}" for n in results.comparisons if worst_axes.count(n))
         lines += [
             "",
-            f"Every one of these vehicles has surge damping at most x{top:.2f} of the file's (the ensemble spans "
-            f"x{all_surge.min():.2f}..x{all_surge.max():.2f}; {share} of its {all_surge.size:,} vehicles are at or "
-            f"below x{top:.2f}); {tipped} of the {len(rows)} runs rolled or pitched beyond 45 deg.",
+            f"Of these {len(rows)} runs ({counted}), every one flies a vehicle whose surge or sway damping is at most "
+            f"x{top:.2f} of the file's ({share} of the {horizontal.size:,} drawn vehicles are); {tipped} rolled or "
+            "pitched beyond 45 deg.",
         ]
         if top < 0.7:
             lines[-1] += (
                 " This is issue 11's mechanism at the ensemble's low-damping end: the sliding laws' model term "
-                "(equation 21's alpha) and PID's model feed-forward cancel the file's drag; a hull with about half of "
-                "it gets the difference as negative damping, growing with speed, the surge loop saturates at its force "
-                "limit and cycles; a cycle that grows into pitch or roll tips the vehicle over and the run diverges."
+                "(equation 21's alpha) and PID's model feed-forward cancel the file's drag; a hull with much less of "
+                "it gets the difference as negative damping, growing with speed, and the axis saturates at its force "
+                "limit and cycles"
+                + ("; a cycle that grows into pitch or roll tips the vehicle over and the run diverges." if tipped else ".")
             )
+            per = {sp.label: sum(1 for r in rows if r.split(" | ")[1] == sp.label) for sp in results.specs}
             gains = {sp.label: sp.config.model_dump(mode="json").get("surge", {}) for sp in results.specs}
             fsmc, smc = gains.get("fsmc", {}), gains.get("smc", {})
-            if "k_max" in fsmc and "k" in smc and smc_failures == 0:
+            lines[-1] += " Runs per controller: " + ", ".join(f"{k} {n}" for k, n in per.items()) + "."
+            if "k_max" in fsmc and "k" in smc:
                 lines[-1] += (
-                    f" The shipped FSMC's surge reaching gain is k {fsmc['k_min']:.3g}..{fsmc['k_max']:.3g}; SMC's "
-                    f"fixed surge k is {smc['k']:.3g}, and SMC neither diverged nor cycled on any vehicle."
+                    f" The shipped surge reaching gains: FSMC k {fsmc['k_min']:.3g}..{fsmc['k_max']:.3g} (its "
+                    f"adaptation range narrow), SMC a fixed k {smc['k']:.3g}."
                 )
     return lines
 
@@ -769,6 +774,7 @@ def _observer(results: Results) -> list[str]:
 WALL_SECTIONS = (
     ("nominal", "nominal runs"),
     ("monte_carlo", "Monte Carlo"),
+    ("monte_carlo_reflown", "the Monte Carlo flown again (the tables on this page are from this flight)"),
     ("chattering", "sgn(s) study"),
     ("crosscheck", "station-loop cross-check"),
     ("off_design", "off-design"),
