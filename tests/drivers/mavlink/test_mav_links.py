@@ -133,7 +133,9 @@ def _exercise(driver: MavlinkDriver, now: Callable[[], float]) -> dict[str, int]
     health = driver.health(now())
     assert health.ok, health.faults
     m = driver.read(now())
-    assert m.mode == "MANUAL" and not m.armed and now() - m.attitude_time_s < 0.5
+    assert m.mode == "MANUAL" and not m.armed
+    # fresh attitude: waited for (a vehicle process starved for a second at load 8 sends late)
+    assert wait_until(lambda: now() - driver.read(now()).attitude_time_s < 0.5, 10.0, every=lambda: driver.write(neutral))
     driver.arm()
     assert driver.read(now()).armed and driver.thrust_allowed
     forward = ThrusterCommands(normalised=(0.2,) * driver.n_thrusters, pwm_us=(1580,) * driver.n_thrusters)

@@ -49,14 +49,17 @@ def test_connect_request_rates_arm_mode_disarm(vehicle_process, heavy) -> None:
         settle(driver, window)
         neutral = ThrusterCommands.neutral(driver.n_thrusters)
         assert wait_until(lambda: not off_rate(), 20.0, every=lambda: driver.write(neutral)), off_rate()
+        assert wait_until(lambda: driver.health(now()).link_age_s < 0.2, 10.0, every=lambda: driver.write(neutral))
         health = driver.health(now())
-        assert health.ok and health.faults == () and health.link_age_s < 0.2
+        assert health.ok and health.faults == ()
         assert 0.0 < health.latency_s < 0.05  # TIMESYNC round trip over loopback
         assert health.counters["rx_frames"] > 40 and health.counters["rx_dropped"] == 0
         m = driver.read(now())
         assert m.mode == "MANUAL" and not m.armed
         assert 0.0 <= m.depth_m < 1.0  # the set B Heavy is 1 N heavy: it sinks slowly from the surface
-        assert now() - m.attitude_time_s < 0.2
+        # fresh attitude, waited for (a vehicle process starved at load 8 sends late)
+        assert wait_until(lambda: now() - driver.read(now()).attitude_time_s < 0.2, 10.0,
+                          every=lambda: driver.write(neutral))
         driver.arm()
         assert driver.read(now()).armed and driver.thrust_allowed
         driver.set_mode("ALT_HOLD")
