@@ -774,7 +774,11 @@ def _observer(results: Results) -> list[str]:
 WALL_SECTIONS = (
     ("nominal", "nominal runs"),
     ("monte_carlo", "Monte Carlo"),
-    ("monte_carlo_reflown", "the Monte Carlo flown again (the tables on this page are from this flight)"),
+    (
+        "monte_carlo_reflown",
+        "the Monte Carlo flown again after the sweep engine joined every chunk's roll/pitch (a77d84a; the same "
+        "vehicles and bits, the tables on this page are from this flight)",
+    ),
     ("chattering", "sgn(s) study"),
     ("crosscheck", "station-loop cross-check"),
     ("off_design", "off-design"),
