@@ -35,6 +35,7 @@ from typing import Any
 from sim.perturb import VehicleScale, scale_vehicle
 from station.config.controller import controller_from_data, load_controller
 from station.config.mission import MissionConfig, load_mission
+from station.config.shaping import ShapingSection
 from station.config.vehicle import load_vehicle
 from station.paths import REPO_ROOT, shipped
 from station.plant import simulated_vehicle
@@ -271,6 +272,8 @@ def alternative_vehicles(
 def slow_mission(mission: MissionConfig, max_velocity_m_s: float) -> MissionConfig:
     """``mission`` with its north and east reference speed limited to ``max_velocity_m_s``."""
     data = mission.model_dump(mode="json")
+    if data["shaping"] is None:  # the mission keeps the station's limits: start from the defaults the batch flies
+        data["shaping"] = ShapingSection().model_dump(mode="json")
     for axis in ("north", "east"):
         data["shaping"][axis]["max_velocity"] = max_velocity_m_s
     return type(mission).model_validate(data)

@@ -11,6 +11,7 @@ from station.paths import REPO_ROOT, config_dir
 from station.review.batch import BatchSettings
 from station.review.compare import CompareResult, ControllerSpec
 from station.review.ensemble import EnsembleSpread
+from station.review.observer import BANDWIDTHS
 from station.review.tuning import TuningSettings
 
 COMMAND = "python -m station.review.results"
@@ -37,7 +38,7 @@ class ResultsConfig:
     alternatives: tuple[str, ...] = ("bluerov2_heavy_wu2018", "bluerov2")
     fixed_k_runs: int = 100
     observer_runs: int = 50
-    observer_bandwidths: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0)  # rad/s, station.review.observer.BANDWIDTHS
+    observer_bandwidths: tuple[float, ...] = BANDWIDTHS  # rad/s
     seed: int = 1
     tune: bool = False
     tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, max_widenings=5, vehicles=8)

@@ -7,6 +7,7 @@ import math
 import pytest
 
 from station.config.mission import load_mission
+from station.config.shaping import ShapingSection
 from station.config.vehicle import load_vehicle
 from station.review.pitch import pitch_authority
 from station.review.results import slow_mission
@@ -32,3 +33,13 @@ def test_slow_mission_limits_the_horizontal_reference_speed() -> None:
     slow = slow_mission(load_mission("paper_northbound"), 0.3)
     assert slow.shaping is not None
     assert slow.shaping.north.max_velocity == 0.3 and slow.shaping.east.max_velocity == 0.3
+
+
+def test_slow_mission_of_a_mission_without_its_own_limits() -> None:
+    """A mission with no [shaping] (the station's limits) gets the default limits, the speed
+    capped: not a TypeError on the missing table."""
+    plain = load_mission("paper_northbound").model_copy(update={"shaping": None})
+    slow = slow_mission(plain, 0.2)
+    assert slow.shaping is not None
+    assert slow.shaping.north.max_velocity == 0.2 and slow.shaping.east.max_velocity == 0.2
+    assert slow.shaping.depth == ShapingSection().depth and slow.shaping.heading == ShapingSection().heading
