@@ -11,7 +11,7 @@ Sliding-mode axes (fsmc, smc):
     ki >= 0 (1/s^2, optional, default 0: integral of s in the reaching law),
     integral_limit > 0 (N | N m, optional: bound on the integral's force |E ki z|, and on the
     disturbance observer's estimate).
-    dob_bandwidth > 0 (rad/s, optional, default none: a first-order disturbance observer on
+    dob_bandwidth_rad_s > 0 (rad/s, optional, default none: a first-order disturbance observer on
     the nominal model whose estimate is subtracted from the force; station/control/smc.py).
     smc: k > 0 (1/s). fsmc: 0 < k_min <= k_max (1/s), slope_e > 0 (1/m | 1/rad),
     slope_de > 0 (s/m | s/rad).
@@ -49,7 +49,7 @@ class SlidingAxisConfig(ConfigModel):
     force_limit: Positive | None = None
     ki: NonNegative | None = None
     integral_limit: Positive | None = None
-    dob_bandwidth: Positive | None = None
+    dob_bandwidth_rad_s: Positive | None = None
 
 
 class SmcAxisConfig(SlidingAxisConfig):

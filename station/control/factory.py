@@ -55,7 +55,7 @@ def sliding_gains(config: FsmcConfig | SmcConfig) -> SlidingGains:
         force_limit=_per_axis(config, "force_limit"),
         ki=_per_axis(config, "ki", missing=0.0),
         integral_limit=_per_axis(config, "integral_limit"),
-        dob_bandwidth=_per_axis(config, "dob_bandwidth", missing=0.0),
+        dob_bandwidth_rad_s=_per_axis(config, "dob_bandwidth_rad_s", missing=0.0),
     )
 
 

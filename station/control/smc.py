@@ -27,7 +27,7 @@ of s times seconds (m, rad). Anti-windup:
 - bumpless: z starts at 0 when the controller is built or :meth:`reset` (on arming), and is
   kept across mission changes and holds (the disturbance it has learnt is still there).
 
-Disturbance observer (optional per axis, ``dob_bandwidth`` L > 0, rad/s), the alternative to
+Disturbance observer (optional per axis, ``dob_bandwidth_rad_s`` L > 0, rad/s), the alternative to
 the integral surface (measured against it in docs/results.md): a first-order observer on the
 nominal model E dx/dt = F_vis(x) + F + d, without differentiating the measured velocity x,
 
@@ -84,14 +84,14 @@ class SlidingGains:
     force_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
     ki: np.ndarray = field(default_factory=lambda: np.zeros(4))
     integral_limit: np.ndarray = field(default_factory=lambda: np.full(4, np.inf))
-    dob_bandwidth: np.ndarray = field(default_factory=lambda: np.zeros(4))  # rad/s, 0: no observer
+    dob_bandwidth_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(4))  # rad/s, 0: no observer
     force_floor: np.ndarray = field(init=False, repr=False, compare=False)  # -force_limit
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c", _axis_array(self.c, "c", positive=True))
         object.__setattr__(self, "eps", _axis_array(self.eps, "eps"))
         object.__setattr__(self, "ki", _axis_array(self.ki, "ki"))
-        object.__setattr__(self, "dob_bandwidth", _axis_array(self.dob_bandwidth, "dob_bandwidth"))
+        object.__setattr__(self, "dob_bandwidth_rad_s", _axis_array(self.dob_bandwidth_rad_s, "dob_bandwidth_rad_s"))
         object.__setattr__(
             self, "integral_limit", _axis_array(self.integral_limit, "integral_limit", positive=True, allow_inf=True)
         )
@@ -107,7 +107,7 @@ class SlidingGains:
 
     @property
     def observing(self) -> bool:
-        return bool(np.any(self.dob_bandwidth > 0.0))
+        return bool(np.any(self.dob_bandwidth_rad_s > 0.0))
 
     def integral_bound(self, inertia: np.ndarray) -> np.ndarray:
         """Bound on |z| per axis: integral_limit / (E ki); 0 where ki = 0 (no integral)."""
@@ -344,12 +344,12 @@ class _SlidingLaw(ABC):
 
 class DisturbanceObserver:
     """The first-order nominal-model observer of the module docstring, on (..., 4) arrays;
-    axes with dob_bandwidth 0 estimate 0."""
+    axes with dob_bandwidth_rad_s 0 estimate 0."""
 
     def __init__(self, model: NominalModel, gains: SlidingGains) -> None:
         self.model = model
-        self.bandwidth = gains.dob_bandwidth
-        self.on = gains.dob_bandwidth > 0.0
+        self.bandwidth = gains.dob_bandwidth_rad_s
+        self.on = gains.dob_bandwidth_rad_s > 0.0
         self.bound = np.where(self.on, gains.integral_limit, 0.0)
         self._q: np.ndarray | None = None
         self.last: np.ndarray | None = None

@@ -3,7 +3,7 @@ surface or a disturbance observer; your choice, measured").
 
 For each sliding-mode controller (the shipped FSMC and SMC, whose integral gains ki were
 tuned over the ensemble), the same file with the integral off (ki = 0) and the nominal-model
-disturbance observer on (``dob_bandwidth`` L on every axis, station/control/smc.py). L gets a
+disturbance observer on (``dob_bandwidth_rad_s`` L on every axis, station/control/smc.py). L gets a
 small search of its own: each of ``BANDWIDTHS`` flies the tuning's ensemble (the tuning's
 vehicles, latency included) on the three tuning missions and the one with the lowest summed
 tuning cost (station.review.tuning.run_cost) is kept. Then both variants fly:
@@ -47,7 +47,7 @@ def with_observer(config: ControllerConfig, bandwidth: float) -> ControllerConfi
     data = config.model_dump(mode="json")
     for axis in AXES:
         data[axis]["ki"] = 0.0
-        data[axis]["dob_bandwidth"] = float(bandwidth)
+        data[axis]["dob_bandwidth_rad_s"] = float(bandwidth)
     return controller_from_data(data, f"<{config.kind} with a disturbance observer at {bandwidth:g} rad/s>")
 
 

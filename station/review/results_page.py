@@ -737,7 +737,7 @@ def _observer(results: Results) -> list[str]:
     lines = [
         "Issue 11 left the integral action's form to measurement: an integral sliding surface (the shipped PI "
         "reaching law, ki tuned over the ensemble) or a disturbance observer (a first-order nominal-model observer "
-        "per axis, `dob_bandwidth`, station/control/smc.py). Each shipped sliding-mode file flies as it is and with "
+        "per axis, `dob_bandwidth_rad_s`, station/control/smc.py). Each shipped sliding-mode file flies as it is and with "
         "ki = 0 and the observer on every axis; the observer's bandwidth is the best of "
         + ", ".join(f"{float(b):g}" for b in next(iter(doc["controllers"].values()))["bandwidth_costs"])
         + " rad/s on the tuning's ensemble and cost (a smaller search than ki had). Judged on "

@@ -1,4 +1,4 @@
-"""The disturbance observer option of SMC/FSMC (dob_bandwidth): it learns a constant
+"""The disturbance observer option of SMC/FSMC (dob_bandwidth_rad_s): it learns a constant
 unmodelled force without differentiating the velocity, removes the offset the plain law
 leaves, is bounded, bumpless and reset on arming."""
 
@@ -20,7 +20,7 @@ def _gains(bandwidth: float = 2.0, limit: float = np.inf, ki: float = 0.0) -> Sl
         switching=AxisSwitching.uniform("sat", 0.1),
         ki=np.full(4, ki),
         integral_limit=np.full(4, limit),
-        dob_bandwidth=np.full(4, bandwidth),
+        dob_bandwidth_rad_s=np.full(4, bandwidth),
     )
 
 
@@ -51,11 +51,11 @@ def test_the_shipped_file_has_no_observer_and_a_bandwidth_in_the_file_turns_it_o
     heavy = load_vehicle("bluerov2_heavy").to_params()
     shipped = load_controller("fsmc")
     data = shipped.model_dump(mode="json")
-    assert all(data[axis]["dob_bandwidth"] is None for axis in ("surge", "sway", "heave", "yaw"))
+    assert all(data[axis]["dob_bandwidth_rad_s"] is None for axis in ("surge", "sway", "heave", "yaw"))
     a = make_controller(shipped, nominal_model(heavy))
     b = make_controller(controller_from_data(data, "<copy>"), nominal_model(heavy))
     assert a.disturbance is None  # type: ignore[attr-defined]
     for axis in ("surge", "sway", "heave", "yaw"):
-        data[axis]["dob_bandwidth"] = 1.5
+        data[axis]["dob_bandwidth_rad_s"] = 1.5
     with_dob = make_controller(controller_from_data(data, "<dob>"), nominal_model(heavy))
     assert with_dob.gains.observing and not b.gains.observing  # type: ignore[attr-defined]

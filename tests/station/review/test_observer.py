@@ -18,7 +18,7 @@ def test_with_observer_turns_the_integral_off_and_the_observer_on() -> None:
     cfg = with_observer(load_controller("smc"), 1.5)
     for axis in ("surge", "sway", "heave", "yaw"):
         table = getattr(cfg, axis)
-        assert table.ki == 0.0 and table.dob_bandwidth == 1.5
+        assert table.ki == 0.0 and table.dob_bandwidth_rad_s == 1.5
         assert table.integral_limit == getattr(load_controller("smc"), axis).integral_limit
 
 
