@@ -29,8 +29,9 @@ before the estimator takes it in:
 While the vehicle is not being driven every sample is accepted (it may be turned by hand on
 deck) and the checks start afresh from the next sample. Events (:meth:`SensorChecks.drain_events`)
 say what was rejected: the first sample of a run of rejections, then at most one count a second,
-and when samples are accepted again. Pure functions for the single checks: :func:`step_size`,
-:func:`implausible_step`.
+and when samples are accepted again. A sample is implausible when its step from the last good
+one (:func:`step_size`) is beyond ``max_rate * dt + tolerance``, ``dt`` capped within a run of
+rejections (:meth:`SignalCheck.check`).
 
 Two clocks: ages, persistence and the frozen check run on the station's receive time; the
 rate limits run on the **sample time** the sender stamped on each sample (MAVLink
@@ -91,11 +92,6 @@ def step_size(previous: tuple[float, ...], value: tuple[float, ...], angle: bool
     if angle:
         return max(abs(wrapped(v - p)) for p, v in zip(previous, value))
     return max(abs(v - p) for p, v in zip(previous, value))
-
-
-def implausible_step(step: float, dt_s: float, max_rate: float, tolerance: float, cap_s: float = math.inf) -> bool:
-    """True when ``step`` in ``dt_s`` is beyond ``max_rate * min(dt_s, cap_s) + tolerance``."""
-    return step > max_rate * min(max(dt_s, 0.0), cap_s) + tolerance
 
 
 class SampleClock:
@@ -215,7 +211,7 @@ class SignalCheck:
             dt = tj - self.good_tj
             if dt < 0.0:  # an older sample (latency): nothing to judge it against
                 return True
-            # implausible_step, inline (every tick); the time the band grows with: all of it after
+            # beyond max_rate * dt + tolerance? The time the band grows with: all of it after
             # a gap (the vehicle may have moved that far), within a run of rejections at most
             # persist_s more than at its first (a lasting offset is not let in as time passes)
             cap = dt if self._reject_since is None else self._reject_since_j - self.good_tj + self._cap

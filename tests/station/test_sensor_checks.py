@@ -13,7 +13,7 @@ from station.config.base import ConfigError, validate_data
 from station.config.station import SafetySection
 from station.estimator import Estimator, EstimatorSettings
 from station.safety import SafetySettings, SafetyState, Supervisor
-from station.sensor_checks import SensorChecks, SensorCheckSettings, implausible_step, step_size
+from station.sensor_checks import SensorChecks, SensorCheckSettings, step_size
 
 
 def test_step_size_wraps_angles_and_takes_the_largest_component():
@@ -21,19 +21,29 @@ def test_step_size_wraps_angles_and_takes_the_largest_component():
     assert step_size((0.1, 0.0, 0.0), (0.1, -0.5, 0.2)) == pytest.approx(0.5)
 
 
-def test_implausible_step_is_beyond_rate_times_time_plus_tolerance_with_time_capped():
-    assert not implausible_step(0.14, 0.05, 2.0, 0.05, cap_s=0.2)  # 2 m/s * 0.05 s + 0.05 m = 0.15 m
-    assert implausible_step(0.16, 0.05, 2.0, 0.05, cap_s=0.2)
-    assert not implausible_step(0.44, 10.0, 2.0, 0.05, cap_s=0.2)  # the cap: 2 * 0.2 + 0.05 = 0.45 m
-    assert implausible_step(0.46, 10.0, 2.0, 0.05, cap_s=0.2)
-    assert implausible_step(0.06, -1.0, 2.0, 0.05, cap_s=0.2)  # no time: the tolerance only
-
-
 def feed(check, values, t0=0.0, dt=0.05, driven=True):
     return [check.check((v,), t0 + i * dt, driven) for i, v in enumerate(values)]
 
 
-def test_a_single_depth_spike_is_rejected_and_no_cause():
+@pytest.mark.parametrize(("dt", "step", "accepted"), [
+    (0.05, 0.14, True), (0.05, 0.16, False),  # 2 m/s * 0.05 s + 0.05 m = 0.15 m
+    (1.0, 2.04, True), (1.0, 2.06, False),  # after a gap the band grows with all of it: 2.05 m
+])
+def test_a_depth_step_is_judged_against_rate_times_time_plus_tolerance(dt, step, accepted):
+    checks = SensorChecks()  # defaults: max_depth_rate_m_s 2.0, depth_tolerance_m 0.05
+    assert checks.depth.check((1.0,), 0.0, True)
+    assert checks.depth.check((1.0 + step,), dt, True) is accepted
+
+
+def test_within_a_run_of_rejections_the_band_stops_growing_after_persist_s():
+    """A lasting offset is not let in as time passes: the band's time is capped at the first
+    rejection's plus persist_s (0.2 s): at most 2 m/s * 0.25 s + 0.05 m = 0.55 m, so a 0.6 m
+    offset is still refused 10 s later (uncapped, the band would pass it after 0.28 s)."""
+    checks = SensorChecks(SensorCheckSettings(persist_s=0.2))
+    assert checks.depth.check((1.0,), 0.0, True)
+    for i in range(1, 201):
+        assert not checks.depth.check((1.6,), i * 0.05, True), i
+
     checks = SensorChecks()
     accepted = feed(checks.depth, [1.00, 1.01, 6.0, 1.02, 1.03])
     assert accepted == [True, True, False, True, True]
