@@ -47,10 +47,8 @@ SLOW_FIRST = (
 SLOW_TIMEOUT_S = 900
 # Modules without module-scoped fixtures whose tests are long: each test its own group.
 SPLIT = ("tests/sweep/test_sweep.py", "tests/identify/test_cli.py")
-# Folders whose modules share one expensive session fixture: one group each (none now:
-# tests/identify's recorded flights are shared between workers through a file lock,
-# tests/shared_run.py).
-SHARED_GROUPS: dict[str, str] = {}
+# (A session fixture shared by several modules would tie them to one worker; identify's recorded
+# flights are shared between workers through a file lock instead, tests/shared_run.py.)
 
 
 class ReadOutsideRepo(RuntimeError):
@@ -161,9 +159,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if grouped and item.get_closest_marker("xdist_group") is None:
             path = _relative(item)
-            group = next((g for prefix, g in SHARED_GROUPS.items() if path.startswith(prefix)), path)
-            if path in SPLIT:
-                group = item.nodeid
+            group = item.nodeid if path in SPLIT else path
             item.add_marker(pytest.mark.xdist_group(group))
     for item in items:
         if _rank(_relative(item)) < len(SLOW_FIRST) and item.get_closest_marker("timeout") is None:
