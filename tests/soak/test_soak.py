@@ -70,6 +70,8 @@ DETECT_WITHIN_S = 1.5  # after the fault's end at the latest (stale limits are 0
 class RecordingLogger:
     """What the loop logs, kept only where the soak checks it (events, transitions)."""
 
+    failure: str | None = None  # the run log's first write error (TickLogger): none, nothing is written
+
     def __init__(self) -> None:
         self.events: list[tuple[float, str, str]] = []
         self.transitions: list[Transition] = []
