@@ -178,8 +178,8 @@ class RunLog:
         """Create the file and start the writer thread. Raises FileExistsError, OSError."""
         if self._closed:
             raise RuntimeError(f"{self.path}: run log already closed")
-        if self._thread is not None:
-            return self
+        if self._thread is not None or (self._synchronous and self._backend is not None):
+            return self  # started already (a synchronous log has no thread to show it)
         try:
             self._open()
             self._probe()
