@@ -195,7 +195,9 @@ class SignalCheck:
         limits (module docstring, "Two clocks"); ``rate``: the signal's own measured rate of
         change (the gyro's yaw rate for the heading; NaN: none), which widens the band up to
         ``max_spin``."""
-        tj = t_s if sample_s != sample_s else self.clock.judged(sample_s, t_s)
+        # through the clock even unstamped (NaN): it then re-anchors, so that a stamp after a gap is
+        # not mapped by an offset from before it to a time before the last accepted sample's
+        tj = self.clock.judged(sample_s, t_s)
         r = abs(rate) if rate == rate else 0.0
         if not driven:
             if self._dirty:
