@@ -42,12 +42,16 @@ would look like a jump. Sample times are untrusted bytes on another clock (:clas
 each is mapped onto the receive clock by the smallest receive-minus-sample offset seen so
 far and never later than its own receive time; a missing, repeated or backward sample time
 (a reboot, a wrap of ``time_boot_ms``, a reordered packet) falls back to the receive time for
-that sample and re-anchors the offset. So a sender can never widen a band beyond the
-receive time elapsed since the last accepted sample's mapped time.
+that sample and re-anchors the offset. A mapped time never lags its receipt by more than
+``MAX_SAMPLE_LAG_S`` (0.5 s): so a sender can never widen a band beyond the receive time
+elapsed since the last accepted sample's receipt plus that lag (stamps advancing at half speed
+for 10 s, then catching up with a 90 deg step, open it by 0.5 s, not 5 s: the step is rejected).
 
 What it cannot see: a lasting offset smaller than ``max_rate * (interval + persist_s) + tolerance``
 (heading at 50 Hz: 120 deg/s x 0.22 s + 3 deg = 29.4 deg) is let in once ``(offset - tolerance) / max_rate`` has passed,
-and a spike within the tolerance band is flown on.
+and a spike within the tolerance band is flown on. A sender that shapes its stamps (lagging them
+by ``MAX_SAMPLE_LAG_S``, then catching up) adds that lag to the interval: 120 deg/s x 0.72 s + 3 deg
+= 89.4 deg.
 """
 
 from __future__ import annotations
@@ -57,6 +61,10 @@ from dataclasses import dataclass
 
 SUMMARY_INTERVAL_S = 1.0  # at most one "N more rejected" event per signal per second
 RATE_MARGIN = 1.25  # the heading band's rate over the gyro's: its noise, bias and the turn's acceleration
+# The most a sample's mapped time lags its receipt (s): the longest backlog whose samples are
+# still judged on their own intervals (0.4 s in tests/station/test_sensor_sample_time.py), and
+# the most a sender's stamps can widen a band beyond the receive time since the last accepted sample.
+MAX_SAMPLE_LAG_S = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,7 +108,10 @@ class SampleClock:
     ``judged(sample_s, recv_s)``: ``sample_s + offset`` with ``offset`` the smallest
     ``recv - sample`` seen since the last re-anchor (the delivery with the least latency), so
     the mapped time is never after ``recv_s``; differences between mapped times are the
-    sender's own sample intervals. ``recv_s`` itself when ``sample_s`` is not a finite number,
+    sender's own sample intervals. Never more than ``MAX_SAMPLE_LAG_S`` before ``recv_s``
+    either: a sample that would lag further raises the offset to that lag (a sender whose
+    stamps advance slower than time, then catch up, would otherwise open the band by the lag
+    it built). ``recv_s`` itself when ``sample_s`` is not a finite number,
     or is not after the previous sample time (reboot, wrap, reordering, a stuck clock): the
     offset is then re-anchored on this sample.
     """
@@ -124,6 +135,8 @@ class SampleClock:
         if offset < self.offset:
             self.offset = offset
             return recv_s
+        if offset - self.offset > MAX_SAMPLE_LAG_S:  # lagging its receipt too far: slid along
+            self.offset = offset - MAX_SAMPLE_LAG_S
         return sample_s + self.offset
 
 
