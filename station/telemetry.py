@@ -154,6 +154,8 @@ class TickLogger:
             "dvl_u_m_s": dvl[0], "dvl_v_m_s": dvl[1], "dvl_w_m_s": dvl[2], "dvl_valid": m.dvl_valid,
             "altitude_m": m.altitude_m, "depth_age_s": state.depth_age_s,
             "attitude_age_s": state.attitude_age_s, "dvl_age_s": state.dvl_age_s,
+            "depth_sample_s": m.depth_sample_s, "attitude_sample_s": m.attitude_sample_s,
+            "dvl_sample_s": m.dvl_sample_s,  # NaN (none) -> null, as every number here
             "armed": m.armed, "mode": m.mode,
         }))
         log((ch["/vehicle/state"], t, {

@@ -157,7 +157,9 @@ def fly_plant() -> dict[str, str]:
 
 # recorded on e37434e (before the speed work) with ``python tests/station/test_golden_run.py``;
 # fsmc_yaw_faults' /events re-recorded at 03e692a (a write error failing 15 ticks is one event
-# and a recovery since station/repeated.py), every other digest as recorded
+# and a recovery since station/repeated.py), every /vehicle/measurement re-recorded at the
+# schema change that logs each signal's sample time (*_sample_s, null from the sim drivers),
+# every other digest as recorded
 GOLDEN: dict[str, dict[str, str]] = {
     "fsmc_northbound": {
         "/control/axes": "5224f22df55b0749",
@@ -169,7 +171,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "f2da0e15cf5103d4",
         "/thrusters": "609fc597ea4e6839",
         "/vehicle/health": "6c8f8c202faed667",
-        "/vehicle/measurement": "ffe2023089af8286",
+        "/vehicle/measurement": "49186143a90cdbc7",
         "/vehicle/model": "b8f19f4e240d447e",
         "/vehicle/state": "53aaf1f0e1ffe058"
     },
@@ -183,7 +185,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "e863e35cfca7afe8",
         "/thrusters": "4e41bd6d8195a789",
         "/vehicle/health": "6ec44b10ee2e5473",
-        "/vehicle/measurement": "e5289bf20053cc16",
+        "/vehicle/measurement": "493112ffa0468e64",
         "/vehicle/model": "5f34d19d6ac44de4",
         "/vehicle/state": "c4d4d95a801b858c"
     },
@@ -197,7 +199,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "18b35fab4a060527",
         "/thrusters": "da6fcfec136336bc",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "5c28e809c748ba14",
+        "/vehicle/measurement": "7a1207afc46cac35",
         "/vehicle/model": "16db8c11994e0e89",
         "/vehicle/state": "df52b05f488b35ef"
     },
@@ -211,7 +213,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "ed3e20676d319872",
         "/thrusters": "620fabd221d95cef",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "a9ddb39d9a19c490",
+        "/vehicle/measurement": "5746c47feb7ce4c5",
         "/vehicle/model": "16db8c11994e0e89",
         "/vehicle/state": "cb7479608ebf419d"
     },

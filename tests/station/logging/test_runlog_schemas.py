@@ -71,6 +71,9 @@ def test_schema_fields_are_exactly_the_contract() -> None:
         "depth_age_s",
         "attitude_age_s",
         "dvl_age_s",
+        "depth_sample_s",
+        "attitude_sample_s",
+        "dvl_sample_s",
         "armed",
         "mode",
     ]
