@@ -101,14 +101,16 @@ class SimVehicle:
             m_z = heave_mass(body.mass, body.added[..., 2])
             check_floor(floor, m_z, physics_dt_s)
             self._rhs = FloorContact(self._rhs, floor, m_z, body.hull_height, batch=False)  # type: ignore[assignment]
-        # the plain 6-DOF RK4 step as one generated function per current case (the same bits),
-        # each generated at its first use (~10 ms apiece; most runs only ever need one)
-        self._fused: dict[bool, Callable[..., list[float]]] | None = {} if isinstance(self._rhs, RigidBodyRhs) else None
         current_rng, depth_rng, ahrs_rng, dvl_rng = (
             np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)
         )
         self._thrusters = ThrusterBank(params.thrusters, params.thrust_curve, params.allocation_array())
         self._current = Current(current, current_rng)
+        # the plain 6-DOF RK4 step as one generated function (the same bits), for the current
+        # case of this run (Current.is_still is fixed at construction): generated here, not
+        # inside the first step (about 3 ms of CPU, which landed in tick 0 of a real-time run)
+        self._fused: Callable[..., list[float]] | None = (
+            fused_rk4(self._rhs, self._current.is_still) if isinstance(self._rhs, RigidBodyRhs) else None)
         self._sensors = SensorSuite(params.sensors, (depth_rng, ahrs_rng, dvl_rng))
         eta, nu = initial_state(initial_eta, initial_nu, model)
         self._y: list[float] = eta.tolist() + nu.tolist()
@@ -163,9 +165,7 @@ class SimVehicle:
         wrenches = self._thrusters.advance(h, count).tolist()
         current = None if self._current.is_still else self._current.velocity_ned_m_s.tolist()
         rhs = self._rhs
-        fused = None if self._fused is None else self._fused.get(current is None)
-        if fused is None and self._fused is not None:
-            fused = self._fused[current is None] = fused_rk4(rhs, current is None)  # type: ignore[arg-type]
+        fused = self._fused
         observe = self._sensors.observe
         t0 = self._time_s
         t, y = t0, self._y
