@@ -167,40 +167,49 @@ def build_station(
     # reached leaves no log file behind (a log exists only for a station that can tick).
     driver.open()
     run_log = None
-    tick_logger = None
-    if log_path is not None and cfg.log.enabled:
-        from station.logging.writer import RunLog
+    try:
+        tick_logger = None
+        if log_path is not None and cfg.log.enabled:
+            from station.logging.writer import RunLog
 
-        try:
             # lockstep has no deadline: the tick writes the log itself (no writer thread to
             # take turns with at the GIL); the live view's mirror needs the thread
-            run_log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
-                             overwrite=True, mirror=mirror, synchronous=lockstep and mirror is None)
-            run_log.start()
-        except BaseException:
-            driver.close()
-            raise
-        t0_ns = time.time_ns()
-        tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns,
-                                 lossless=lockstep)
-        _write_run_metadata(run_log, resolved, lockstep, t0_ns, None if sim_vehicle is None else sim_vehicle.name)
+            log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
+                         overwrite=True, mirror=mirror, synchronous=lockstep and mirror is None)
+            log.start()
+            run_log = log  # started: closed below if what follows fails
+            t0_ns = time.time_ns()
+            tick_logger = TickLogger(run_log, [t.name for t in params.thrusters], resolved.controller.kind, t0_ns,
+                                     lossless=lockstep)
+            _write_run_metadata(run_log, resolved, lockstep, t0_ns,
+                                None if sim_vehicle is None else sim_vehicle.name)
 
-    loop = ControlLoop(
-        driver=driver,
-        clock=clock,
-        estimator=estimator,
-        shaper=ReferenceShaper(start, limits),
-        controller=controller,
-        allocator=allocator,
-        thruster_map=thruster_map,
-        supervisor=supervisor,
-        rate_hz=cfg.rate_hz,
-        logger=tick_logger,
-        controller_name=resolved.controller.kind,
-        level_gains=cfg.level.gains(),
-        outcomes=OutcomeMonitor(safety.outcome_settings(), 1.0 / cfg.rate_hz),
-    )
-    loop.controller_config = resolved.controller
+        loop = ControlLoop(
+            driver=driver,
+            clock=clock,
+            estimator=estimator,
+            shaper=ReferenceShaper(start, limits),
+            controller=controller,
+            allocator=allocator,
+            thruster_map=thruster_map,
+            supervisor=supervisor,
+            rate_hz=cfg.rate_hz,
+            logger=tick_logger,
+            controller_name=resolved.controller.kind,
+            level_gains=cfg.level.gains(),
+            outcomes=OutcomeMonitor(safety.outcome_settings(), 1.0 / cfg.rate_hz),
+        )
+        loop.controller_config = resolved.controller
+    except BaseException:
+        # nothing may be left open by a station that was never returned: the driver closed
+        # (neutral, disarmed), a started log finished and kept (what it holds says how far
+        # the start got); the error goes on
+        try:
+            driver.close()
+        finally:
+            if run_log is not None:
+                run_log.close()
+        raise
     return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
 
 
