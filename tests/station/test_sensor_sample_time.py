@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from drivers.mavlink.link import MavlinkLink
 from drivers.mavlink.settings import MavlinkSettings
 from drivers.mavlink.wire import WireCodec
@@ -108,7 +110,7 @@ def test_ages_keep_the_receive_time():
     feed.deliver(5.0, 100.0)
     m = feed.link.store.measurement()
     assert m.attitude_time_s == 100.0 and m.attitude_sample_s == 5.0
-    assert m.ages_s(100.3)[1] == __import__("pytest").approx(0.3)
+    assert m.ages_s(100.3)[1] == pytest.approx(0.3)
 
 
 # -- SampleClock: untrusted sample times ----------------------------------------------------
@@ -147,13 +149,53 @@ def test_a_sender_cannot_widen_the_band_with_its_time_stamps():
     assert checks.causes()[0].startswith("heading_jump: ")
 
 
-def test_without_sample_times_the_checks_are_unchanged():
-    """Sim drivers send none (NaN): receive time only, bit for bit as before."""
-    a, b = SensorChecks(), SensorChecks()
+# Recorded on 52e3cde^ (the checks before sample times existed) with the flight below:
+# which samples were rejected, and every event. Unstamped samples (NaN: the sim drivers) must
+# still give exactly these.
+RECORDED_REJECTED = (
+    [("heading", k) for k in (51, *range(53, 60))] + [("depth", k) for k in range(80, 87)]
+    + [("heading", k) for k in range(120, 140)] + [("depth", 150)]
+)
+RECORDED_EVENTS = [
+    (2.0, "error", "depth frozen at 2.000 m"),
+    (4.0, "warning", "depth sample rejected: 3.000 m, a step of 1 m in 0.05 s (at most 0.15 m at 2 m/s); "
+                     "holding 2.000 m"),
+    (4.0, "info", "depth is changing again"),
+    (0.05 * 87, "info", "depth samples accepted again (within limits) after 7 rejected over 0.35 s"),
+    (5.0, "warning", "depth: 6 more samples rejected in 1.0 s"),
+    (0.05 * 127, "error", "depth frozen at 2.000 m"),
+    (7.5, "warning", "depth sample rejected: 3.000 m, a step of 1 m in 0.05 s (at most 0.15 m at 2 m/s); "
+                     "holding 2.000 m"),
+    (7.5, "info", "depth is changing again"),
+    (0.05 * 191, "error", "depth frozen at 2.000 m"),
+    (0.05 * 51, "warning", "heading sample rejected: 45.000 deg, a step of 30 deg in 0.05 s (at most 9 deg at "
+                           "120 deg/s); holding 75.000 deg"),
+    (3.0, "info", "heading samples accepted again (within limits) after 7 rejected over 0.35 s"),
+    (0.05 * 71, "warning", "heading: 7 more samples rejected in 1.0 s"),
+    (6.0, "warning", "heading sample rejected: 220.000 deg, a step of 41.5 deg in 0.05 s (at most 9 deg at "
+                     "120 deg/s); holding 178.500 deg"),
+    (7.0, "info", "heading samples accepted again (within limits) after 20 rejected over 1.00 s"),
+    (7.0, "warning", "heading: 19 more samples rejected in 1.0 s"),
+]
+
+
+def test_without_sample_times_the_checks_decide_as_before_sample_times():
+    """Sim drivers send none (NaN): receive time only, the decisions and events recorded before
+    the sample clock existed (a fast spin, a 40 deg compass offset for 1 s, depth spikes)."""
+    checks = SensorChecks()
+    rejected = []
     for k in range(200):
-        value = (heading_at(0.05 * k, 300.0 if 50 < k < 60 else 30.0),)
-        assert a.heading.check(value, 0.05 * k, True) == b.heading.check(value, 0.05 * k, True, sample_s=math.nan)
-    assert a.causes() == b.causes() and a.drain_events() == b.drain_events()
+        t = 0.05 * k
+        heading = heading_at(t, 300.0 if 50 < k < 60 else 30.0) + (math.radians(40.0) if 120 <= k < 140 else 0.0)
+        depth = 2.0 + (1.0 if 80 <= k <= 86 or k == 150 else 0.0)
+        if not checks.heading.check((heading,), t, True, sample_s=math.nan):
+            rejected.append(("heading", k))
+        if not checks.depth.check((depth,), t, True, sample_s=math.nan):
+            rejected.append(("depth", k))
+    assert sorted(rejected, key=lambda r: (r[1], r[0])) == sorted(RECORDED_REJECTED, key=lambda r: (r[1], r[0]))
+    events = checks.drain_events()
+    assert [(e[1], e[2]) for e in events] == [(e[1], e[2]) for e in RECORDED_EVENTS]
+    assert [e[0] for e in events] == pytest.approx([e[0] for e in RECORDED_EVENTS])
 
 
 def test_measurement_fields_default_to_none_seen():
