@@ -44,6 +44,8 @@ def test_within_a_run_of_rejections_the_band_stops_growing_after_persist_s():
     for i in range(1, 201):
         assert not checks.depth.check((1.6,), i * 0.05, True), i
 
+
+def test_a_single_depth_spike_is_rejected_and_no_cause():
     checks = SensorChecks()
     accepted = feed(checks.depth, [1.00, 1.01, 6.0, 1.02, 1.03])
     assert accepted == [True, True, False, True, True]
