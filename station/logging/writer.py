@@ -109,9 +109,9 @@ class RunLog:
     synchronous: no writer thread; the caller writes what is queued by calling :meth:`pump`
     (a batch at a time, and the flush every ``flush_interval_s``) and :meth:`close`. For a
     lockstep run, which has no deadline: the tick and a writer thread only took turns at the
-    GIL, and the turns themselves cost CPU (lockstep CPU a tick 7-13 % lower without them,
-    docs/bench.md). Not with a mirror. ``close`` must then not be called from a signal
-    handler that may interrupt :meth:`pump`.
+    GIL, and the turns themselves cost CPU (lockstep CPU a tick 12-16 % lower without them:
+    docs/bench.md, the synchronous log's table). Not with a mirror. ``close`` must then not be
+    called from a signal handler that may interrupt :meth:`pump`.
 
     ``/tf`` (foxglove.FrameTransform) and ``/events`` (foxglove.Log) channels always exist.
     Use as a context manager (start on enter, close on exit) or call start() and close().
