@@ -17,6 +17,7 @@ State: y = [north, east, down, roll, pitch, yaw, u, v, w, p, q, r].
 
 from __future__ import annotations
 
+import itertools
 import linecache
 import math
 import weakref
@@ -342,6 +343,8 @@ class RigidBodyRhs:
 
 # -- one vehicle: a generated RK4 step ---------------------------------------------------------
 
+_FUSED_NAMES = itertools.count()  # the generated steps' file names: unique within the process
+
 def _lit(value: Any) -> str:
     """A float constant as source text that evaluates to the very same double."""
     return f"({float(value)!r})"
@@ -503,7 +506,8 @@ def fused_rk4(rhs: RigidBodyRhs, still: bool) -> Callable[..., list[float]]:
         f"y{i} + h6 * (k1_{i} + 2.0 * (k2_{i} + k3_{i}) + k4_{i})" for i in range(12)) + "]")
     namespace: dict[str, Any] = {"cos": math.cos, "sin": math.sin}
     source = "\n".join(body) + "\n"
-    filename = f"<fused_rk4 {'still' if still else 'current'} {id(rhs):x}>"
+    # a name of its own for as long as the process lives (an rhs's id() is reused once it is freed)
+    filename = f"<fused_rk4 {'still' if still else 'current'} {next(_FUSED_NAMES)}>"
     # the source kept where tracebacks, pdb and profilers look for it (it has no file)
     linecache.cache[filename] = (len(source), None, source.splitlines(keepends=True), filename)
     exec(compile(source, filename, "exec"), namespace)  # noqa: S102
