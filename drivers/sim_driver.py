@@ -17,21 +17,17 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from drivers.base import DriverBase
-from drivers.messages import NAN, DriverError, Health, Measurement, ThrusterCommands, positional_maker
+from drivers.messages import NAN, DriverError, Health, Measurement, ThrusterCommands
+from drivers.positional import positional_maker
 from sim.floor import FloorParams
 from sim.sensors import AttitudeSample, DepthSample, DvlSample
 from sim.vehicle import SimVehicle
 from vehicle.params import CurrentParams, VehicleParams
 
+# Measurement's fields: _collect builds them in this order (the sender's sample times, last
+# three, stay NaN: the simulator's samples are stamped when measured, so receive time is sample
+# time), health() builds Health's; tests/drivers/test_positional_order.py holds both orders
 _FIELDS = tuple(f.name for f in dataclasses.fields(Measurement))
-# the order _collect builds; the sender's sample times (last three) stay NaN: the simulator's
-# samples are stamped when measured, so receive time is sample time
-assert _FIELDS == ("depth_m", "depth_time_s", "heading_rad", "roll_rad", "pitch_rad", "yaw_rate_rad_s",
-                   "attitude_time_s", "dvl_velocity_m_s", "dvl_valid", "altitude_m", "dvl_time_s", "armed", "mode",
-                   "depth_sample_s", "attitude_sample_s", "dvl_sample_s"), _FIELDS
-_HEALTH_FIELDS = tuple(f.name for f in dataclasses.fields(Health))
-assert _HEALTH_FIELDS == ("ok", "link_age_s", "faults", "counters", "battery_v", "latency_s", "detail",
-                          "arm_blockers"), _HEALTH_FIELDS  # the order health() builds
 _make_measurement = positional_maker(Measurement)
 _make_health = positional_maker(Health)
 

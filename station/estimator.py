@@ -87,7 +87,6 @@ class EstimatedState:
 _STATE_FIELDS = ("time_s", "north_m", "east_m", "depth_m", "heading_rad", "u_m_s", "v_m_s", "w_m_s", "r_rad_s",
                  "depth_age_s", "attitude_age_s", "dvl_age_s", "depth_stale", "heading_stale", "dvl_stale",
                  "heave_source", "roll_rad", "pitch_rad", "roll_rate_rad_s", "pitch_rate_rad_s", "sensor_causes")
-assert tuple(f.name for f in dataclasses.fields(EstimatedState)) == _STATE_FIELDS  # the order update() builds
 _make_state = positional_maker(EstimatedState)
 
 

@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 
 from drivers.base import Driver
-from drivers.messages import Health, Measurement, ThrusterCommands, positional_maker
+from drivers.messages import Health, Measurement, ThrusterCommands
+from drivers.positional import positional_maker
 from station.allocation import Allocator
 from station.clock import Clock
 from station.config.mission import MissionConfig
@@ -111,8 +112,9 @@ class Gated:
     commands: ThrusterCommands
 
 
-# positional constructors of the per-tick records (drivers.messages.positional_maker: the same
-# objects as their __init__ builds, without its object.__setattr__ per field)
+# positional constructors of the per-tick records (drivers.positional: the same objects as their
+# __init__ builds, without its object.__setattr__ per field); the order each call below passes
+# is held against the fields by tests/drivers/test_positional_order.py
 _make_result = positional_maker(TickResult)
 _make_actuation = positional_maker(Actuation)
 _make_gated = positional_maker(Gated)
