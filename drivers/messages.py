@@ -98,7 +98,9 @@ class Health:
     ok: False means the station must go to failsafe (link lost, bus-off, vehicle fault).
     link_age_s: seconds since anything valid arrived from the vehicle (inf if never).
     faults: short machine-readable names of active faults ("link_lost", "leak", "bus_off", ...).
-    counters: monotonically increasing counts (frames received, dropped, malformed, ...).
+    counters: monotonically increasing counts (frames received, dropped, malformed, ...); a
+        dict of its own per Health, never changed once the Health is returned (the log's
+        writer thread reads it after the tick: station/telemetry.py keeps it without a copy).
     arm_blockers: conditions the driver knows make arming unsafe right now, one readable line
         each (no vehicle status yet, stream rate below its floor, vehicle parameters that
         contradict the station's files); the pre-arm check refuses while any is present.

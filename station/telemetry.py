@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import orjson
@@ -17,6 +17,9 @@ from station.logging.encoding import encode_json
 from station.logging.foxglove_messages import level_rotation, quaternion_from_rpy, vehicle_model
 from station.reference import AXIS_NAMES
 from station.safety import SafetyState, Transition
+
+if TYPE_CHECKING:
+    from station.logging.writer import RunLog
 
 WRENCH_NAMES = ("X", "Y", "Z", "K", "M", "N")
 # The vehicle model is sent every tick, like /tf (period 0): Studio 1.48's 3D panel shows no
@@ -41,7 +44,7 @@ class TickLogger:
     """Writes each tick to a RunLog (station.logging.writer) on the standard topics."""
 
     def __init__(
-        self, run_log: Any, thruster_names: Sequence[str], controller_name: str, t0_ns: int, *, lossless: bool = False
+        self, run_log: RunLog, thruster_names: Sequence[str], controller_name: str, t0_ns: int, *, lossless: bool = False
     ) -> None:
         """``lossless``: wait for room in the log queue instead of dropping (lockstep runs,
         which have no deadline; a real-time tick must never wait, so it drops and counts);
@@ -54,7 +57,8 @@ class TickLogger:
         self.t0_ns = t0_ns
         self.lossless = lossless
         # a synchronous run log (lockstep, station/runtime.py) is written by the tick itself
-        self._pump = getattr(run_log, "pump", None) if lossless else None
+        # (RunLog.pump does nothing for a threaded one)
+        self._pump = run_log.pump if lossless else None
         self._next_model_ns: int | None = None
         self._model_parts: tuple[bytes, bytes] | None = None  # /vehicle/model's JSON around its timestamp
         self._ch = {
@@ -76,7 +80,7 @@ class TickLogger:
     @property
     def failure(self) -> str | None:
         """The run log's fatal write error (path and errno), once writing has stopped; else None."""
-        return getattr(self.log, "fatal_error", None)
+        return self.log.fatal_error
 
     def time_ns(self, t_s: float) -> int:
         return self.t0_ns + int(round(t_s * 1e9))
@@ -127,7 +131,9 @@ class TickLogger:
             self._next_model_ns = t + MODEL_PERIOD_NS
         out = None if output is None else (output.e1.tolist(), output.e2.tolist(), output.s.tolist(),
                                             output.k.tolist(), output.u.tolist(), output.force.tolist())
-        counters = None if health is None else dict(health.counters)
+        # Health.counters is a fresh dict per Health, never changed after (drivers/messages.py):
+        # the record keeps it as it is, no copy
+        counters = None if health is None else health.counters
         record = (
             t, measurement, state, health, counters,
             reference.position.tolist(), reference.velocity.tolist(), reference.acceleration.tolist(),

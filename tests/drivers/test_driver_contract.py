@@ -108,3 +108,24 @@ def test_every_driver_keeps_the_contract(link):
         assert wait_until(lambda: not driver.read(clock.now()).armed, 3.0)
         health = driver.health(clock.now())
         assert isinstance(health.counters, dict) and health.link_age_s < 1.0
+
+
+def test_every_drivers_health_counters_are_its_own_and_never_change(link):
+    """The log keeps a Health's counters without a copy (station/telemetry.py): each Health
+    gets a dict of its own that the driver never changes afterwards (drivers/messages.py)."""
+    driver, clock = link
+    with driver:
+        first = driver.health(clock.now())
+        kept = dict(first.counters)
+        neutral = ThrusterCommands.neutral(8, clock.now())
+
+        def moved():
+            driver.write(neutral)
+            driver.read(clock.now())
+            h = driver.health(clock.now())
+            return h if h.counters != kept else None
+
+        later = wait_until(moved, WAIT_S)
+        assert later is not None, "no counter moved within the wait"
+        assert later.counters is not first.counters
+        assert first.counters == kept
