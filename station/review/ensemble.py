@@ -83,3 +83,65 @@ def ensemble_cases(vehicle: VehicleParams, n: int, spread: EnsembleSpread = Ense
         )
         for i in range(n)
     ]
+
+
+DOF_INDEX = {"surge": 0, "sway": 1, "heave": 2, "roll": 3, "pitch": 4, "yaw": 5}
+
+
+@dataclass(frozen=True, slots=True)
+class Corner:
+    """One extreme vehicle of the ensemble: damping factor per DOF (surge..yaw), mass and
+    added-mass factor, a NED current (m/s), and a label for tables."""
+
+    label: str
+    damping: tuple[float, ...]
+    mass: float
+    current_ned_m_s: tuple[float, float, float]
+
+
+def corners(spread: EnsembleSpread, dofs: tuple[str, ...]) -> list[Corner]:
+    """The worst-case vehicles of ``spread`` for tuning the axes ``dofs`` (station.review.tuning).
+
+    Per DOF of ``dofs``: its damping at the low end (1 - damping) with every other DOF as filed
+    (the failure the ensemble showed: the model term cancels the file's drag and a less damped
+    axis gets negative damping), crossed with the mass and added mass at both ends and with no
+    current or the largest one along that DOF (surge: flowing south, against a north leg;
+    sway, heave and yaw: flowing east, across it): four vehicles each. Then the three global
+    corners: every damping low, mass at either end, the largest current flowing east (across
+    the north leg); and every damping high, mass low, no current (the over-damped, light end).
+    No extra measurement latency (the judged ensemble has none; see tuning's docstring)."""
+    lo_d, hi_d = 1.0 - spread.damping, 1.0 + spread.damping
+    lo_m, hi_m = 1.0 - spread.mass, 1.0 + spread.mass
+    c = spread.current_m_s
+    out = []
+    for dof in dofs:
+        i = DOF_INDEX[dof]
+        damping = tuple(lo_d if j == i else 1.0 for j in range(6))
+        along = (-c, 0.0, 0.0) if dof == "surge" else (0.0, c, 0.0)
+        towards = "south" if dof == "surge" else "east"
+        for mass in (lo_m, hi_m):
+            out.append(Corner(f"{dof} damping x{lo_d:g}, mass x{mass:g}, no current", damping, mass, (0.0, 0.0, 0.0)))
+            if c > 0.0:
+                out.append(Corner(f"{dof} damping x{lo_d:g}, mass x{mass:g}, {c:g} m/s towards {towards}", damping, mass, along))
+    for mass in (hi_m, lo_m):
+        out.append(Corner(f"all damping x{lo_d:g}, mass x{mass:g}, {c:g} m/s towards east", (lo_d,) * 6, mass, (0.0, c, 0.0)))
+    out.append(Corner(f"all damping x{hi_d:g}, mass x{lo_m:g}, no current", (hi_d,) * 6, lo_m, (0.0, 0.0, 0.0)))
+    unique: dict[tuple, Corner] = {}
+    for corner in out:  # a spread without width on some factor repeats vehicles: fly each once
+        unique.setdefault((corner.damping, corner.mass, corner.current_ned_m_s), corner)
+    return list(unique.values())
+
+
+def corner_cases(vehicle: VehicleParams, corner_list: list[Corner], *, seed: int = 0) -> list[VehicleCase]:
+    """The corner vehicles around ``vehicle`` (mass and added mass scaled alike), each with
+    its own noise stream drawn from ``seed``."""
+    noise = np.random.SeedSequence([seed, 7919]).generate_state(max(len(corner_list), 1))
+    return [
+        VehicleCase(
+            scale_vehicle(vehicle, damping=k.damping, mass=k.mass, added_mass=k.mass),
+            k.current_ned_m_s,
+            int(noise[i]),
+            0.0,
+        )
+        for i, k in enumerate(corner_list)
+    ]

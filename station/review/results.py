@@ -67,24 +67,48 @@ def tune_all(
     executor: Executor | None = None,
 ) -> dict[str, Any]:
     """Tune every controller, write its file and figures/tuning.json; returns that JSON.
-    With an ``executor`` the candidates fly as its tasks (station.sweep)."""
-    by_axis = {axis: missions[name] for axis, name in AXIS_MISSIONS.items()}
+    With an ``executor`` the candidates fly as its tasks (station.sweep). With
+    ``cfg.tune_axes`` only those axes are tuned (sway follows surge); the others keep their
+    gains and, in the record, their earlier tuning's entry, marked ``kept`` with the settings
+    it was made with (``previous_settings``)."""
+    axes = cfg.tune_axes or tuple(AXIS_MISSIONS)
+    unknown = sorted(set(axes) - set(AXIS_MISSIONS))
+    if unknown:
+        raise ValueError(f"--tune-axes {','.join(unknown)}: expected some of {', '.join(AXIS_MISSIONS)}")
+    by_axis = {axis: missions[name] for axis, name in AXIS_MISSIONS.items() if axis in axes}
     budget = {k: cfg.tuning.budget(k) for k in KINDS}
+    record = cfg.figures / "tuning.json"
+    before: dict[str, Any] = json.loads(record.read_text()) if record.is_file() and len(by_axis) < len(AXIS_MISSIONS) else {}
     doc: dict[str, Any] = {"settings": asdict(cfg.tuning), "budget_per_axis": budget, "controllers": {}}
+    if before:
+        doc["previous_settings"] = before.get("previous_settings", before["settings"])
+        doc["tuned_axes"] = list(by_axis)
     for kind in KINDS:
         start = time.perf_counter()
         current = cfg.tuned_dir / f"{kind}.toml"
         start_from = load_controller(current if current.is_file() else kind)
         result = tune_controller(start_from, vehicle, batch, cfg.tuning, missions=by_axis, progress=log, executor=executor)
-        path = write_tuned(result, cfg.tuned_dir / f"{kind}.toml", cfg.tuning, COMMAND)
+        kept = {
+            axis: {**entry, "kept": True, "settings": entry.get("settings", before["settings"])}
+            for axis, entry in before.get("controllers", {}).get(kind, {}).get("axes", {}).items()
+            if axis not in result.axes
+        }
+        notes = [
+            f"{axis} on {entry['mission']}: kept from the earlier tuning (cost {entry['shipped_cost']:.4g} -> "
+            f"{entry['tuned_cost']:.4g}, {entry['evaluations']} candidates, random vehicles only, mean cost)"
+            for axis, entry in kept.items()
+        ]
+        path = write_tuned(result, cfg.tuned_dir / f"{kind}.toml", cfg.tuning, COMMAND, notes)
+        axes_doc = {axis: asdict(t) for axis, t in result.axes.items()}
+        order = [a for a in AXIS_MISSIONS if a in axes_doc or a in kept]
         doc["controllers"][kind] = {
             "file": _rel(path),
             "wall_s": time.perf_counter() - start,
-            "axes": {axis: asdict(t) for axis, t in result.axes.items()},
+            "axes": {a: axes_doc.get(a, kept.get(a)) for a in order},
         }
         log(f"tuned {kind} -> {path}")
     cfg.figures.mkdir(parents=True, exist_ok=True)
-    (cfg.figures / "tuning.json").write_text(json.dumps(doc, indent=2) + "\n")
+    record.write_text(json.dumps(doc, indent=2) + "\n")
     return doc
 
 
@@ -388,6 +412,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="re-tune every controller over the ensemble first, starting from and rewriting configs/controllers/*.toml",
     )
     parser.add_argument("--tune-only", action="store_true", help="tune (as --tune) and stop: no page")
+    parser.add_argument(
+        "--tune-axes",
+        default=None,
+        help="with --tune/--tune-only: only these axes, comma-separated (surge, heave, yaw; sway follows surge);"
+        " the others keep their gains and their record",
+    )
     parser.add_argument("--duration", type=float, default=None, help="truncate every mission (quick look)")
     parser.add_argument("--no-crosscheck", action="store_true", help="skip the station-loop cross-check")
     parser.add_argument("--fixed-k-runs", type=int, default=ResultsConfig.fixed_k_runs, help="vehicles of the fixed-k study")
@@ -432,6 +462,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sim_vehicle=args.sim_vehicle,
         fixed_k_runs=args.fixed_k_runs,
         observer_runs=args.observer_runs,
+        tune_axes=None if args.tune_axes is None else tuple(a.strip() for a in args.tune_axes.split(",") if a.strip()),
     )
     if args.quick:
         cfg = replace(

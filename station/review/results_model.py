@@ -41,6 +41,7 @@ class ResultsConfig:
     observer_bandwidths: tuple[float, ...] = BANDWIDTHS  # rad/s
     seed: int = 1
     tune: bool = False
+    tune_axes: tuple[str, ...] | None = None  # with tune: only these axes (None: every one)
     tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, max_widenings=5, vehicles=8)
     duration_s: float | None = None
     crosscheck: bool = True

@@ -147,13 +147,33 @@ def _tuning(results: Results) -> list[str]:
     box = f"[1/{s['range_factor']:g}, {s['range_factor']:g}]"
     per_gain = s["random_per_gain"] + s["refine_per_gain"]
     budget = ", ".join(f"{k} {v}" for k, v in t["budget_per_axis"].items())
+    corners = bool(s.get("corners"))
+    worst = float(s.get("worst_weight", 0.0)) if corners or s.get("worst_weight") else 0.0
+    scored = f"the same {s['vehicles']} random vehicles of the ensemble"
+    if corners:
+        scored += (
+            " and that axis's corner vehicles of it (station/review/ensemble.py `corners`: for the tuned axis and "
+            "each axis following it, its damping at the low end with every other DOF as filed, mass and added mass "
+            "at either end, no current or the largest along that axis; then every damping low with mass at either "
+            "end and the largest current across the north leg, and every damping high with mass low; no extra "
+            "latency on the corners)"
+        )
+    cost = (
+        f"cost J = the mean over them plus {worst:g} x the worst of them" if worst else "cost J = the mean over them"
+    ) + (
+        f" of IAE / |step| + {s['chatter_weight_s2']:g} s^2 x dead-band-free command TV per second + "
+        f"{s['limit_cycle_weight_s']:g} s x peak-to-peak / limit-cycle bound"
+        + (" (the largest over surge, sway, heave and yaw)" if s.get("cycle_all_axes") else "")
+        + ", 100 s for a vehicle that diverged"
+        + (f" or tipped beyond {s['tip_limit_deg']:g} deg of roll or pitch" if s.get("tip_limit_deg") is not None else "")
+    )
     lines = [
         f"Seeded search (seed {s['seed']}), the same for every controller and the same budget per tuned gain: per axis "
         f"the starting gains plus {per_gain} candidates per tuned gain ({s['random_per_gain']} log-uniform in {box} "
         f"times each starting gain, {s['refine_per_gain']} log-normal around the best, spread {s['refine_spread']:g}; "
         f"{budget} candidates per axis), then up to {s['max_widenings']} widening rounds of {s['refine_per_gain']} per "
         "gain while a gain of the best candidate sits on its box's edge (that side of the box widened by the same "
-        f"factor). Every candidate flies the same {s['vehicles']} vehicles of the ensemble (damping x"
+        f"factor). Every candidate flies {scored}; the random ones: damping x"
         f"{1 - spread.get('damping', 0):g}..{1 + spread.get('damping', 0):g}, mass x{1 - spread.get('mass', 0):g}.."
         f"{1 + spread.get('mass', 0):g}, added mass x{1 - spread.get('added_mass', 0):g}..{1 + spread.get('added_mass', 0):g}, "
         f"current 0..{spread.get('current_m_s', 0):g} m/s from any direction, own sensor noise"
@@ -164,26 +184,47 @@ def _tuning(results: Results) -> list[str]:
             if spread.get("latency_s")
             else ""
         )
-        + "; the station's model "
-        f"the nominal file); cost J = mean over them of IAE / |step| + {s['chatter_weight_s2']:g} s^2 x dead-band-free "
-        f"command TV per second + {s['limit_cycle_weight_s']:g} s x peak-to-peak / limit-cycle bound, 100 s for a "
-        "vehicle that diverged; each axis on its own mission (surge: paper_northbound, heave: depth_step, yaw: "
-        "paper_yaw; sway flies surge's candidates, holding station, during the surge search). The winners are the "
-        "shipped `configs/controllers/<kind>.toml` (one set). Procedure: `station/review/tuning.py` "
+        + f"; the station's model the nominal file; {cost}; each axis on its own mission (surge: paper_northbound, "
+        "heave: depth_step, yaw: paper_yaw; sway flies surge's candidates, holding station, during the surge search). "
+        "The winners are the shipped `configs/controllers/<kind>.toml` (one set). Procedure: `station/review/tuning.py` "
         "(`tune_ensemble`); record: [figures/tuning.json](figures/tuning.json)"
         + (f"; it took {_duration(t['wall_s'])} on this shared machine (2 cores, 4 helpers' jobs)" if "wall_s" in t else "")
         + ".",
+    ]
+    kept = list(dict.fromkeys(a for doc in t["controllers"].values() for a, e in doc["axes"].items() if e.get("kept")))
+    if kept:
+        prev = t.get("previous_settings", {})
+        tuned = ", ".join(t.get("tuned_axes", ()))
+        lines += [
+            "",
+            f"**Only {tuned} re-tuned by this procedure** (sway following surge); {', '.join(kept)} keep the gains of "
+            f"the earlier tuning, marked kept in the table: the same search and budget, but over "
+            f"{prev.get('vehicles', '?')} random vehicles only, the mean cost, no corners, the limit cycle of the tuned "
+            "axis alone. Why: the 1,000-vehicle Monte Carlo of those earlier gains (this page at c8dc707) failed "
+            "(diverged or limit-cycled) only on paper_northbound, every failed run on a vehicle whose surge or sway "
+            "damping was at most x0.66 of the file's; paper_yaw and depth_step had no failed run, so their axes were "
+            "kept to fit the session's time.",
+        ]
+    lines += [
         "",
-        "| controller | axis | mission | J start | J tuned | candidates | widenings | on the box edge | tuned gains |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| controller | axis | mission | J start | J tuned | vehicles (corners) | worst vehicle's J (which) | candidates "
+        "| widenings | on the box edge | tuned gains |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for kind, doc in t["controllers"].items():
         for axis, a in doc["axes"].items():
             gains = ", ".join(f"{k} {v:.3g}" for k, v in a["gains"].items())
             costs = f"{a['shipped_cost']:.4g} | {a['tuned_cost']:.4g}"
             edge = ", ".join(a.get("on_edge", ())) or "none"
+            if a.get("kept"):
+                flown = f"kept: {a.get('settings', {}).get('vehicles', '?')} (0)"
+                worst_cell = "- (mean cost)"
+            else:
+                flown = f"{a.get('vehicles', '?')} ({len(a.get('corners', ()))})"
+                worst_cell = f"{a['worst_cost']:.4g} ({a.get('worst_vehicle', '')})" if "worst_cost" in a else "-"
             lines.append(
-                f"| {kind} | {axis} | {a['mission']} | {costs} | {a['evaluations']} | {a.get('widenings', 0)} | {edge} | {gains} |"
+                f"| {kind} | {axis} | {a['mission']} | {costs} | {flown} | {worst_cell} | {a['evaluations']} "
+                f"| {a.get('widenings', 0)} | {edge} | {gains} |"
             )
     return lines
 

@@ -8,7 +8,11 @@ vehicles (``rov-station tune`` flies it over an ensemble around an identified fi
 Per controller and per tuned axis, over ``vehicles`` vehicles drawn from the ensemble
 (station.review.ensemble: damping, mass and added mass scaled around the file, a current
 from any direction, own sensor noise; the same vehicles for every candidate and controller,
-other seeds than the comparison's), flying the mission that exercises the axis (surge:
+other seeds than the comparison's) and, with ``corners`` (the default), the ensemble's
+worst-case vehicles for that axis and its followers (station.review.ensemble.corners: the
+axis's damping at the low end with mass and added mass at either end, no current or the
+largest along it, plus every damping low with mass high and the largest current across the
+north leg, and every damping high with mass low), flying the mission that exercises the axis (surge:
 paper_northbound, heave: depth_step, yaw: paper_yaw; sway has no mission of its own: it
 flies surge's candidate factors in the surge search, holding while surge moves, and keeps
 them). The controller's model is always the nominal file.
@@ -25,15 +29,30 @@ them). The controller's model is always the nominal file.
    controller); gains still on an edge at the end are reported (``AxisTuning.on_edge``);
 5. the lowest cost wins.
 
-Cost of a candidate on axis i (one number, lower is better): the mean over the vehicles of
+Cost of a candidate on axis i (one number, lower is better), from each scored vehicle's
 
     J = IAE_i / |step_i| + chatter_weight_s2 * mean dead-band-free command TV per s
         + limit_cycle_weight_s * p2p_i / limit_i
 
+the mean over the scored vehicles (random and corners) plus ``worst_weight`` times the worst
+one (:func:`robust_cost`). Why the worst: the shipped gains of 2026-12 were tuned on the mean
+over 8 random vehicles and limit-cycled on 1-3 % of a 1,000-vehicle Monte Carlo, every such
+vehicle with surge or sway damping at most x0.66 of the file's; 8 random vehicles rarely hold
+one, and in a mean of many a single cycling vehicle (about 30 s of cost for a 1.5 m surge
+cycle) is outweighed by small gains elsewhere. With the worst vehicle in the cost a candidate
+that cycles on any corner loses to one that holds them all unless it is better by as much on
+the mean. The corners carry no extra measurement latency although the random vehicles do:
+measured, at damping x0.5 with 0.15 s on top every controller's untuned axes (yaw, heave)
+limit-cycle as well, so such a corner would cost every candidate alike and rank none; the
+judged ensemble (issue 11's) has no extra latency.
+
 (seconds of full-step error, plus seconds squared times reversals per second, plus a second
-per limit-cycle bound of peak-to-peak error over the last 5 s); a vehicle that diverged or
-tripped a failsafe costs BAD_RUN_COST_S (100 s) instead, so any candidate with fewer such
-vehicles wins, and the search still ranks candidates when every one loses some vehicle.
+per limit-cycle bound of peak-to-peak error over the last 5 s; with ``cycle_all_axes``, the
+default, p2p_i / limit_i is the largest over the four controlled axes, since a surge gain can
+start a heading cycle on the north leg); a vehicle that diverged, tripped a failsafe or
+tipped over (roll or pitch beyond ``tip_limit_deg``, 60 deg) costs BAD_RUN_COST_S (100 s)
+instead, so any candidate with fewer such vehicles wins, and the search still ranks
+candidates when every one loses some vehicle.
 
 Tuned gains: SMC and FSMC share c, eps, phi, ki; SMC adds k; FSMC adds k_min, k_max, slope_e,
 slope_de; PID tunes kp, ki, kd. Limits (force_limit, output_limit, integral_limit), filters and
@@ -55,7 +74,8 @@ import numpy as np
 from station.config.controller import ControllerConfig, controller_from_data
 from station.config.mission import MissionConfig, load_mission
 from station.review.batch import BatchSettings, VehicleCase, run_batch
-from station.review.ensemble import TUNING_SPREAD, EnsembleSpread, ensemble_cases
+from station.review.ensemble import TUNING_SPREAD, EnsembleSpread, corner_cases, ensemble_cases
+from station.review.ensemble import corners as ensemble_corners
 from station.review.evaluate import Evaluation, MetricSettings, evaluate
 from station.sweep.engine import Executor
 from vehicle.params import VehicleParams
@@ -88,6 +108,10 @@ class TuningSettings:
     vehicles: int = 8
     spread: EnsembleSpread = TUNING_SPREAD
     seed: int = 0
+    corners: bool = True
+    worst_weight: float = 1.0
+    cycle_all_axes: bool = True
+    tip_limit_deg: float | None = 60.0
 
     def budget(self, kind: str) -> int:
         """Candidates per axis without widening rounds: 1 + (random + refine) x gains."""
@@ -111,6 +135,11 @@ class AxisTuning:
     on_edge: tuple[str, ...] = ()
     widenings: int = 0
     failed_runs: int = 0  # vehicles of the ensemble the winner lost (diverged or tripped)
+    vehicles: int = 0  # vehicles each candidate flew (random and corners)
+    corners: tuple[str, ...] = ()  # labels of the corner vehicles among them
+    mean_cost: float = float("nan")  # the winner's mean J over the scored vehicles
+    worst_cost: float = float("nan")  # the winner's worst J
+    worst_vehicle: str = ""  # which vehicle that was ("random 3" or a corner's label)
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,16 +153,35 @@ COST_METRICS = MetricSettings()
 BAD_RUN_COST_S = 100.0
 
 
-def run_cost(ev: Evaluation, axis: int, chatter_weight_s2: float, limit_cycle_weight_s: float = 0.0) -> np.ndarray:
-    """J per run (see the module docstring); shape (N,)."""
+def robust_cost(per_vehicle: np.ndarray, worst_weight: float) -> np.ndarray:
+    """Cost per candidate from J per (candidate, vehicle): the mean over the vehicles plus
+    ``worst_weight`` times the worst (module docstring); shape (n_candidates,)."""
+    per = np.asarray(per_vehicle, dtype=float)
+    return per.mean(axis=1) + worst_weight * per.max(axis=1)
+
+
+def run_cost(
+    ev: Evaluation,
+    axis: int,
+    chatter_weight_s2: float,
+    limit_cycle_weight_s: float = 0.0,
+    cycle_axes: Sequence[int] | None = None,
+    tip_limit_rad: float | None = None,
+) -> np.ndarray:
+    """J per run (see the module docstring); shape (N,). The limit-cycle term is the largest
+    p2p / limit over ``cycle_axes`` (default: ``axis`` alone); with ``tip_limit_rad`` a run
+    whose roll or pitch went beyond it (it tipped over) is a bad run too."""
     amplitude = abs(float(ev.step_amplitude[axis]))
     if amplitude == 0.0:
         raise ValueError(f"axis {axis}: the tuning mission has no step on this axis")
     j = ev.axes["iae"][..., axis] / amplitude + chatter_weight_s2 * ev.run["chatter_free_tv_per_s"]
     if limit_cycle_weight_s:
-        limit = COST_METRICS.limit_cycle_limit[axis]
-        j = j + limit_cycle_weight_s * ev.axes["limit_cycle_p2p"][..., axis] / limit
+        watched = list(cycle_axes) if cycle_axes is not None else [axis]
+        limit = np.asarray(COST_METRICS.limit_cycle_limit)[watched]
+        j = j + limit_cycle_weight_s * (ev.axes["limit_cycle_p2p"][..., watched] / limit).max(axis=-1)
     bad = (ev.run["diverged"] > 0) | (ev.run["failsafe_events"] > 0) | ~np.isfinite(j)
+    if tip_limit_rad is not None and ev.attitude:
+        bad = bad | (ev.attitude["max_abs"] > tip_limit_rad).any(axis=-1)
     return np.where(bad, BAD_RUN_COST_S, j)
 
 
@@ -195,7 +243,9 @@ def fly_candidates(group: CandidateGroup) -> np.ndarray:
     configs, cases = list(group.configs), list(group.cases)
     result = run_batch(group.mission, configs, cases * len(configs), group.batch, nominal=group.nominal)
     s = group.settings
-    cost = run_cost(evaluate(result.signals()), group.index, s.chatter_weight_s2, s.limit_cycle_weight_s)
+    cycle_axes = tuple(AXIS_INDEX.values()) if s.cycle_all_axes else None
+    tip = math.radians(s.tip_limit_deg) if s.tip_limit_deg is not None else None
+    cost = run_cost(evaluate(result.signals()), group.index, s.chatter_weight_s2, s.limit_cycle_weight_s, cycle_axes, tip)
     return cost.reshape(len(configs), len(cases))
 
 
@@ -211,9 +261,9 @@ def _fly(
     nominal: VehicleParams,
     executor: Executor | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The cost of each factor set (applied to ``axes``): every candidate flies every case,
-    all as one batch (one block of rows per candidate); mean over the cases. Also returns,
-    per candidate, how many cases diverged or tripped (cost BAD_RUN_COST_S). With an
+    """J of each factor set (applied to ``axes``) on each case, shape (n_sets, n_cases):
+    every candidate flies every case, all as one batch (one block of rows per candidate).
+    Also returns, per candidate, how many cases diverged or tripped (cost BAD_RUN_COST_S). With an
     ``executor`` (station.sweep.engine) the candidates fly in groups as its tasks, with the
     same costs."""
     configs = tuple(controller_from_data(_apply(data, axes, f), "<tuning>") for f in factor_sets)
@@ -227,7 +277,7 @@ def _fly(
         }
         done = dict(executor.map(fly_candidates, groups))
         per = np.concatenate([done[k] for k in sorted(done)], axis=0)
-    return per.mean(axis=1), (per >= BAD_RUN_COST_S).sum(axis=1)
+    return per, (per >= BAD_RUN_COST_S).sum(axis=1)
 
 
 def _edges(factors: Mapping[str, float], box: Box, margin: float) -> dict[str, int]:
@@ -254,9 +304,26 @@ def tune_controller(
     executor: Executor | None = None,
 ) -> TuningResult:
     """Run the procedure on one controller (starting from ``config``'s gains) for the
-    station's ``vehicle`` over the ensemble of ``settings``; returns the tuned configuration."""
+    station's ``vehicle`` over the ensemble of ``settings`` (its random vehicles and, with
+    ``settings.corners``, each axis's corner vehicles: :func:`corner_sets`); returns the
+    tuned configuration."""
     cases = ensemble_cases(vehicle, settings.vehicles, settings.spread, seed=settings.seed)
-    return tune_cases(config, vehicle, cases, batch, settings, missions=missions, progress=progress, executor=executor)
+    axes = tuple(missions) if missions is not None else tuple(AXIS_MISSIONS)
+    extra = corner_sets(vehicle, settings, axes) if settings.corners else None
+    return tune_cases(
+        config, vehicle, cases, batch, settings, missions=missions, progress=progress, executor=executor, corners=extra
+    )
+
+
+def corner_sets(vehicle: VehicleParams, settings: TuningSettings, axes: Sequence[str]) -> dict[str, list[tuple[str, VehicleCase]]]:
+    """Per tuned axis, the corner vehicles of ``settings.spread`` for it and its followers
+    (sway with surge), labelled (station.review.ensemble.corners)."""
+    out = {}
+    for axis in axes:
+        dofs = (axis, *(a for a, lead in FOLLOWS.items() if lead == axis))
+        found = ensemble_corners(settings.spread, dofs)
+        out[axis] = list(zip([k.label for k in found], corner_cases(vehicle, found, seed=settings.seed), strict=True))
+    return out
 
 
 def tune_cases(
@@ -269,16 +336,18 @@ def tune_cases(
     missions: Mapping[str, MissionConfig] | None = None,
     progress: Callable[[str], None] | None = None,
     executor: Executor | None = None,
+    corners: Mapping[str, Sequence[tuple[str, VehicleCase]]] | None = None,
 ) -> TuningResult:
     """The search itself over any given vehicles ``cases`` (the station's model: ``nominal``),
     one axis at a time in the order of ``missions`` (default: AXIS_MISSIONS), each flying with
-    the other axes at their starting gains; ``settings`` gives the search and the cost (its
-    ``vehicles`` and ``spread`` are not used here)."""
+    the other axes at their starting gains; ``corners`` adds, per axis, labelled vehicles
+    scored with them (:func:`corner_sets`); ``settings`` gives the search and the cost (its
+    ``vehicles``, ``spread`` and ``corners`` are not used here)."""
     keys = tuple(k for k in TUNED_GAINS[config.kind])
     data = config.model_dump(mode="json")
     missions = missions or {axis: load_mission(name) for axis, name in AXIS_MISSIONS.items()}
     rng = np.random.default_rng([settings.seed, list(TUNED_GAINS).index(config.kind)])
-    case_list = list(cases)
+    random_cases = list(cases)
     n_random = settings.random_per_gain * len(keys)
     n_refine = settings.refine_per_gain * len(keys)
     results: dict[str, AxisTuning] = {}
@@ -290,13 +359,25 @@ def tune_cases(
         box: Box = dict.fromkeys(keys, (-lim, lim))
         start = data  # each axis flies with the other axes at their starting gains
         bad: list[int] = []
+        labelled = list((corners or {}).get(axis, ()))
+        case_list = random_cases + [case for _, case in labelled]
+        names = [f"random {i}" for i in range(len(random_cases))] + [label for label, _ in labelled]
+        rows: list[np.ndarray] = []
 
-        def fly(factor_sets: list[dict[str, float]], what: str, start: dict[str, Any] = start, bad: list[int] = bad) -> list[float]:
+        def fly(
+            factor_sets: list[dict[str, float]],
+            what: str,
+            start: dict[str, Any] = start,
+            bad: list[int] = bad,
+            case_list: list[VehicleCase] = case_list,
+            rows: list[np.ndarray] = rows,
+        ) -> list[float]:
             if progress is not None:
                 progress(f"{config.kind} {axis}: {what} ({len(factor_sets)} candidates x {len(case_list)} vehicles)")
-            mean, failed = _fly(start, (axis, *followers), factor_sets, mission, case_list, batch, index, settings, nominal, executor)
+            per, failed = _fly(start, (axis, *followers), factor_sets, mission, case_list, batch, index, settings, nominal, executor)
             bad.extend(int(f) for f in failed)
-            return [float(m) for m in mean]
+            rows.extend(per)
+            return [float(c) for c in robust_cost(per, settings.worst_weight)]
 
         candidates = [dict.fromkeys(keys, 1.0)] + _sample(keys, rng, n_random, box, settings.refine_spread)
         costs = fly(candidates, "round 1")
@@ -333,6 +414,11 @@ def tune_cases(
             on_edge=tuple(sorted(_edges(factors, box, settings.edge_margin))),
             widenings=widenings,
             failed_runs=bad[best],
+            vehicles=len(case_list),
+            corners=tuple(label for label, _ in labelled),
+            mean_cost=float(rows[best].mean()),
+            worst_cost=float(rows[best].max()),
+            worst_vehicle=names[int(np.argmax(rows[best]))],
         )
     return TuningResult(config.kind, controller_from_data(tuned, "<tuned>"), results)
 
@@ -386,24 +472,32 @@ def controller_toml(config: ControllerConfig, header: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_tuned(result: TuningResult, path: Path, settings: TuningSettings, command: str) -> Path:
-    """Write the tuned controller file with a header saying how it was made."""
+def write_tuned(result: TuningResult, path: Path, settings: TuningSettings, command: str, notes: Sequence[str] = ()) -> Path:
+    """Write the tuned controller file with a header saying how it was made (``notes``: more
+    header lines, e.g. the axes kept from an earlier tuning)."""
     per_gain = settings.random_per_gain + settings.refine_per_gain
     header = [
         f"Tuned {result.kind} gains: written by `{command}`; do not edit by hand.",
         f"Procedure: station/review/tuning.py (seed {settings.seed}, {per_gain} candidates per tuned gain and axis"
         f" + 1, up to {settings.max_widenings} widening rounds,",
-        f"over {settings.vehicles} vehicles: {settings.spread.describe()};",
+        f"over {settings.vehicles} vehicles: {settings.spread.describe()}"
+        + ("; and each axis's corner vehicles of that spread (station/review/ensemble.py corners)" if settings.corners else "")
+        + ";",
         f"starting box [1/{settings.range_factor:g}, {settings.range_factor:g}] of the starting gains,"
-        f" cost IAE/|step| + {settings.chatter_weight_s2:g} s^2 x dead-band-free command TV/s"
-        f" + {settings.limit_cycle_weight_s:g} s x p2p/limit).",
+        f" cost mean + {settings.worst_weight:g} x worst over the vehicles of IAE/|step| + {settings.chatter_weight_s2:g} s^2"
+        f" x dead-band-free command TV/s + {settings.limit_cycle_weight_s:g} s x p2p/limit"
+        + (" (largest over surge, sway, heave, yaw)" if settings.cycle_all_axes else "")
+        + (f"; 100 s for a run that diverged or tipped beyond {settings.tip_limit_deg:g} deg" if settings.tip_limit_deg is not None else "")
+        + ").",
     ]
     for tuning in result.axes.values():
         edge = f", on the box edge: {', '.join(tuning.on_edge)}" if tuning.on_edge else ""
         header.append(
             f"{tuning.axis} on {tuning.mission}: cost {tuning.shipped_cost:.4g} (start) -> {tuning.tuned_cost:.4g}"
-            f" (tuned), {tuning.evaluations} candidates{edge}"
+            f" (tuned), {tuning.evaluations} candidates x {tuning.vehicles} vehicles ({len(tuning.corners)} corners),"
+            f" worst {tuning.worst_cost:.4g} ({tuning.worst_vehicle}){edge}"
         )
+    header.extend(notes)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(controller_toml(result.config, "\n".join(header)))
     return path
