@@ -191,6 +191,15 @@ def _tuning(results: Results) -> list[str]:
         + (f"; it took {_duration(t['wall_s'])} on this shared machine (2 cores, 4 helpers' jobs)" if "wall_s" in t else "")
         + ".",
     ]
+    limit = s.get("horizontal_force_limit_n")
+    if limit is not None and any("surge" in d["axes"] and not d["axes"]["surge"].get("kept") for d in t["controllers"].values()):
+        lines[-1] += (
+            f" Before the surge search the procedure sets every controller's surge and sway force limit to {limit:g} N "
+            "(the earlier files had 90 N; a limit is structure, the same for every controller, not a searched gain): "
+            "on the vehicles of the earlier 1,000-vehicle Monte Carlo that tipped over on paper_northbound (surge "
+            "damping x0.5..0.6), 90 N of surge drove the hull to the speed at which it pitched over, and 70 N held "
+            "every one of them (station/review/tuning.py's docstring has the measurement)."
+        )
     kept = list(dict.fromkeys(a for doc in t["controllers"].values() for a, e in doc["axes"].items() if e.get("kept")))
     if kept:
         prev = t.get("previous_settings", {})
@@ -653,6 +662,7 @@ def _failures(results: Results) -> list[str]:
     worst_axes: list[str] = []  # its mission
     horizontal: np.ndarray | None = None  # every drawn vehicle's lower of surge and sway damping
     tipped = 0
+    worst_ratio = 0.0  # the largest peak-to-peak / bound of a limit-cycling run (inf once one diverged)
     cached: dict[tuple[int, int], list[Any] | None] = {}
     for name, pair in results.comparisons.items():
         mc = pair["monte_carlo"]
@@ -667,6 +677,7 @@ def _failures(results: Results) -> list[str]:
             limits = np.asarray((0.05, 0.05, 0.05, math.radians(2.0)))
             for i in bad:
                 word = "diverged" if ev.run["diverged"][i] > 0 else "limit cycle"
+                worst_ratio = max(worst_ratio, float(np.max(p2p[i] / limits)) if word == "limit cycle" else math.inf)
                 beyond = ", ".join(
                     f"{AXES[a]} {_fmt(p2p[i, a] * (math.degrees(1.0) if a == 3 else 1.0))} {UNITS[a] if a != 3 else 'deg'}"
                     for a in range(4)
@@ -722,7 +733,13 @@ def _failures(results: Results) -> list[str]:
             f"x{top:.2f} of the file's ({share} of the {horizontal.size:,} drawn vehicles are); {tipped} rolled or "
             "pitched beyond 45 deg.",
         ]
-        if top < 0.7:
+        if worst_ratio < 2.0:
+            lines[-1] += (
+                f" None diverged, and none is beyond {worst_ratio:.2f} x its bound: the peak-to-peak over the last "
+                "5 s just over the bound, not a saturated cycle of issue 11's kind (a slow return to the reference "
+                "counts as well: the metric does not tell a creep from a cycle)."
+            )
+        elif top < 0.7:
             lines[-1] += (
                 " This is issue 11's mechanism at the ensemble's low-damping end: the sliding laws' model term "
                 "(equation 21's alpha) and PID's model feed-forward cancel the file's drag; a hull with much less of "
@@ -735,9 +752,10 @@ def _failures(results: Results) -> list[str]:
             fsmc, smc = gains.get("fsmc", {}), gains.get("smc", {})
             lines[-1] += " Runs per controller: " + ", ".join(f"{k} {n}" for k, n in per.items()) + "."
             if "k_max" in fsmc and "k" in smc:
+                narrow = " (its adaptation range narrow)" if fsmc["k_max"] < 1.5 * fsmc["k_min"] else ""
                 lines[-1] += (
-                    f" The shipped surge reaching gains: FSMC k {fsmc['k_min']:.3g}..{fsmc['k_max']:.3g} (its "
-                    f"adaptation range narrow), SMC a fixed k {smc['k']:.3g}."
+                    f" The shipped surge reaching gains: FSMC k {fsmc['k_min']:.3g}..{fsmc['k_max']:.3g}{narrow}, "
+                    f"SMC a fixed k {smc['k']:.3g}."
                 )
     return lines
 

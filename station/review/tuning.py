@@ -56,8 +56,15 @@ candidates when every one loses some vehicle.
 
 Tuned gains: SMC and FSMC share c, eps, phi, ki; SMC adds k; FSMC adds k_min, k_max, slope_e,
 slope_de; PID tunes kp, ki, kd. Limits (force_limit, output_limit, integral_limit), filters and
-the switching function are structure, not gains, and are kept. A gain at 0 stays 0 (a factor
-cannot move it): start integral action from a small positive ki.
+the switching function are structure, not gains, and are kept, with one exception set by the
+procedure itself, the same for every controller: ``horizontal_force_limit_n`` (70 N) becomes
+the surge and sway force limit (force_limit, PID's output_limit) before the surge search.
+Measured on the vehicles of the 1,000-vehicle Monte Carlo that tipped over on
+paper_northbound (surge damping x0.5..0.6, some in a head current): with 90 N of surge
+every SMC and PID run of four of them pitched past 60-90 deg (the hull driven to the speed at
+which it pitches over), with 70 N or 55 N none did (pitch at most 18-63 deg), and FSMC held
+them at 90 N and at 70 N. A gain at 0 stays 0 (a factor cannot move it): start integral
+action from a small positive ki.
 """
 
 from __future__ import annotations
@@ -112,6 +119,7 @@ class TuningSettings:
     worst_weight: float = 1.0
     cycle_all_axes: bool = True
     tip_limit_deg: float | None = 60.0
+    horizontal_force_limit_n: float | None = 70.0
 
     def budget(self, kind: str) -> int:
         """Candidates per axis without widening rounds: 1 + (random + refine) x gains."""
@@ -280,6 +288,17 @@ def _fly(
     return per, (per >= BAD_RUN_COST_S).sum(axis=1)
 
 
+LIMIT_KEYS = {"fsmc": "force_limit", "smc": "force_limit", "pid": "output_limit"}
+
+
+def with_horizontal_limit(data: dict[str, Any], limit_n: float) -> dict[str, Any]:
+    """A copy of controller data with the surge and sway force limit (N) set to ``limit_n``."""
+    new = json.loads(json.dumps(data))
+    for axis in ("surge", "sway"):
+        new[axis][LIMIT_KEYS[new["kind"]]] = float(limit_n)
+    return new
+
+
 def _edges(factors: Mapping[str, float], box: Box, margin: float) -> dict[str, int]:
     """Gains whose factor sits within ``margin`` (log) of a box edge: -1 low, +1 high."""
     out = {}
@@ -345,6 +364,8 @@ def tune_cases(
     ``vehicles``, ``spread`` and ``corners`` are not used here)."""
     keys = tuple(k for k in TUNED_GAINS[config.kind])
     data = config.model_dump(mode="json")
+    if settings.horizontal_force_limit_n is not None and "surge" in (missions or AXIS_MISSIONS):
+        data = with_horizontal_limit(data, settings.horizontal_force_limit_n)
     missions = missions or {axis: load_mission(name) for axis, name in AXIS_MISSIONS.items()}
     rng = np.random.default_rng([settings.seed, list(TUNED_GAINS).index(config.kind)])
     random_cases = list(cases)
@@ -487,8 +508,13 @@ def write_tuned(result: TuningResult, path: Path, settings: TuningSettings, comm
         f" cost mean + {settings.worst_weight:g} x worst over the vehicles of IAE/|step| + {settings.chatter_weight_s2:g} s^2"
         f" x dead-band-free command TV/s + {settings.limit_cycle_weight_s:g} s x p2p/limit"
         + (" (largest over surge, sway, heave, yaw)" if settings.cycle_all_axes else "")
-        + (f"; 100 s for a run that diverged or tipped beyond {settings.tip_limit_deg:g} deg" if settings.tip_limit_deg is not None else "")
-        + ").",
+        + ("" if settings.tip_limit_deg is None else f"; 100 s for a run that diverged or tipped beyond {settings.tip_limit_deg:g} deg")
+        + ")"
+        + (
+            f"; surge and sway force limit set to {settings.horizontal_force_limit_n:g} N before the surge search."
+            if settings.horizontal_force_limit_n is not None and "surge" in result.axes
+            else "."
+        ),
     ]
     for tuning in result.axes.values():
         edge = f", on the box edge: {', '.join(tuning.on_edge)}" if tuning.on_edge else ""

@@ -189,7 +189,7 @@ def test_tuning_ensemble_has_measurement_latency(vehicle) -> None:  # type: igno
 # The FSMC surge/sway gains shipped before the corners were scored (tuned on the mean over 8
 # random vehicles): they limit-cycled on the ensemble's low-surge-damping vehicles.
 MEAN_TUNED_SURGE = {"c": 2.667, "eps": 0.0511, "phi": 0.1819, "ki": 0.8293, "k_min": 1.624, "k_max": 1.726,
-                    "slope_e": 1.12, "slope_de": 5.508}
+                    "slope_e": 1.12, "slope_de": 5.508, "force_limit": 90.0}
 
 
 def test_corner_vehicles_are_in_the_scored_set(vehicle, short_missions, monkeypatch) -> None:  # type: ignore[no-untyped-def]
@@ -226,10 +226,16 @@ def test_corner_vehicles_are_in_the_scored_set(vehicle, short_missions, monkeypa
     assert low.params.mass_kg == pytest.approx(0.7 * vehicle.mass_kg)
     assert axis.worst_vehicle in ("random 0", "random 1", *labels)
     assert axis.tuned_cost == pytest.approx(axis.mean_cost + tiny.worst_weight * axis.worst_cost)
+    # the procedure's surge and sway force limit, the same for every controller; heave as filed
+    assert result.config.surge.output_limit == result.config.sway.output_limit == tiny.horizontal_force_limit_n == 70.0
+    assert result.config.heave.output_limit == load_controller("pid").heave.output_limit
     # without corners only the random vehicles fly
     flown.clear()
-    plain = tune_controller(load_controller("pid"), vehicle, BATCH, replace(tiny, corners=False), missions={"surge": short_missions["surge"]})
+    start = load_controller("pid").model_copy(update={"surge": load_controller("pid").surge.model_copy(update={"output_limit": 80.0})})
+    plain = tune_controller(start, vehicle, BATCH, replace(tiny, corners=False, horizontal_force_limit_n=None),
+                            missions={"surge": short_missions["surge"]})
     assert len(flown[0]) == 2 and plain.axes["surge"].corners == ()
+    assert plain.config.surge.output_limit == 80.0  # no limit set: the starting file's
 
 
 def test_robust_cost_takes_the_worst_vehicle() -> None:
