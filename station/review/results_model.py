@@ -42,7 +42,10 @@ class ResultsConfig:
     seed: int = 1
     tune: bool = False
     tune_axes: tuple[str, ...] | None = None  # with tune: only these axes (None: every one)
-    tuning: TuningSettings = TuningSettings(random_per_gain=3, refine_per_gain=3, max_widenings=5, vehicles=8)
+    # the Heavy's surge/sway force limit: station/review/tuning.py's docstring has the measurement
+    tuning: TuningSettings = TuningSettings(
+        random_per_gain=3, refine_per_gain=3, max_widenings=5, vehicles=8, horizontal_force_limit_n=70.0
+    )
     duration_s: float | None = None
     crosscheck: bool = True
 

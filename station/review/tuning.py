@@ -57,8 +57,10 @@ candidates when every one loses some vehicle.
 Tuned gains: SMC and FSMC share c, eps, phi, ki; SMC adds k; FSMC adds k_min, k_max, slope_e,
 slope_de; PID tunes kp, ki, kd. Limits (force_limit, output_limit, integral_limit), filters and
 the switching function are structure, not gains, and are kept, with one exception set by the
-procedure itself, the same for every controller: ``horizontal_force_limit_n`` (70 N) becomes
-the surge and sway force limit (force_limit, PID's output_limit) before the surge search.
+procedure itself, the same for every controller: ``horizontal_force_limit_n`` (the results
+page's tuning of the BlueROV2 Heavy: 70 N; default None, the starting file's, since a limit
+belongs to a vehicle's thrust) becomes the surge and sway force limit (force_limit, PID's
+output_limit) before the surge search.
 Measured on the vehicles of the 1,000-vehicle Monte Carlo that tipped over on
 paper_northbound (surge damping x0.5..0.6, some in a head current): with 90 N of surge
 every SMC and PID run of four of them pitched past 60-90 deg (the hull driven to the speed at
@@ -119,7 +121,7 @@ class TuningSettings:
     worst_weight: float = 1.0
     cycle_all_axes: bool = True
     tip_limit_deg: float | None = 60.0
-    horizontal_force_limit_n: float | None = 70.0
+    horizontal_force_limit_n: float | None = None
 
     def budget(self, kind: str) -> int:
         """Candidates per axis without widening rounds: 1 + (random + refine) x gains."""

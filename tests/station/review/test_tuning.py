@@ -214,7 +214,7 @@ def test_corner_vehicles_are_in_the_scored_set(vehicle, short_missions, monkeypa
         return real_fly(data, axes, factor_sets, mission, cases, *args, **kwargs)
 
     monkeypatch.setattr(tuning, "_fly", spy)
-    tiny = TuningSettings(random_per_gain=1, refine_per_gain=0, max_widenings=0, vehicles=2, seed=1)
+    tiny = TuningSettings(random_per_gain=1, refine_per_gain=0, max_widenings=0, vehicles=2, seed=1, horizontal_force_limit_n=70.0)
     result = tune_controller(load_controller("pid"), vehicle, BATCH, tiny, missions={"surge": short_missions["surge"]})
     axis = result.axes["surge"]
     assert axis.corners == tuple(labels) and axis.vehicles == 2 + len(labels)
@@ -236,6 +236,10 @@ def test_corner_vehicles_are_in_the_scored_set(vehicle, short_missions, monkeypa
                             missions={"surge": short_missions["surge"]})
     assert len(flown[0]) == 2 and plain.axes["surge"].corners == ()
     assert plain.config.surge.output_limit == 80.0  # no limit set: the starting file's
+    assert TuningSettings().horizontal_force_limit_n is None  # a vehicle's limit: the results page sets the Heavy's
+    from station.review.results_model import ResultsConfig
+
+    assert ResultsConfig().tuning.horizontal_force_limit_n == 70.0
 
 
 def test_robust_cost_takes_the_worst_vehicle() -> None:
