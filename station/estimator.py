@@ -1,7 +1,8 @@
 """State estimation from the latest measurements: what the controller acts on.
 
 Depth and heading are taken as measured (with their ages); north and east come from DVL
-dead reckoning, the body velocity rotated into NED by the measured heading and integrated
+dead reckoning, the DVL's body velocity (u, v, w) rotated into NED by the measured roll,
+pitch and heading (so a pitched descent does not fold w into the horizontal) and integrated
 at the tick rate; heave velocity comes from the DVL when it is valid and otherwise from the
 depth derivative, low-pass filtered. Each signal is flagged stale when its age exceeds its
 limit; a stale DVL contributes no motion (north/east hold, u/v decay to zero with the
@@ -90,6 +91,20 @@ _STATE_FIELDS = ("time_s", "north_m", "east_m", "depth_m", "heading_rad", "u_m_s
 _make_state = positional_maker(EstimatedState)
 
 
+def body_to_horizontal(u: float, v: float, w: float, roll_rad: float, pitch_rad: float, heading_rad: float) -> tuple[float, float]:
+    """North and east velocity (m/s) of a body-frame velocity (u, v, w, m/s) at the attitude
+    (roll, pitch, heading in rad; ZYX Euler angles): the first two rows of R_z(psi) R_y(theta)
+    R_x(phi). A non-finite roll or pitch counts as level (the heading alone)."""
+    phi = roll_rad if math.isfinite(roll_rad) else 0.0
+    theta = pitch_rad if math.isfinite(pitch_rad) else 0.0
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(heading_rad), math.sin(heading_rad)
+    north = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+    east = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+    return north, east
+
+
 class Estimator:
     """Latest values with ages; DVL dead reckoning; depth-derivative fallback for heave."""
 
@@ -150,6 +165,7 @@ class Estimator:
         self._update_depth_rate(m)
         self._update_attitude_rate(m)
 
+        w_dvl = 0.0
         if not dvl_stale:
             self._u, self._v, w_dvl = self._dvl_velocity
         elif dt > 0.0:
@@ -157,9 +173,9 @@ class Estimator:
             self._u *= decay
             self._v *= decay
         if not dvl_stale and not heading_stale and dt > 0.0:
-            c, sn = math.cos(m.heading_rad), math.sin(m.heading_rad)
-            self._north += (c * self._u - sn * self._v) * dt
-            self._east += (sn * self._u + c * self._v) * dt
+            d_north, d_east = body_to_horizontal(self._u, self._v, w_dvl, m.roll_rad, m.pitch_rad, m.heading_rad)
+            self._north += d_north * dt
+            self._east += d_east * dt
 
         if not dvl_stale:
             w, heave_source = w_dvl, "dvl"

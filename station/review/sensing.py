@@ -12,7 +12,8 @@ count per tick, so a vehicle gets the same sensor stream alone or in any batch.
 Estimator: station.estimator.Estimator's rules on (N,) arrays: depth, heading and yaw rate
 as last received; u, v from the last valid DVL report while it is fresher than its limit, else
 decaying to zero;
-north/east dead reckoned from (u, v) rotated by the heading while both are fresh; heave
+north/east dead reckoned from the DVL's (u, v, w) rotated by roll, pitch and heading while
+the DVL and the attitude are fresh; heave
 speed from the DVL, else from the low-passed depth derivative; roll and pitch rates from
 the low-passed attitude derivative. The sensors are taken as warm at t = 0 (the first
 samples are the initial state).
@@ -46,6 +47,21 @@ def due_ticks(rate_hz: float, control_hz: float, steps: int) -> np.ndarray:
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return math.pi - np.mod(math.pi - angle, 2.0 * math.pi)
+
+
+def body_to_horizontal(
+    u: np.ndarray, v: np.ndarray, w: np.ndarray, roll: np.ndarray, pitch: np.ndarray, heading: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """station.estimator.body_to_horizontal on (N,) arrays: north and east velocity (m/s) of a
+    body velocity (m/s) at roll, pitch, heading (rad); a non-finite roll or pitch counts as level."""
+    phi = np.where(np.isfinite(roll), roll, 0.0)
+    theta = np.where(np.isfinite(pitch), pitch, 0.0)
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(heading), np.sin(heading)
+    north = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+    east = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+    return north, east
 
 
 class BatchSensing:
@@ -195,9 +211,9 @@ class BatchSensing:
             self.u = np.where(dvl_stale, self.u * decay, self.dvl_uvw[:, 0])
             self.v = np.where(dvl_stale, self.v * decay, self.dvl_uvw[:, 1])
             move = ~dvl_stale & ~heading_stale
-            c, sn = np.cos(self.heading), np.sin(self.heading)
-            self.north = self.north + np.where(move, (c * self.u - sn * self.v) * dt, 0.0)
-            self.east = self.east + np.where(move, (sn * self.u + c * self.v) * dt, 0.0)
+            d_north, d_east = body_to_horizontal(self.u, self.v, self.dvl_uvw[:, 2], self.roll, self.pitch, self.heading)
+            self.north = self.north + np.where(move, d_north * dt, 0.0)
+            self.east = self.east + np.where(move, d_east * dt, 0.0)
         w = np.where(dvl_stale, self.w_depth, self.dvl_uvw[:, 2])
         position = np.stack((self.north, self.east, self.depth, self.heading), axis=-1)
         velocity = np.stack((self.u, self.v, w, self.yaw_rate), axis=-1)

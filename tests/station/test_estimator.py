@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import pytest
@@ -80,3 +81,42 @@ def test_a_dropped_dvl_report_holds_the_last_velocity_until_it_is_stale():
         t = k * dt
         s = est.update(meas(t, dvl=(math.nan,) * 3, valid=False), t)
     assert s.dvl_stale and s.u_m_s < 0.5 and s.heave_source == "depth"
+
+
+def _body_of(ned, roll, pitch, heading):
+    """A NED velocity seen in the body frame (R^T v, ZYX Euler angles)."""
+    import numpy as np
+
+    cf, sf, ct, st, cp, sp = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(heading), math.sin(heading))
+    r = np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                  [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                  [-st, ct * sf, ct * cf]])
+    return tuple(float(x) for x in r.T @ np.asarray(ned, dtype=float))
+
+
+def test_dead_reckoning_uses_roll_and_pitch():
+    """A pitched and rolled vehicle descending straight down: the DVL sees part of the descent
+    as body u and v; rotated by the full attitude it stays put (by the heading alone it drifted
+    0.3 m/s x sin(15 deg) = 7.8 cm/s)."""
+    roll, pitch, heading = math.radians(8.0), math.radians(-15.0), math.radians(30.0)
+    body = _body_of((0.0, 0.0, 0.3), roll, pitch, heading)
+    assert abs(body[0]) > 0.07  # the descent shows in the body's surge
+    est = Estimator()
+    dt = 0.02
+    for k in range(501):
+        m = meas(k * dt, heading=heading, dvl=body)
+        m = dataclasses.replace(m, roll_rad=roll, pitch_rad=pitch)
+        s = est.update(m, k * dt)
+    assert s.north_m == pytest.approx(0.0, abs=1e-9)
+    assert s.east_m == pytest.approx(0.0, abs=1e-9)
+    # forward at 0.5 m/s through the water along the heading, pitched: 5 m along the heading in 10 s
+    est = Estimator()
+    ned = (0.5 * math.cos(heading), 0.5 * math.sin(heading), 0.0)
+    body = _body_of(ned, roll, pitch, heading)
+    for k in range(501):
+        m = meas(k * dt, heading=heading, dvl=body)
+        m = dataclasses.replace(m, roll_rad=roll, pitch_rad=pitch)
+        s = est.update(m, k * dt)
+    assert s.north_m == pytest.approx(5.0 * math.cos(heading), abs=1e-9)
+    assert s.east_m == pytest.approx(5.0 * math.sin(heading), abs=1e-9)

@@ -157,83 +157,86 @@ def fly_plant() -> dict[str, str]:
 
 # recorded on e37434e (before the speed work) with ``python tests/station/test_golden_run.py``;
 # fsmc_yaw_faults' /events re-recorded at 03e692a (a write error failing 15 ticks is one event
-# and a recovery since station/repeated.py), every /vehicle/measurement re-recorded at the
-# schema change that logs each signal's sample time (*_sample_s, null from the sim drivers),
-# every other digest as recorded
+# and a recovery since station/repeated.py); every topic fed by the estimator's north/east
+# (the four seeded runs' axes, wrench, tf, thrusters, measurement, state, reference of
+# fsmc_yaw_faults, and the batch's fsmc/pid arrays) re-recorded on branch control, 2026-12-22,
+# when dead reckoning rotated the DVL's (u, v, w) by roll and pitch as well as the heading
+# (station/estimator.py, station/review/sensing.py), with every /vehicle/measurement also
+# carrying each signal's sample time (*_sample_s, null from the sim drivers); the plant digests did not move
 GOLDEN: dict[str, dict[str, str]] = {
     "fsmc_northbound": {
-        "/control/axes": "5224f22df55b0749",
+        "/control/axes": "27257102ac93e33b",
         "/control/reference": "a05a1189d047cd2a",
-        "/control/wrench": "5d90077ccce30ce3",
+        "/control/wrench": "d27109909717ff42",
         "/events": "316acf449083baa8",
         "/loop": "95a1ae4191a2ff89",
         "/safety": "4a706cba746f19d4",
-        "/tf": "f2da0e15cf5103d4",
-        "/thrusters": "609fc597ea4e6839",
+        "/tf": "4286356ef503ae17",
+        "/thrusters": "8a9352041b1f75b0",
         "/vehicle/health": "6c8f8c202faed667",
-        "/vehicle/measurement": "49186143a90cdbc7",
+        "/vehicle/measurement": "35d36f0cd787c2e5",
         "/vehicle/model": "b8f19f4e240d447e",
-        "/vehicle/state": "53aaf1f0e1ffe058"
+        "/vehicle/state": "b97eb2a1950798f9"
     },
     "fsmc_yaw_faults": {
-        "/control/axes": "d6688d76009bbb84",
-        "/control/reference": "633bce012e055073",
-        "/control/wrench": "2e93cdef7038904e",
+        "/control/axes": "6cfe2626154fb291",
+        "/control/reference": "08598b1719a69924",
+        "/control/wrench": "de8475bd4663909a",
         "/events": "408342ed9973cc47",
         "/loop": "8251443838429343",
         "/safety": "5ddc757f2857f403",
-        "/tf": "e863e35cfca7afe8",
-        "/thrusters": "4e41bd6d8195a789",
+        "/tf": "03407acd8fc315e0",
+        "/thrusters": "d543536521766501",
         "/vehicle/health": "6ec44b10ee2e5473",
-        "/vehicle/measurement": "493112ffa0468e64",
+        "/vehicle/measurement": "f6c8ea7317b57a5f",
         "/vehicle/model": "5f34d19d6ac44de4",
-        "/vehicle/state": "c4d4d95a801b858c"
+        "/vehicle/state": "20b70d78b7b32717"
     },
     "pid_depth_step": {
-        "/control/axes": "b8d9fd69438e10cd",
+        "/control/axes": "36d1a0e613135c48",
         "/control/reference": "98712ad319d82b70",
-        "/control/wrench": "fef0aff169286ee4",
+        "/control/wrench": "12254d59f23c6b8c",
         "/events": "df726960fc0b0f8a",
         "/loop": "af2d63c8a409b062",
         "/safety": "88325f8d6a94ef81",
-        "/tf": "18b35fab4a060527",
-        "/thrusters": "da6fcfec136336bc",
+        "/tf": "431c03ba4a4301dd",
+        "/thrusters": "4bb07b1301df1fb7",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "7a1207afc46cac35",
+        "/vehicle/measurement": "1525f89d6e725efe",
         "/vehicle/model": "16db8c11994e0e89",
-        "/vehicle/state": "df52b05f488b35ef"
+        "/vehicle/state": "082fc86999460fa5"
     },
     "smc_pool_box": {
-        "/control/axes": "9978796c4ded9f08",
+        "/control/axes": "c254a1d0d2075f83",
         "/control/reference": "98712ad319d82b70",
-        "/control/wrench": "d688557de427bdbf",
+        "/control/wrench": "04d79b786ca0bd34",
         "/events": "1dc14ad444cf7bcc",
         "/loop": "af2d63c8a409b062",
         "/safety": "88325f8d6a94ef81",
-        "/tf": "ed3e20676d319872",
+        "/tf": "8e3eabea2a51f542",
         "/thrusters": "620fabd221d95cef",
         "/vehicle/health": "9af7a68172ee56ae",
         "/vehicle/measurement": "5746c47feb7ce4c5",
         "/vehicle/model": "16db8c11994e0e89",
-        "/vehicle/state": "cb7479608ebf419d"
+        "/vehicle/state": "722a629b4fa65fdd"
     },
     "batch": {
-        "fsmc.position": "a6bf58e4ea3a412c",
-        "fsmc.estimate": "b0b8a39eb07b248f",
-        "fsmc.s": "8efe1494d8def102",
-        "fsmc.k": "e7b8a28de1017525",
-        "fsmc.force": "7e44701201e8185c",
-        "fsmc.commands": "727a608272337988",
+        "fsmc.position": "87274a3037e924dd",
+        "fsmc.estimate": "822fe1ea8ea77fa8",
+        "fsmc.s": "e784e6b878827685",
+        "fsmc.k": "c560b7f7d9c7d1bf",
+        "fsmc.force": "a11f2e8b6c44d0ae",
+        "fsmc.commands": "859785479d95571a",
         "fsmc.saturated": "17744bb6a4ed1d9d",
-        "fsmc.attitude": "f964bd8ea9d09e75",
-        "pid.position": "3f66fe1701a9df7f",
-        "pid.estimate": "5fd4bee79c66e792",
+        "fsmc.attitude": "b2bc250579b4085d",
+        "pid.position": "96c1a3ae09f6333c",
+        "pid.estimate": "e03e8f9c08014a21",
         "pid.s": "5c9b37300155c1f3",
         "pid.k": "5c9b37300155c1f3",
-        "pid.force": "51b6041633b3e612",
-        "pid.commands": "85d38752d6aac0e6",
+        "pid.force": "9342791b4361bf78",
+        "pid.commands": "ab936e5e8c0af688",
         "pid.saturated": "17744bb6a4ed1d9d",
-        "pid.attitude": "f5f359e671addf59"
+        "pid.attitude": "3fafbaa1d0e814ce"
     },
     "plant": {
         "batch.6dof": "15679113dc71d5db",

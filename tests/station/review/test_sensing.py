@@ -114,3 +114,33 @@ def test_dvl_loss_near_the_surface_and_in_the_burst_gap() -> None:
 def test_bad_batch_shape_of_seeds_and_state() -> None:
     with pytest.raises(ValueError):
         BatchSensing(SensorSuiteParams(), EstimatorSettings(), [1, 2], rate_hz=RATE, steps=5, start_eta=np.zeros((3, 6)))
+
+
+def test_body_to_horizontal_matches_the_station_estimator_and_the_rotation() -> None:
+    """The vectorised rotation equals station.estimator's, and both undo R^T of a NED velocity
+    (so a pitched descent adds nothing to north and east)."""
+    from station.estimator import body_to_horizontal as scalar
+    from station.review.sensing import body_to_horizontal
+
+    rng = np.random.default_rng(4)
+    n = 50
+    roll, pitch = rng.uniform(-0.6, 0.6, n), rng.uniform(-0.6, 0.6, n)
+    heading = rng.uniform(-math.pi, math.pi, n)
+    ned = rng.normal(0.0, 0.5, (n, 3))
+    uvw = np.empty_like(ned)
+    for i in range(n):
+        cf, sf, ct, st = math.cos(roll[i]), math.sin(roll[i]), math.cos(pitch[i]), math.sin(pitch[i])
+        cp, sp = math.cos(heading[i]), math.sin(heading[i])
+        r = np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                      [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                      [-st, ct * sf, ct * cf]])
+        uvw[i] = r.T @ ned[i]
+    north, east = body_to_horizontal(uvw[:, 0], uvw[:, 1], uvw[:, 2], roll, pitch, heading)
+    np.testing.assert_allclose(north, ned[:, 0], atol=1e-12)
+    np.testing.assert_allclose(east, ned[:, 1], atol=1e-12)
+    for i in range(n):
+        assert scalar(*uvw[i], roll[i], pitch[i], heading[i]) == pytest.approx((north[i], east[i]), abs=1e-12)
+    # a non-finite roll or pitch counts as level: the heading alone
+    level = body_to_horizontal(uvw[:, 0], uvw[:, 1], uvw[:, 2], np.full(n, np.nan), np.zeros(n), heading)
+    np.testing.assert_allclose(level[0], np.cos(heading) * uvw[:, 0] - np.sin(heading) * uvw[:, 1], atol=1e-12)
+    assert scalar(1.0, 0.0, 0.5, math.nan, math.nan, 0.0) == (1.0, 0.0)
