@@ -198,7 +198,8 @@ def _tuning(results: Results) -> list[str]:
             "(the earlier files had 90 N; a limit is structure, the same for every controller, not a searched gain): "
             "on the vehicles of the earlier 1,000-vehicle Monte Carlo that tipped over on paper_northbound (surge "
             "damping x0.5..0.6), 90 N of surge drove the hull to the speed at which it pitched over, and 70 N held "
-            "every one of them (station/review/tuning.py's docstring has the measurement)."
+            "every one of them without a divergence (measured with the gains of a first robust re-tune; "
+            "station/review/tuning.py's docstring has the numbers)."
         )
     kept = list(dict.fromkeys(a for doc in t["controllers"].values() for a, e in doc["axes"].items() if e.get("kept")))
     if kept:
@@ -404,12 +405,11 @@ def _steady_state_note(results: Results) -> list[str]:
             "estimator holds north/east still (station/estimator.py: no dead reckoning while the DVL is stale) while "
             "the current carries the vehicle, for the first few seconds of the dive; once the DVL locks, dead "
             "reckoning goes on from the held position and nothing on the vehicle (no absolute position fix) can see "
-            "the offset. During the descent the dead reckoning adds an error of its own: it turns the DVL's body-frame "
-            "(u, v) into north/east by the heading alone, so the few degrees of roll and pitch of the dive fold part "
-            "of the descent rate into the horizontal (a few cm/s while descending). No control law can reach 2 cm on "
-            "these axes with these sensors; what would is an absolute fix (USBL, or GPS at the surface) or starting "
-            "the mission below the DVL's minimum depth, and, for the second part, dead reckoning with the full "
-            "attitude."
+            "the offset. The dead reckoning turns the DVL's body-frame (u, v, w) into north/east by the measured "
+            "roll, pitch and heading (station/estimator.py body_to_horizontal), so the dive's roll and pitch do not "
+            "fold the descent rate into the horizontal; what is left is the held start and the DVL's own noise and "
+            "bias. No control law can reach 2 cm on these axes with these sensors; what would is an absolute fix "
+            "(USBL, or GPS at the surface) or starting the mission below the DVL's minimum depth."
         )
     return lines
 

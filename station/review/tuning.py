@@ -62,10 +62,12 @@ page's tuning of the BlueROV2 Heavy: 70 N; default None, the starting file's, si
 belongs to a vehicle's thrust) becomes the surge and sway force limit (force_limit, PID's
 output_limit) before the surge search.
 Measured on the vehicles of the 1,000-vehicle Monte Carlo that tipped over on
-paper_northbound (surge damping x0.5..0.6, some in a head current): with 90 N of surge
-every SMC and PID run of four of them pitched past 60-90 deg (the hull driven to the speed at
-which it pitches over), with 70 N or 55 N none did (pitch at most 18-63 deg), and FSMC held
-them at 90 N and at 70 N. A gain at 0 stays 0 (a factor cannot move it): start integral
+paper_northbound (surge damping x0.5..0.6, some in a head current), with the gains of a
+first robust re-tune at 90 N (corners and worst case, before this limit), on nine such
+vehicles: SMC pitched to 90 deg on one (diverged) and 59 deg on another, PID to 81-90 deg on
+four (all diverged): the hull driven to the speed at which it pitches over. At 70 N none
+diverged (largest pitch SMC 26 deg, PID 63 deg), at 55 N the largest pitch was 15 deg; FSMC
+diverged on none at 90 N (largest pitch 26 deg) or 70 N. A gain at 0 stays 0 (a factor cannot move it): start integral
 action from a small positive ki.
 """
 
