@@ -25,14 +25,16 @@ from drivers.base import Driver, DriverBase
 from drivers.fault_plan import FaultPlan, FaultSpec
 from drivers.messages import DriverError, Health, Measurement, ThrusterCommands
 
-# The fields of each signal: (values, receive time field, sample time field: the sender's own
-# time stamp, held with the receive time when the signal goes stale)
-SIGNAL_FIELDS: dict[str, tuple[tuple[str, ...], str, str]] = {
-    "depth": (("depth_m",), "depth_time_s", "depth_sample_s"),
-    "heading": (("heading_rad", "roll_rad", "pitch_rad", "yaw_rate_rad_s"), "attitude_time_s", "attitude_sample_s"),
-    "dvl": (("dvl_velocity_m_s", "dvl_valid", "altitude_m"), "dvl_time_s", "dvl_sample_s"),
+# The fields of each signal: (values, receive time fields, sample time field: the sender's own
+# time stamp, held with the receive times when the signal goes stale). The heading has two
+# receive times: the attitude's (its age) and the heading's own (its checks; drivers/messages.py)
+SIGNAL_FIELDS: dict[str, tuple[tuple[str, ...], tuple[str, ...], str]] = {
+    "depth": (("depth_m",), ("depth_time_s",), "depth_sample_s"),
+    "heading": (("heading_rad", "roll_rad", "pitch_rad", "yaw_rate_rad_s"), ("attitude_time_s", "heading_time_s"),
+                "attitude_sample_s"),
+    "dvl": (("dvl_velocity_m_s", "dvl_valid", "altitude_m"), ("dvl_time_s",), "dvl_sample_s"),
 }
-TIME_FIELDS = tuple(f for _, *times in SIGNAL_FIELDS.values() for f in times)
+TIME_FIELDS = tuple(f for _, times, sample in SIGNAL_FIELDS.values() for f in (*times, sample))
 NAN3 = (math.nan, math.nan, math.nan)
 
 
@@ -177,9 +179,9 @@ class FaultyDriver(DriverBase):
             return m
         if spec.signal is None:
             return m
-        values, time_field, sample_field = SIGNAL_FIELDS[spec.signal]
+        values, time_fields, sample_field = SIGNAL_FIELDS[spec.signal]
         if kind == "stale":
-            return dataclasses.replace(m, **{f: getattr(held, f) for f in (*values, time_field, sample_field)})
+            return dataclasses.replace(m, **{f: getattr(held, f) for f in (*values, *time_fields, sample_field)})
         if kind == "frozen":
             return dataclasses.replace(m, **{f: getattr(held, f) for f in values})
         if kind == "nan":

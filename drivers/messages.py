@@ -26,8 +26,13 @@ class Measurement:
     dvl_velocity_m_s: body-frame (u, v, w) over ground, m/s; meaningful only when dvl_valid.
     altitude_m: height above the bottom from the DVL, NaN when unknown.
     *_time_s: station-clock time at which each signal was measured (NaN if never).
+    attitude_time_s: of the attitude (heading, roll, pitch, yaw rate): the older arrival when
+        they come in several messages (CAN frames), so that its age covers all of them.
+    heading_time_s: the heading's own arrival, for the sensor checks (the heading sample's
+        receive time); NaN: the same as attitude_time_s (one message carries the attitude).
     *_sample_s: the sender's own time stamp of the same sample (seconds on the vehicle's or
-        the bus's clock, e.g. ATTITUDE.time_boot_ms / 1000; NaN when its message has none).
+        the bus's clock, e.g. ATTITUDE.time_boot_ms / 1000; NaN when its message has none);
+        attitude_sample_s is the heading's (its message's, beside heading_time_s).
         Untrusted and on another clock: only the sensor checks' rate limits use it, through
         station.sensor_checks.SampleClock; ages always use the *_time_s.
     """
@@ -39,6 +44,7 @@ class Measurement:
     pitch_rad: float = 0.0
     yaw_rate_rad_s: float = NAN
     attitude_time_s: float = NAN
+    heading_time_s: float = NAN
     dvl_velocity_m_s: tuple[float, float, float] = (NAN, NAN, NAN)
     dvl_valid: bool = False
     altitude_m: float = NAN

@@ -74,7 +74,7 @@ class SimDriver(DriverBase):
         self.armed = False
         self._open = False
         self._latest = Measurement()
-        self._values = tuple(getattr(self._latest, name) for name in _FIELDS[:11])  # all but armed, mode and the sample times
+        self._values = tuple(getattr(self._latest, name) for name in _FIELDS[:12])  # all but armed, mode and the sample times
         self._writes = 0
         self._samples = 0
         self.sim: SimVehicle | None = None
@@ -174,7 +174,7 @@ class SimDriver(DriverBase):
             return
         # the fields in Measurement's order (positional: cheaper than a dict of keywords),
         # kept beside it so that they need not be read back from it
-        (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid, altitude,
+        (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, heading_t, dvl_v, dvl_valid, altitude,
          dvl_t) = self._values
         off = self._offset_s
         self._samples += len(samples)
@@ -184,9 +184,10 @@ class SimDriver(DriverBase):
             elif type(sample) is AttitudeSample:
                 heading, roll, pitch = sample.heading_rad, sample.roll_rad, sample.pitch_rad
                 yaw_rate, attitude_t = sample.yaw_rate_rad_s, sample.time_s + off
+                heading_t = attitude_t  # one sample carries the attitude
             elif type(sample) is DvlSample:
                 dvl_v, dvl_valid = tuple(sample.velocity_m_s), sample.valid
                 altitude, dvl_t = sample.altitude_m, sample.time_s + off
-        self._values = values = (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, dvl_v, dvl_valid,
-                                 altitude, dvl_t)
+        self._values = values = (depth, depth_t, heading, roll, pitch, yaw_rate, attitude_t, heading_t, dvl_v,
+                                 dvl_valid, altitude, dvl_t)
         self._latest = _make_measurement(*values, self.armed, "sim", math.nan, math.nan, math.nan)

@@ -205,7 +205,10 @@ class Estimator:
             else:
                 good = checks.depth.good
                 held[0] = {"depth_m": good[0] if good else math.nan, "depth_time_s": checks.depth.good_t}
-        t, v = m.attitude_time_s, m.heading_rad
+        # the heading's own arrival (CAN: its frame's, not the older of it and the yaw rate's)
+        t, v = m.heading_time_s, m.heading_rad
+        if t != t:
+            t = m.attitude_time_s  # one message carries the attitude
         if (t != seen_t[1] or v != seen_v[1]) and math.isfinite(t) and math.isfinite(v):
             seen_t[1], seen_v[1] = t, v
             if checks.heading.check((v,), t, driven, abs(w[5]) >= cs.frozen_min_moment_n_m, m.attitude_sample_s,
@@ -213,7 +216,9 @@ class Estimator:
                 held[1] = None
             else:
                 good = checks.heading.good
-                held[1] = {"heading_rad": good[0] if good else math.nan, "attitude_time_s": checks.heading.good_t}
+                good_t = checks.heading.good_t  # the held heading's arrival: the attitude is no newer
+                held[1] = {"heading_rad": good[0] if good else math.nan, "heading_time_s": good_t,
+                           "attitude_time_s": m.attitude_time_s if m.attitude_time_s < good_t else good_t}
         t, uvw = m.dvl_time_s, m.dvl_velocity_m_s
         if ((t != seen_t[2] or uvw != seen_v[2]) and m.dvl_valid and math.isfinite(t)
                 and all(map(math.isfinite, uvw))):

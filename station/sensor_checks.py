@@ -35,7 +35,9 @@ rejections (:meth:`SignalCheck.check`).
 
 Two clocks: ages, persistence and the frozen check run on the station's receive time; the
 rate limits run on the **sample time** the sender stamped on each sample (MAVLink
-``ATTITUDE.time_boot_ms`` and the like), when it has one. A burst of queued samples delivered
+``ATTITUDE.time_boot_ms`` and the like), when it has one. Both are the sample's own: the
+heading's arrival is ``Measurement.heading_time_s`` (a CAN heading frame's, not the older of
+it and a slower yaw-rate frame's, which the attitude's age uses). A burst of queued samples delivered
 together (a link hiccup, a starved receive thread) has receive times a few microseconds apart
 but sample times as far apart as they were measured: judged by receive time, honest motion
 would look like a jump. Sample times are untrusted bytes on another clock (:class:`SampleClock`):

@@ -2,8 +2,12 @@
 
 Values arrive in DBC units and leave in SI (the DBC unit says how, see ``dbc.UNITS``);
 heading is wrapped to (-pi, pi]. Each Measurement time is the station-clock arrival of the
-frame that carried it, each sample time (``*_sample_s``) the frame's bus-side time stamp; a
-field fed by two frames (heading and yaw rate) takes the older of each.
+frame that carried it, each sample time (``*_sample_s``) the frame's bus-side time stamp. The
+attitude, fed by two frames (heading and yaw rate), has the older arrival as its time (its age
+covers both), and the heading frame's own arrival and stamp as the heading's (``heading_time_s``,
+``attitude_sample_s``: the sensor checks judge the heading on them; the older of the two would
+repeat while a slower yaw-rate frame waits, and the heading be judged over 0 s). The DVL's,
+from up to three frames, takes the older of each.
 """
 
 from __future__ import annotations
@@ -89,9 +93,6 @@ class MeasurementReader:
             altitude = NAN
         if not math.isnan(dvl_t) and not dvl_t - altitude_t <= self._altitude_max_age_s:
             altitude = NAN
-        heading_s = self._stamp(snap, "heading_rad")
-        attitude_s = _oldest(heading_s, self._stamp(snap, "yaw_rate_rad_s")) if "yaw_rate_rad_s" in self._fields \
-            else heading_s
         dvl_s = (_oldest(*(self._stamp(snap, f"dvl_velocity_m_s[{i}]") for i in range(3)))
                  if "dvl_velocity_m_s[0]" in self._fields else NAN)
         status = snap.get(self._status_message)
@@ -104,13 +105,14 @@ class MeasurementReader:
             pitch_rad=0.0 if math.isnan(pitch) else pitch,
             yaw_rate_rad_s=yaw_rate,
             attitude_time_s=_oldest(heading_t, rate_t) if "yaw_rate_rad_s" in self._fields else heading_t,
+            heading_time_s=heading_t,
             dvl_velocity_m_s=tuple(v for v, _ in velocity),  # type: ignore[arg-type]
             dvl_valid=valid,
             altitude_m=altitude,
             dvl_time_s=dvl_t,
             armed=status_armed,
             depth_sample_s=self._stamp(snap, "depth_m"),
-            attitude_sample_s=attitude_s,
+            attitude_sample_s=self._stamp(snap, "heading_rad"),
             dvl_sample_s=dvl_s,
         )
 

@@ -26,7 +26,7 @@ def test_the_same_object_as_init(cls: type) -> None:
 
 
 def test_measurement_with_nan_and_every_field() -> None:
-    values = (1.0, 0.5, math.nan, 0.1, -0.0, 0.0, 0.5, (0.1, 0.2, 0.3), True, 3.0, 0.4, True, "sim")
+    values = (1.0, 0.5, math.nan, 0.1, -0.0, 0.0, 0.5, 0.45, (0.1, 0.2, 0.3), True, 3.0, 0.4, True, "sim")
     values += (math.nan,) * (len(dataclasses.fields(Measurement)) - len(values))  # any later fields (sample times)
     made = positional_maker(Measurement)(*values)
     assert repr(made) == repr(Measurement(*values))

@@ -19,9 +19,9 @@ from drivers.positional import MADE
 CALL_ORDERS: dict[str, tuple[str, ...]] = {
     # drivers/sim_driver.py: _collect(...) then armed, mode and the three sample times; health()
     "drivers.messages.Measurement": ("depth_m", "depth_time_s", "heading_rad", "roll_rad", "pitch_rad",
-                                     "yaw_rate_rad_s", "attitude_time_s", "dvl_velocity_m_s", "dvl_valid",
-                                     "altitude_m", "dvl_time_s", "armed", "mode", "depth_sample_s",
-                                     "attitude_sample_s", "dvl_sample_s"),
+                                     "yaw_rate_rad_s", "attitude_time_s", "heading_time_s", "dvl_velocity_m_s",
+                                     "dvl_valid", "altitude_m", "dvl_time_s", "armed", "mode",
+                                     "depth_sample_s", "attitude_sample_s", "dvl_sample_s"),
     "drivers.messages.Health": ("ok", "link_age_s", "faults", "counters", "battery_v", "latency_s", "detail",
                                 "arm_blockers"),
     # station/estimator.py: update() -> _make_state(...)
@@ -53,6 +53,6 @@ def test_every_makers_call_order_is_its_dataclasss_field_order():
 
 
 def test_the_sim_drivers_slice_is_the_collected_values():
-    """sim_driver reads _FIELDS[:11] off the latest Measurement: the values before armed."""
-    assert sim_driver._FIELDS[:11] == CALL_ORDERS["drivers.messages.Measurement"][:11]
-    assert sim_driver._FIELDS[11:13] == ("armed", "mode")
+    """sim_driver reads _FIELDS[:12] off the latest Measurement: the values before armed."""
+    assert sim_driver._FIELDS[:12] == CALL_ORDERS["drivers.messages.Measurement"][:12]
+    assert sim_driver._FIELDS[12:14] == ("armed", "mode")
