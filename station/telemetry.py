@@ -154,12 +154,17 @@ class TickLogger:
         messages: list[tuple[int, int, Any]] = []
         log = messages.append
         dvl = m.dvl_velocity_m_s
+        heading_t = m.heading_time_s  # the heading's own arrival; NaN: the attitude's (drivers/messages.py)
+        if heading_t != heading_t:
+            heading_t = m.attitude_time_s
         log((ch["/vehicle/measurement"], t, {
             "depth_m": m.depth_m, "heading_rad": m.heading_rad, "roll_rad": m.roll_rad,
             "pitch_rad": m.pitch_rad, "yaw_rate_rad_s": m.yaw_rate_rad_s,
             "dvl_u_m_s": dvl[0], "dvl_v_m_s": dvl[1], "dvl_w_m_s": dvl[2], "dvl_valid": m.dvl_valid,
             "altitude_m": m.altitude_m, "depth_age_s": state.depth_age_s,
-            "attitude_age_s": state.attitude_age_s, "dvl_age_s": state.dvl_age_s,
+            "attitude_age_s": state.attitude_age_s,
+            "heading_age_s": math.inf if heading_t != heading_t else state.time_s - heading_t,
+            "dvl_age_s": state.dvl_age_s,
             "depth_sample_s": m.depth_sample_s, "attitude_sample_s": m.attitude_sample_s,
             "dvl_sample_s": m.dvl_sample_s,  # NaN (none) -> null, as every number here
             "armed": m.armed, "mode": m.mode,

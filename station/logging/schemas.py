@@ -71,7 +71,9 @@ def _enum(values: tuple[str, ...]) -> dict[str, Any]:
 
 MEASUREMENT = _topic(
     "rov_station.Measurement",
-    "What the driver last received from the vehicle; ages in seconds at the tick (null: never seen); "
+    "What the driver last received from the vehicle; ages in seconds at the tick (null: never seen; "
+    "attitude_age_s covers heading and yaw rate, heading_age_s is the heading's own as received, "
+    "the sensor checks judge it on that arrival); "
     "each signal's sample time (s, on the sender's own clock, untrusted: the sensor checks' rate limits "
     "run on it, station/sensor_checks.py) as the driver read it (null: the sender stamps none).",
     {
@@ -87,6 +89,7 @@ MEASUREMENT = _topic(
         "altitude_m": NUMBER_OR_NULL,
         "depth_age_s": NUMBER_OR_NULL,
         "attitude_age_s": NUMBER_OR_NULL,
+        "heading_age_s": NUMBER_OR_NULL,
         "dvl_age_s": NUMBER_OR_NULL,
         "depth_sample_s": NUMBER_OR_NULL,
         "attitude_sample_s": NUMBER_OR_NULL,

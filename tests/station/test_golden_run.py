@@ -162,7 +162,10 @@ def fly_plant() -> dict[str, str]:
 # fsmc_yaw_faults, and the batch's fsmc/pid arrays) re-recorded on branch control, 2026-12-22,
 # when dead reckoning rotated the DVL's (u, v, w) by roll and pitch as well as the heading
 # (station/estimator.py, station/review/sensing.py), with every /vehicle/measurement also
-# carrying each signal's sample time (*_sample_s, null from the sim drivers); the plant digests did not move
+# carrying each signal's sample time (*_sample_s, null from the sim drivers); the plant digests did not move.
+# The four /vehicle/measurement digests re-recorded on branch review, 2026-12-22, when the topic
+# gained heading_age_s (the heading's own arrival, Measurement.heading_time_s): without that field
+# the contents hash to the digests before, and in these sim runs it equals attitude_age_s on every tick
 GOLDEN: dict[str, dict[str, str]] = {
     "fsmc_northbound": {
         "/control/axes": "27257102ac93e33b",
@@ -174,7 +177,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "4286356ef503ae17",
         "/thrusters": "8a9352041b1f75b0",
         "/vehicle/health": "6c8f8c202faed667",
-        "/vehicle/measurement": "35d36f0cd787c2e5",
+        "/vehicle/measurement": "9749cb41a20e3083",
         "/vehicle/model": "b8f19f4e240d447e",
         "/vehicle/state": "b97eb2a1950798f9"
     },
@@ -188,7 +191,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "03407acd8fc315e0",
         "/thrusters": "d543536521766501",
         "/vehicle/health": "6ec44b10ee2e5473",
-        "/vehicle/measurement": "f6c8ea7317b57a5f",
+        "/vehicle/measurement": "7370ce6b94e77139",
         "/vehicle/model": "5f34d19d6ac44de4",
         "/vehicle/state": "20b70d78b7b32717"
     },
@@ -202,7 +205,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "431c03ba4a4301dd",
         "/thrusters": "4bb07b1301df1fb7",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "1525f89d6e725efe",
+        "/vehicle/measurement": "2c8b47e59818dca5",
         "/vehicle/model": "16db8c11994e0e89",
         "/vehicle/state": "082fc86999460fa5"
     },
@@ -216,7 +219,7 @@ GOLDEN: dict[str, dict[str, str]] = {
         "/tf": "8e3eabea2a51f542",
         "/thrusters": "620fabd221d95cef",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "5746c47feb7ce4c5",
+        "/vehicle/measurement": "34b053e140cad726",
         "/vehicle/model": "16db8c11994e0e89",
         "/vehicle/state": "722a629b4fa65fdd"
     },

@@ -39,6 +39,7 @@ def messages(i: int = 0) -> dict[str, dict[str, Any]]:
             "altitude_m": NAN,
             "depth_age_s": 0.02,
             "attitude_age_s": 0.01,
+            "heading_age_s": 0.01,
             "dvl_age_s": math.inf,
             "depth_sample_s": 120.5 + 0.02 * x,
             "attitude_sample_s": 120.51 + 0.02 * x,

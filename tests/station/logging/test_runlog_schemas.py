@@ -70,6 +70,7 @@ def test_schema_fields_are_exactly_the_contract() -> None:
         "altitude_m",
         "depth_age_s",
         "attitude_age_s",
+        "heading_age_s",
         "dvl_age_s",
         "depth_sample_s",
         "attitude_sample_s",
