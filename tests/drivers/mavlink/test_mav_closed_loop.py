@@ -1,9 +1,10 @@
 """The station loop with FSMC against the simulated ArduSub vehicle in its own process, over UDP.
 
-Both ends run SPEED times faster than the wall clock: the vehicle with ``--speed``, the station
-on a real clock scaled by the same factor (``station.runtime.RealClock`` replaced for the
-test), so a 14 s scenario takes 7 s. Everything else is as in the pool: sockets, threads,
-heartbeats, acknowledgements, the shipped station files.
+The flights run at the wall clock's pace (SPEED 1), as in the pool. The test without a flight
+(arming refused) runs both ends FAST times faster than the wall clock: the vehicle with
+``--speed``, the station on a real clock scaled by the same factor (``station.runtime.RealClock``
+replaced for the test). Everything else is as in the pool: sockets, threads, heartbeats,
+acknowledgements, the shipped station files.
 """
 
 from __future__ import annotations
@@ -27,27 +28,38 @@ from station.loop import Request
 from station.safety import SafetyState
 
 pytestmark = pytest.mark.integration
-SPEED = 2.0  # 2.5 left the heading loop marginal on a loaded 2-core machine (load 10: 400 of 700 ticks late)
+# The flights at the wall clock's pace. At 2x a 20 ms tick has 10 ms of wall time, which a loaded
+# 2-core machine does not give the station's loop and driver threads: with two CPU-bound processes
+# beside it 460-540 of 700 ticks ran late, 14 s of ticks took 19-26 s and the heading, held within
+# 2-3 deg at 1x, swung 5-12 deg in the last 2 s (measured 2026-12-22). At 1x, same load: 280-360
+# late, 14.5-17 s, within 2.6 deg.
+SPEED = 1.0
+FAST = 2.0  # the arming refusal flies nothing: twice the wall clock's pace
 STALL_FACTOR = 2.0
 DEPTH_M = 1.5
 HEADING_RAD = math.radians(90.0)
 
 
 class ScaledClock:
-    """The monotonic clock running SPEED times faster (the vehicle runs at the same speed)."""
+    """The monotonic clock running ``speed`` times faster (the vehicle runs at the same speed)."""
 
     realtime = True
+    speed = SPEED
 
     def __init__(self) -> None:
         self._t0 = time.monotonic()
 
     def now(self) -> float:
-        return (time.monotonic() - self._t0) * SPEED
+        return (time.monotonic() - self._t0) * self.speed
 
     def sleep_until(self, t_s: float) -> None:
-        remaining = (t_s - self.now()) / SPEED
+        remaining = (t_s - self.now()) / self.speed
         if remaining > 0.0:
             time.sleep(remaining)
+
+
+class FastClock(ScaledClock):
+    speed = FAST
 
 
 @pytest.fixture
@@ -55,19 +67,24 @@ def scaled_clock(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(runtime, "RealClock", ScaledClock)
 
 
-def build(config: str, port: int):
+@pytest.fixture
+def fast_clock(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(runtime, "RealClock", FastClock)
+
+
+def build(config: str, port: int, speed: float = SPEED):
     resolved = load_station(config)
     # Twice the pool's wall-clock tolerance of scheduling jitter: limits in sim seconds grow with
-    # SPEED (a 0.5 s stale limit at speed 2 would be 0.25 s of wall time), and a two-core machine
+    # the speed (a 0.5 s stale limit at speed 2 would be 0.25 s of wall time), and a two-core machine
     # shared by several test runs stalls a process for over 0.5 s now and then (seen: depth 0.53
     # s of wall time old at load 13).
     safety = resolved.config.safety
     slack = {
-        "depth_stale_s": safety.depth_stale_s * SPEED * STALL_FACTOR,
-        "attitude_stale_s": safety.attitude_stale_s * SPEED * STALL_FACTOR,
-        "max_consecutive_overruns": int(safety.max_consecutive_overruns * SPEED),
-        # At SPEED x on a loaded machine every loop delay is SPEED x longer in sim time, and the
-        # leveller then rolls the vehicle in a limit cycle (58 deg peak to peak and 42 deg of
+        "depth_stale_s": safety.depth_stale_s * speed * STALL_FACTOR,
+        "attitude_stale_s": safety.attitude_stale_s * speed * STALL_FACTOR,
+        "max_consecutive_overruns": int(safety.max_consecutive_overruns * speed),
+        # On a loaded machine every loop delay is ``speed`` x longer in sim time, and at 2x the
+        # leveller then rolled the vehicle in a limit cycle (58 deg peak to peak and 42 deg of
         # roll measured at load 12): what the outcome monitors are for (station/outcomes.py;
         # tests/station/test_incidents.py), not what this test is about: they only warn here.
         "oscillation": safety.oscillation.model_copy(update={"action": "warn"}),
@@ -75,7 +92,7 @@ def build(config: str, port: int):
     }
     config = resolved.config.model_copy(update={"safety": safety.model_copy(update=slack)})
     resolved = dataclasses.replace(resolved, config=config)
-    link_timeout_s = resolved.driver_settings.get("link_timeout_s", 1.0) * SPEED
+    link_timeout_s = resolved.driver_settings.get("link_timeout_s", 1.0) * speed
     # heartbeats every 0.3 wall s = 0.75 sim s: the vehicle's 5 s GCS failsafe is in sim time
     overrides = {"connection": f"udpout:127.0.0.1:{port}", "heartbeat_period_s": 0.3, "link_timeout_s": link_timeout_s}
     return runtime.build_station(resolved, lockstep=False, driver_overrides=overrides)
@@ -130,15 +147,15 @@ def test_fsmc_holds_depth_and_turns_in_passthrough(vehicle_process) -> None:
     assert "armed=False" in vp.stop()
 
 
-@pytest.mark.usefixtures("scaled_clock")
+@pytest.mark.usefixtures("fast_clock")
 def test_the_published_heavy_file_in_passthrough_is_refused_arming(vehicle_process, tmp_path: Path) -> None:
     """Issue 9, incident 1: bluerov2_heavy's flags against ArduSub as it ships (MOT_n_DIRECTION +1)
     would spin, roll and sink the vehicle; the pre-arm check refuses, naming the six thrusters."""
-    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(SPEED))
+    vp = vehicle_process("--vehicle", "bluerov2_heavy", "--passthrough", "--speed", str(FAST))
     config = tmp_path / "published_heavy.toml"
     text = Path(load_station("mavlink_sim").path).read_text()  # type: ignore[arg-type]
     config.write_text(re.sub(r'^vehicle = "[^"]+"', 'vehicle = "bluerov2_heavy"', text, flags=re.M))
-    station = build(str(config), vp.port)
+    station = build(str(config), vp.port, FAST)
     loop = station.loop
     try:
         ticket = loop.arm()
