@@ -63,18 +63,21 @@ def test_identify_bad_input_exits_2(tmp_path):
 
 
 def test_identify_validation_and_tune_on_a_local_cluster(hidden_logs, identified, tmp_path):
-    """--workers: identify's replays and tune's candidates as tasks on a LocalCluster."""
+    """--workers: identify's replays and tune's candidates as tasks on a LocalCluster. One worker
+    process is the smallest cluster whose tasks cross a process boundary (pickled there and back):
+    what could differ from the in-process run; the tasks' spread over several workers is the
+    sweep tests' (tests/sweep)."""
     out = tmp_path / "G.toml"
-    res = rov("identify", str(hidden_logs[0.0]), "--vehicle", "bluerov2_heavy", "--out", str(out), "--workers", "2")
+    res = rov("identify", str(hidden_logs[0.0]), "--vehicle", "bluerov2_heavy", "--out", str(out), "--workers", "1")
     assert res.returncode == 0, res.stderr
-    assert "LocalCluster, 2 worker processes" in res.stdout
+    assert "LocalCluster, 1 worker process on" in res.stdout
     here = identified  # the same log identified in one process
     assert out.read_text().split("\n", 1)[1] == here.read_text().split("\n", 1)[1]  # all but the dated header line
     tuned = tmp_path / "C.toml"
     args = ["tune", "--vehicle", str(out), "--out", str(tuned), "--controller", "smc", "--axes", "heave",
             "--members", "2", "--random", "2", "--refine", "0"]
-    res = rov(*args, "--workers", "2")
-    assert "LocalCluster, 2 worker processes" in res.stdout, res.stderr
+    res = rov(*args, "--workers", "1")
+    assert "LocalCluster, 1 worker process on" in res.stdout, res.stderr
     assert tuned.is_file()
     bad = rov(*args, "--workers", "-1")
     assert bad.returncode == 2 and "--workers -1" in bad.stderr

@@ -225,15 +225,17 @@ def test_a_batch_cut_into_chunks_equals_the_single_batch() -> None:
         run_batch_on(InProcessExecutor(), mission, controller, cases, batch, nominal=params, chunk=0)
 
 
-def test_compare_monte_carlo_on_two_local_workers_matches_in_process(tmp_path: Path) -> None:
+def test_compare_monte_carlo_on_a_local_worker_matches_in_process(tmp_path: Path) -> None:
+    """One worker process: the batches cross a process boundary (what could differ); several
+    workers sharing a study's tasks is test_same_table_in_process_and_on_two_local_workers_..."""
     import json
 
     args = ["compare", "--mission", "depth_step", "--controllers", "fsmc,smc", "--runs", "4", "--duration", "4", "--no-progress"]
     here = _cli(*args, "--out", str(tmp_path / "here"), cwd=tmp_path)
     assert here.returncode == 0, here.stderr
-    there = _cli(*args, "--out", str(tmp_path / "dask"), "--workers", "2", cwd=tmp_path)
+    there = _cli(*args, "--out", str(tmp_path / "dask"), "--workers", "1", cwd=tmp_path)
     assert there.returncode == 0, there.stderr
-    assert "LocalCluster, 2 worker processes" in there.stderr
+    assert "LocalCluster, 1 worker process on" in there.stderr
 
     def load(folder: str) -> dict[str, object]:
         doc = json.loads((tmp_path / folder / "compare.json").read_text())
