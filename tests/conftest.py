@@ -38,6 +38,7 @@ SLOW_FIRST = (
     "tests/station/test_cli.py",
     "tests/station/test_rehearsals.py",
     "tests/soak/test_soak.py",
+    "tests/drivers/mavlink/test_mav_closed_loop.py",  # 2026-12-22: its flights at 1x, about a minute
     "tests/station/test_incidents.py",
     "tests/identify/",
     "tests/station/review/test_tuning.py",
