@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import can
 import pytest
@@ -86,11 +87,14 @@ def test_replay_can_keep_the_recorded_spacing(tmp_path):
     channel = virtual_channel("spacing")
     a, b = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
     try:
+        started_s = time.time()
         assert replay(log, a, realtime=True) == 2  # the T frame is the station's own: not replayed
         got = [b.recv(1.0), b.recv(1.0)]
         assert [bytes(m.data) for m in got] == [bytes.fromhex("E8030000"), bytes.fromhex("E8030001")]
-        # kept apart by the recorded 50 ms (a loaded machine may only add to it), not sent back to back
-        assert 0.045 <= got[1].timestamp - got[0].timestamp < 0.5
+        # python-can's MessageSync keeps the recorded schedule from the replay's start, so the second
+        # frame leaves no earlier than 50 ms after it (a late first frame shortens the gap between
+        # the two, a loaded machine can only delay both), not back to back
+        assert 0.049 <= got[1].timestamp - started_s < 0.5
     finally:
         a.shutdown()
         b.shutdown()
