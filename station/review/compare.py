@@ -32,8 +32,9 @@ from station.review.evaluate import (
     MetricSettings,
     evaluate,
     tracking_error,
+    window_mask,
 )
-from station.review.metrics import steady_state_error
+from station.review.metrics import steady_state_error, swings
 from station.sweep.batches import run_batch_on
 from station.sweep.engine import Executor
 from vehicle.params import VehicleParams
@@ -110,6 +111,23 @@ class ControllerOutcome:
     wall_s: float
     final_estimate_error_m: np.ndarray
     estimate_steady_state: np.ndarray | None = None
+    limit_cycle_swings: np.ndarray | None = None  # (N, 4) station.review.metrics.swings of the true error
+
+
+def drawn_vehicles(file: VehicleParams, cases: Sequence[Any]) -> np.ndarray:
+    """(N, 7) what each flown vehicle was, as drawn: quadratic damping of surge, sway, heave
+    and yaw and the mass as multiples of ``file``'s (NaN where the file's is 0), and the
+    current north and east (m/s). Kept in the result so a page shows the vehicles that flew,
+    not a re-draw from a later checkout."""
+    q0 = np.asarray(file.quadratic_damping, dtype=float)[[0, 1, 2, 5]]
+    out = np.empty((len(cases), 7))
+    for i, case in enumerate(cases):
+        q = np.asarray(case.params.quadratic_damping, dtype=float)[[0, 1, 2, 5]]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[i, :4] = np.where(q0 != 0.0, q / np.where(q0 != 0.0, q0, 1.0), np.nan)
+        out[i, 4] = case.params.mass_kg / file.mass_kg
+        out[i, 5:] = case.current_ned_m_s[:2]
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,6 +139,7 @@ class CompareResult:
     reference: np.ndarray
     outcomes: tuple[ControllerOutcome, ...]
     sim_vehicle_name: str = ""  # what the plant flew (the station's vehicle when equal to vehicle_name)
+    drawn: np.ndarray | None = None  # (N, 7) drawn_vehicles of a Monte Carlo (None: the nominal vehicle)
 
     @property
     def vehicle_steps(self) -> int:
@@ -130,11 +149,17 @@ class CompareResult:
 def estimate_steady_state(t_s: np.ndarray, reference: np.ndarray, estimate: np.ndarray, settings: MetricSettings) -> np.ndarray:
     """(N, 4) steady-state error (as the metrics take it, same window) of what the controller
     saw against the reference."""
-    start = t_s[0] if settings.start_s is None else settings.start_s
-    end = t_s[-1] if settings.end_s is None else settings.end_s
-    mask = (t_s >= start) & (t_s <= end)
+    mask = window_mask(t_s, settings)
     e = tracking_error(np.asarray(reference, dtype=float)[mask], np.asarray(estimate, dtype=float)[mask])
     return steady_state_error(t_s[mask], e, settings.steady_window_s)
+
+
+def error_swings(t_s: np.ndarray, reference: np.ndarray, position: np.ndarray, settings: MetricSettings) -> np.ndarray:
+    """(N, 4) swings (station.review.metrics.swings) of the true error over the metrics'
+    steady-state window: tells an oscillation (2 or more) from a monotone creep (0 or 1)."""
+    mask = window_mask(t_s, settings)
+    e = tracking_error(np.asarray(reference, dtype=float)[mask], np.asarray(position, dtype=float)[mask])
+    return swings(t_s[mask], np.where(np.isfinite(e), e, 0.0), settings.steady_window_s)
 
 
 def compare(
@@ -179,6 +204,7 @@ def compare(
         band = np.percentile(error, QUANTILES, axis=1)
         drift = result.position[-1, :, :2].astype(float) - result.estimate[-1, :, :2]
         own = estimate_steady_state(t_s, reference, result.estimate, settings.metrics)
+        swung = error_swings(t_s, reference, result.position, settings.metrics)
         outcomes.append(
             ControllerOutcome(
                 spec,
@@ -189,11 +215,19 @@ def compare(
                 wall,
                 np.hypot(drift[:, 0], drift[:, 1]),
                 own,
+                swung,
             )
         )
     assert t_s is not None and reference is not None
     return CompareResult(
-        mission, vehicle.name, settings, t_s, reference, tuple(outcomes), sim_vehicle_name=flown.name
+        mission,
+        vehicle.name,
+        settings,
+        t_s,
+        reference,
+        tuple(outcomes),
+        sim_vehicle_name=flown.name,
+        drawn=drawn_vehicles(flown, cases) if settings.runs > 1 else None,
     )
 
 

@@ -150,7 +150,8 @@ def tracking_error(reference: np.ndarray, position: np.ndarray) -> np.ndarray:
     return e
 
 
-def _window(t_s: np.ndarray, settings: MetricSettings) -> np.ndarray:
+def window_mask(t_s: np.ndarray, settings: MetricSettings) -> np.ndarray:
+    """The samples of ``t_s`` (s) the metrics judge: start_s..end_s (default: all); at least 2."""
     start = t_s[0] if settings.start_s is None else settings.start_s
     end = t_s[-1] if settings.end_s is None else settings.end_s
     mask = (t_s >= start) & (t_s <= end)
@@ -232,7 +233,7 @@ def evaluate(signals: RunSignals, settings: MetricSettings = MetricSettings()) -
 
 def _evaluate(signals: RunSignals, settings: MetricSettings) -> Evaluation:
     t_all = np.asarray(signals.t_s, dtype=float)
-    mask = _window(t_all, settings)
+    mask = window_mask(t_all, settings)
     t_s = t_all[mask]
     ref = np.asarray(signals.reference, dtype=float)[mask]
     pos = np.asarray(signals.position, dtype=float)[mask]

@@ -236,3 +236,25 @@ def step_info(
     peak = np.where(valid, np.abs(np.take_along_axis(y, i_peak[None], axis=0)[0]), nan)
     peak_time = np.where(valid, rel_t[i_peak], nan)
     return StepInfo(rise, settle, overshoot, undershoot, peak, peak_time)
+
+
+def swings(t_s: np.ndarray, e: np.ndarray, window_s: float) -> np.ndarray:
+    """How many times e, over the last ``window_s`` seconds and less its mean there, passes
+    from above +h to below -h or back, h a quarter of its peak-to-peak there (count, shape of
+    e without time). A monotone creep through the window swings once (or not at all); an
+    oscillation of one period or more at least twice. The band h keeps noise around the mean
+    from counting."""
+    if not window_s > 0:
+        raise ValueError(f"window = {window_s!r} s: expected a positive number")
+    e = np.asarray(e, dtype=float)
+    t_s = _check_time(t_s, e)
+    tail = e[t_s >= t_s[-1] - window_s]
+    centred = tail - tail.mean(axis=0)
+    h = (tail.max(axis=0) - tail.min(axis=0)) / 4.0
+    side = np.where(centred > h, 1, np.where(centred < -h, -1, 0))
+    last = np.zeros(side.shape[1:], dtype=int)
+    count = np.zeros(side.shape[1:])
+    for now in side:
+        count += (now != 0) & (last != 0) & (now != last)
+        last = np.where(now != 0, now, last)
+    return count
