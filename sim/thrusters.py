@@ -134,4 +134,8 @@ class ThrusterBank:
         lagged_mid = target + gap * self._decay_mid
         self._lagged = target + gap * self._decay_end
         thrust = np.interp(lagged_mid, self._curve_command, self._curve_thrust)
-        return thrust @ self._allocation_t
+        if len(self._shape) == 1:  # one vehicle
+            return thrust @ self._allocation_t
+        # a batch: einsum, not @, so each vehicle gets the same bits whatever the batch size (a
+        # BLAS matmul's result depends on the shape in the last bit)
+        return np.einsum("...j,ji->...i", thrust, self._allocation_t)

@@ -64,6 +64,14 @@ class Allocation:
     scale: np.ndarray
 
 
+def _rowwise(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """x (..., j) times matrix (j, i), row by row: each row's product is the same to the last
+    bit however many rows x has (a BLAS matmul's is not: its kernel depends on the shape, so a
+    vehicle flown alone and in a batch drifted apart; tests/station/review/test_review_batch.py).
+    One wrench (1-D, the station's loop) gets the bits of a batch row."""
+    return np.einsum("...j,ji->...i", x, matrix)
+
+
 def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Largest a in [0, 1] with lo <= base + a step <= hi for every thruster (last axis).
 
@@ -224,7 +232,7 @@ class Allocator:
         thrust = np.zeros(demand.shape[:-1] + (self.n_thrusters,))
         scale = np.ones(demand.shape[:-1])
         for rows, block in self._group_maps:
-            step = demand[..., rows] @ block
+            step = _rowwise(demand[..., rows], block)
             factor = _feasible_scale(thrust, step, lo, hi)
             thrust = np.minimum(np.maximum(thrust + factor[..., np.newaxis] * step, lo), hi)
             scale = np.minimum(scale, factor)
@@ -241,20 +249,24 @@ class Allocator:
         # B_w^+ tau, all groups at once (every row allocated and contiguous: no gather, the
         # same operands, so the same product)
         gathered = demand if self._all_rows and demand.flags.c_contiguous else demand[..., self.rows]
-        thrust = gathered @ self._pinv_T
+        thrust = _rowwise(gathered, self._pinv_T)
         if thrust.ndim == 1:
             one = self._feasible_one(thrust)
             if one is not None:
                 return one
-        if ((thrust <= hi) & (thrust >= lo)).all():
-            scale = np.ones(demand.shape[:-1])  # feasible as asked: the common case
-        else:
-            thrust, scale = self._saturate(demand)
+        scale = np.ones(demand.shape[:-1])  # feasible as asked: the common case
+        infeasible = ~((thrust <= hi) & (thrust >= lo)).all(axis=-1)
+        if infeasible.any():  # only those wrenches: a row's thrusts never depend on another row's
+            if thrust.ndim == 1:
+                thrust, scale = self._saturate(demand)
+            else:
+                thrust = thrust.copy()
+                thrust[infeasible], scale[infeasible] = self._saturate(demand[infeasible])
         if self._has_bias:
             room = _feasible_scale(thrust, np.broadcast_to(self.bias, thrust.shape), lo, hi)
             thrust = thrust + room[..., np.newaxis] * self.bias
         saturated = (thrust >= self._hi_at) | (thrust <= self._lo_at)
-        return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=scale)
+        return Allocation(thrust_n=thrust, achieved=_rowwise(thrust, self._B_T), saturated=saturated, scale=scale)
 
     def _feasible_one(self, thrust: np.ndarray) -> Allocation | None:
         """:meth:`allocate` for one wrench whose unconstrained thrusts are within the limits
@@ -282,4 +294,4 @@ class Allocator:
             thrust = np.array(t)
         lo_at, hi_at = self._lo_at_list, self._hi_at_list
         saturated = np.array([t[i] >= hi_at[i] or t[i] <= lo_at[i] for i in range(n)])
-        return Allocation(thrust_n=thrust, achieved=thrust @ self._B_T, saturated=saturated, scale=np.ones(()))
+        return Allocation(thrust_n=thrust, achieved=_rowwise(thrust, self._B_T), saturated=saturated, scale=np.ones(()))

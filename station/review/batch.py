@@ -13,7 +13,13 @@ One tick for all N vehicles at once, no processes:
 
 There is no safety supervisor: a row whose control output is not finite latches to neutral
 thrust and counts one failsafe event, as the station's supervisor would trip. Each vehicle's
-noise comes from its own generator, so a vehicle gives the same run alone or in a batch.
+noise comes from its own generator and every step treats each row on its own (the allocator
+scales only the rows that need it; the products are row-wise einsums, whose last bit, unlike a
+BLAS matmul's, does not depend on the batch's size), so a vehicle gives the same run, to the
+last bit, alone or in a batch (tests/station/review/test_review_batch.py). Which vehicle a row
+*is* depends on how it was drawn: ``ensemble_cases`` and ``monte_carlo_cases`` draw row i from
+streams shared by all n rows, so row i of an n-vehicle draw is another vehicle at another n
+(draw the same n and take row i to fly it alone).
 """
 
 from __future__ import annotations

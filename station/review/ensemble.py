@@ -9,8 +9,13 @@ is issue 11's: damping x0.5..1.5, mass and added mass x0.7..1.3, current 0..0.25
 direction, no extra latency; the tuning ensemble (``TUNING_SPREAD``) adds latency 0..0.15 s,
 as a HIL link has (tests/station/test_incidents.py: gains tuned without it limit-cycled).
 
-``ensemble_cases(vehicle, n, spread, seed)`` draws the vehicles (pure: the same seed gives the
-same vehicles); the station's model stays the nominal ``vehicle`` (run_batch's ``nominal``).
+``ensemble_cases(vehicle, n, spread, seed)`` draws the vehicles (pure: the same seed and n give
+the same vehicles); the station's model stays the nominal ``vehicle`` (run_batch's ``nominal``).
+Vehicle i depends on n as well as the seed: each factor is drawn for all n vehicles from one
+stream (every damping, then every mass, ...), so only the noise seeds and the first vehicle's
+damping are shared between two sizes. "Vehicle i" of a page therefore means row i of that
+page's n-vehicle draw (the page prints the drawn numbers, station.review.compare.drawn_vehicles);
+the draws were left as they are because the shipped gains were tuned on them.
 """
 
 from __future__ import annotations
@@ -59,8 +64,8 @@ TUNING_SPREAD = EnsembleSpread(latency_s=0.15)
 
 
 def ensemble_cases(vehicle: VehicleParams, n: int, spread: EnsembleSpread = EnsembleSpread(), *, seed: int = 0) -> list[VehicleCase]:
-    """``n`` vehicles drawn around ``vehicle`` (see the module docstring); the same seed gives
-    the same vehicles, currents and noise seeds."""
+    """``n`` vehicles drawn around ``vehicle`` (see the module docstring); the same seed and
+    ``n`` give the same vehicles, currents and noise seeds (vehicle i depends on n)."""
     if n < 1:
         raise ValueError(f"n = {n}: expected at least one vehicle")
     seq = np.random.SeedSequence(seed)

@@ -166,62 +166,66 @@ def fly_plant() -> dict[str, str]:
 # The four /vehicle/measurement digests re-recorded on branch review, 2026-12-22, when the topic
 # gained heading_age_s (the heading's own arrival, Measurement.heading_time_s): without that field
 # the contents hash to the digests before, and in these sim runs it equals attitude_age_s on every tick
+# Re-recorded on branch control, 2026-12-22, when the allocator's products (station/allocation.py)
+# and the batch plant's thrust-to-wrench product (sim/thrusters.py) became row-wise einsums, so a
+# vehicle's bits no longer depend on the batch size (a BLAS matmul's last bit does): the four
+# seeded runs' estimator- and thrust-fed topics and batch.6dof/4dof moved; the single plants did not
 GOLDEN: dict[str, dict[str, str]] = {
     "fsmc_northbound": {
-        "/control/axes": "27257102ac93e33b",
+        "/control/axes": "2c15a479cc8bcff7",
         "/control/reference": "a05a1189d047cd2a",
-        "/control/wrench": "d27109909717ff42",
+        "/control/wrench": "2e92a1bea93d1817",
         "/events": "316acf449083baa8",
         "/loop": "95a1ae4191a2ff89",
         "/safety": "4a706cba746f19d4",
-        "/tf": "4286356ef503ae17",
-        "/thrusters": "8a9352041b1f75b0",
+        "/tf": "15dd66cd5375996a",
+        "/thrusters": "5eb018ea4884371e",
         "/vehicle/health": "6c8f8c202faed667",
-        "/vehicle/measurement": "9749cb41a20e3083",
+        "/vehicle/measurement": "9bd7b323e23a0c38",
         "/vehicle/model": "b8f19f4e240d447e",
-        "/vehicle/state": "b97eb2a1950798f9"
+        "/vehicle/state": "4e11372b7cad934b"
     },
     "fsmc_yaw_faults": {
-        "/control/axes": "6cfe2626154fb291",
-        "/control/reference": "08598b1719a69924",
-        "/control/wrench": "de8475bd4663909a",
+        "/control/axes": "4b862ba7498d092f",
+        "/control/reference": "424f516e61c260a1",
+        "/control/wrench": "5d910b37c513284a",
         "/events": "408342ed9973cc47",
         "/loop": "8251443838429343",
         "/safety": "5ddc757f2857f403",
-        "/tf": "03407acd8fc315e0",
-        "/thrusters": "d543536521766501",
+        "/tf": "1a67d8729cbfcff8",
+        "/thrusters": "6eca7e48874a077f",
         "/vehicle/health": "6ec44b10ee2e5473",
-        "/vehicle/measurement": "7370ce6b94e77139",
+        "/vehicle/measurement": "09c2b6b41b7d0a70",
         "/vehicle/model": "5f34d19d6ac44de4",
-        "/vehicle/state": "20b70d78b7b32717"
+        "/vehicle/state": "9df4d757a817e78d"
     },
     "pid_depth_step": {
-        "/control/axes": "36d1a0e613135c48",
+        "/control/axes": "f4295f924ebe8032",
         "/control/reference": "98712ad319d82b70",
-        "/control/wrench": "12254d59f23c6b8c",
+        "/control/wrench": "908ec5e8f6dccf29",
         "/events": "df726960fc0b0f8a",
         "/loop": "af2d63c8a409b062",
         "/safety": "88325f8d6a94ef81",
-        "/tf": "431c03ba4a4301dd",
-        "/thrusters": "4bb07b1301df1fb7",
+        "/tf": "175cf9dc88f5350a",
+        "/thrusters": "8e9600373581159a",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "2c8b47e59818dca5",
+        "/vehicle/measurement": "7b16e99f4f414633",
         "/vehicle/model": "16db8c11994e0e89",
-        "/vehicle/state": "082fc86999460fa5"
+        "/vehicle/state": "9d0ddba95ca58f1d"
     },
     "smc_pool_box": {
-        "/control/axes": "c254a1d0d2075f83",
+        "/control/axes": "3dd6dbb4a384114e",
         "/control/reference": "98712ad319d82b70",
-        "/control/wrench": "04d79b786ca0bd34",
+        "/control/wrench": "d8e7ebda7922999b",
         "/events": "1dc14ad444cf7bcc",
         "/loop": "af2d63c8a409b062",
         "/safety": "88325f8d6a94ef81",
-        "/tf": "8e3eabea2a51f542",
-        "/thrusters": "620fabd221d95cef",
+        "/tf": "9acba2438d425b9b",
+        "/thrusters": "570db6544936c9db",
         "/vehicle/health": "9af7a68172ee56ae",
-        "/vehicle/measurement": "34b053e140cad726",
+        "/vehicle/measurement": "9af4e2b5af71e8db",
         "/vehicle/model": "16db8c11994e0e89",
-        "/vehicle/state": "722a629b4fa65fdd"
+        "/vehicle/state": "a41592a24632608f"
     },
     "batch": {
         "fsmc.position": "87274a3037e924dd",
@@ -242,9 +246,9 @@ GOLDEN: dict[str, dict[str, str]] = {
         "pid.attitude": "3fafbaa1d0e814ce"
     },
     "plant": {
-        "batch.6dof": "15679113dc71d5db",
+        "batch.6dof": "e3ac7e25ab399bed",
         "single.6dof": "8e50821b2056cd32",
-        "batch.4dof": "86120187b10cc68d",
+        "batch.4dof": "bad33e02af98961b",
         "single.4dof": "cbfdf2e8b32007fa"
     }
 }

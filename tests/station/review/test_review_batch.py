@@ -148,3 +148,51 @@ def test_measurement_delay_line() -> None:
     assert batch_mod.MeasurementDelay([0.0, 0.0, 0.0], 50.0)(0, x)[0] is x
     with pytest.raises(ValueError, match="latency"):
         batch_mod.MeasurementDelay([-0.1], 50.0)
+
+
+def test_the_allocator_treats_each_row_alone_to_the_last_bit(vehicle) -> None:  # type: ignore[no-untyped-def]
+    """A feasible wrench gets the same thrusts whether or not another row of its batch
+    saturates, and whatever the batch's size (before: one saturated row sent every row down
+    the group-by-group path, and a BLAS product's last bit depended on the shape)."""
+    from station.runtime import thruster_chain
+
+    _, allocator = thruster_chain(vehicle)
+    tau = np.random.default_rng(3).normal(size=(37, 6)) * 5.0
+    tau[::4] *= 100.0  # every fourth wrench beyond the thrusters
+    together = allocator.allocate(tau)
+    assert together.scale.min() < 1.0 and together.scale.max() == 1.0  # both kinds in the batch
+    for i in range(tau.shape[0]):
+        alone = allocator.allocate(tau[i : i + 1])
+        for name in ("thrust_n", "achieved", "saturated", "scale"):
+            assert np.array_equal(getattr(alone, name)[0], getattr(together, name)[i]), (i, name)
+
+
+
+def test_the_batch_plant_steps_each_vehicle_alone_to_the_last_bit(vehicle) -> None:  # type: ignore[no-untyped-def]
+    """sim.batch.BatchPlant under random commands: any slice of the vehicles, flown as its own
+    batch, ends in the same float64 state as in the whole batch (before: the BLAS product of
+    thrust and allocation matrix gave the last row of a batch other bits)."""
+    from sim.batch import BatchPlant
+    from station.review.ensemble import EnsembleSpread, ensemble_cases
+
+    cases = ensemble_cases(vehicle, 40, EnsembleSpread(), seed=1)
+    commands = np.random.default_rng(12).uniform(-0.6, 0.6, (100, 40, vehicle.n_thrusters))
+
+    def fly(rows: list[int]) -> np.ndarray:
+        chosen = [cases[i] for i in rows]
+        plant = BatchPlant(
+            [c.params for c in chosen],
+            currents_ned_m_s=np.array([c.current_ned_m_s for c in chosen]),
+            physics_dt_s=0.01,
+            model="6dof",
+            initial_eta=np.array([0.0, 0.0, 1.0, 0.05, -0.05, 0.3]),
+        )
+        for k in range(commands.shape[0]):
+            plant.set_commands(commands[k, rows])
+            plant.step(0.02)
+        return np.concatenate((plant.eta, plant.nu), axis=-1)
+
+    whole = fly(list(range(40)))
+    assert np.abs(whole[:, 0] - whole[0, 0]).max() > 1e-3  # the vehicles really differ
+    for a, b in ((0, 7), (1, 12), (25, 36), (30, 31), (39, 40)):
+        assert np.array_equal(fly(list(range(a, b))), whole[a:b]), (a, b)
