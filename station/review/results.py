@@ -212,7 +212,6 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Ex
             on = executor if settings.runs > 1 else None  # one vehicle is not worth a task
             began = time.perf_counter()
             result = compare(specs, mission, vehicle, settings, sim_vehicle=flown, executor=on)
-            write_compare(result, cfg.figures / name / label)
             wall[label] += time.perf_counter() - began
             comparisons[name][label] = result
     wall["comparisons"] = time.perf_counter() - start
@@ -223,12 +222,9 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Ex
         wall[section] = time.perf_counter() - began
         return done
 
-    def chattering() -> CompareResult:
-        chatter = chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed, flown)
-        write_compare(chatter, cfg.figures / "chattering")
-        return chatter
-
-    chatter = timed("chattering", chattering)
+    chatter = timed(
+        "chattering", lambda: chattering_study(specs, missions["paper_northbound"], vehicle, batch, cfg.seed, flown)
+    )
     check = timed("crosscheck", lambda: crosscheck(cfg, specs[0].source, log)) if cfg.crosscheck else None
     start = time.perf_counter()
     off = timed("off_design", lambda: off_design(cfg, specs, missions, vehicle, batch, log))
@@ -239,10 +235,10 @@ def run_all(cfg: ResultsConfig, log: Callable[[str], None] = print, executor: Ex
     observer = timed(
         "observer", lambda: observer_study(specs, missions, vehicle, batch, cfg.tuning, cfg.spread, observed, log)
     )
-    cfg.figures.mkdir(parents=True, exist_ok=True)
-    (cfg.figures / "observer.json").write_text(json.dumps(observer, indent=1) + "\n")
     wall["studies"] = time.perf_counter() - start
-    return Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall, off, alternatives, fixed, deadband, observer)
+    results = Results(cfg, batch, tuning, specs, comparisons, chatter, check, wall, off, alternatives, fixed, deadband, observer)
+    write_tables(results, with_figures=True)
+    return results
 
 
 def off_design(
@@ -263,7 +259,6 @@ def off_design(
         log(f"off-design {name}")
         settings = CompareSettings(runs=1, current_m_s=current, seed=cfg.seed, batch=batch)
         out[name] = compare(specs, mission, vehicle, settings, sim_vehicle=plant)
-        write_compare(out[name], cfg.figures / "off_design" / name)
     return out
 
 
@@ -287,9 +282,7 @@ def alternative_vehicles(
             flights[f"paper_northbound at {speed:g} m/s"] = slow_mission(missions["paper_northbound"], speed)
         for mission_name, mission in flights.items():
             log(f"vehicle {name}: {mission_name}")
-            result = compare(specs, mission, params, CompareSettings(runs=1, seed=cfg.seed, batch=batch))
-            write_compare(result, cfg.figures / "vehicles" / name / mission_name.replace(" ", "_").replace("/", ""))
-            out[name][mission_name] = result
+            out[name][mission_name] = compare(specs, mission, params, CompareSettings(runs=1, seed=cfg.seed, batch=batch))
     return out
 
 
@@ -334,7 +327,6 @@ def fixed_k_study(
         log(f"fuzzy vs fixed k {name} ({cfg.fixed_k_runs} vehicles)")
         settings = CompareSettings(runs=cfg.fixed_k_runs, seed=cfg.seed + 1, batch=batch, spread=cfg.spread)
         out[name] = compare(pair, mission, vehicle, settings, sim_vehicle=flown, executor=executor)
-        write_compare(out[name], cfg.figures / "fixed_k" / name)
     return out
 
 
@@ -375,24 +367,43 @@ def deadband_study(
                     "heading_iae": float(ev.axes["iae"][:, 3].mean()),
                 }
             )
-    cfg.figures.mkdir(parents=True, exist_ok=True)
-    (cfg.figures / "deadband.json").write_text(json.dumps(rows, indent=2) + "\n")
     return rows
 
 
-def rewrite_tables(results: Results) -> None:
-    """compare.json and compare.md of every comparison of a kept run, from this checkout's
-    code (the figures stay as the run drew them)."""
+def compare_folders(results: Results) -> list[tuple[CompareResult, Path]]:
+    """Every comparison of ``results`` and the folder under its docs' figures it is written to:
+    the one table run_all writes by and rewrite_tables rewrites by."""
     figures = results.config.figures
-    for name, pair in results.comparisons.items():
-        for label, result in pair.items():
-            write_compare(result, figures / name / label, with_figures=False)
-    for name, result in results.off_design.items():
-        write_compare(result, figures / "off_design" / name, with_figures=False)
-    for name, result in results.fixed_k.items():
-        write_compare(result, figures / "fixed_k" / name, with_figures=False)
+    out = [(r, figures / name / label) for name, pair in results.comparisons.items() for label, r in pair.items()]
     if results.chattering is not None:
-        write_compare(results.chattering, figures / "chattering", with_figures=False)
+        out.append((results.chattering, figures / "chattering"))
+    out += [(r, figures / "off_design" / name) for name, r in results.off_design.items()]
+    out += [
+        (r, figures / "vehicles" / vehicle / mission.replace(" ", "_").replace("/", ""))
+        for vehicle, flights in results.alternatives.items()
+        for mission, r in flights.items()
+    ]
+    out += [(r, figures / "fixed_k" / name) for name, r in results.fixed_k.items()]
+    return out
+
+
+def write_tables(results: Results, *, with_figures: bool) -> None:
+    """compare.json and compare.md (and, ``with_figures``, the plots) of every comparison, and
+    the dead-band and observer studies' JSON, under ``results.config.figures``."""
+    for result, folder in compare_folders(results):
+        write_compare(result, folder, with_figures=with_figures)
+    figures = results.config.figures
+    figures.mkdir(parents=True, exist_ok=True)
+    if results.deadband:
+        (figures / "deadband.json").write_text(json.dumps(results.deadband, indent=2) + "\n")
+    if results.observer:
+        (figures / "observer.json").write_text(json.dumps(results.observer, indent=1) + "\n")
+
+
+def rewrite_tables(results: Results) -> None:
+    """The tables of every comparison of a kept run, from this checkout's code (the plots
+    stay as the run drew them)."""
+    write_tables(results, with_figures=False)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -433,18 +444,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--keep",
         type=Path,
         default=None,
-        help="also pickle what the page is made of to this file (the page can then be re-rendered with --render)",
+        help="also pickle what the page is made of to this file (the page can then be re-rendered with --render;"
+        " keep it where only you can write: --render unpickles it)",
     )
     parser.add_argument(
         "--render",
         type=Path,
         default=None,
-        help="write the page from a run kept with --keep, flying nothing (the page's text from this checkout)",
+        help="write the page and every comparison's tables into --docs from a run kept with --keep, flying nothing"
+        " (the text from this checkout, the plots as the run drew them). The file is unpickled (pickle.load), which"
+        " runs whatever code it names: render only a file you made yourself",
     )
     args = parser.parse_args(argv)
     if args.render is not None:
         with args.render.open("rb") as fh:
-            kept: Results = pickle.load(fh)
+            kept: Results = pickle.load(fh)  # trusted: the --help says so
+        kept = replace(kept, config=replace(kept.config, docs=args.docs))  # into --docs, not the kept run's checkout
         rewrite_tables(kept)
         print(write_page(kept))
         return 0
