@@ -243,7 +243,8 @@ def swings(t_s: np.ndarray, e: np.ndarray, window_s: float) -> np.ndarray:
     from above +h to below -h or back, h a quarter of its peak-to-peak there (count, shape of
     e without time). A monotone creep through the window swings once (or not at all); an
     oscillation of one period or more at least twice. The band h keeps noise around the mean
-    from counting."""
+    from counting. The mean is the only trend taken out: a cycle riding a drift larger than
+    its own peak-to-peak over the window counts as one swing, like a creep."""
     if not window_s > 0:
         raise ValueError(f"window = {window_s!r} s: expected a positive number")
     e = np.asarray(e, dtype=float)

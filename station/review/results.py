@@ -45,7 +45,15 @@ from station.review.evaluate import MetricSettings, evaluate
 from station.review.observer import ObserverSettings, observer_study
 from station.review.pitch import pitch_authority
 from station.review.report import report
-from station.review.results_model import COMMAND, CROSSCHECK_MISSION, KINDS, MISSIONS, Results, ResultsConfig
+from station.review.results_model import (
+    COMMAND,
+    CROSSCHECK_MISSION,
+    DEADBAND_VEHICLES,
+    KINDS,
+    MISSIONS,
+    Results,
+    ResultsConfig,
+)
 from station.review.results_page import write_page
 from station.review.tuning import AXIS_MISSIONS, tune_controller, write_tuned
 from station.sweep.engine import Executor, check_workers, open_executor
@@ -341,10 +349,10 @@ def deadband_study(
     batch: BatchSettings,
     log: Callable[[str], None],
 ) -> list[dict[str, Any]]:
-    """Holding depth (after the step, from 20 s) in a 0.1 m/s current, 6 vehicles of the
+    """Holding depth (after the step, from 20 s) in a 0.1 m/s current, DEADBAND_VEHICLES vehicles of the
     nominal file: neutral flips, chattering split and the depth error, for each controller
     without dead-band handling, with the hysteresis alone, the bias alone and the shipped pair."""
-    cases = monte_carlo_cases(vehicle, 6, perturb=0.0, current_m_s=0.1, seed=cfg.seed + 2)
+    cases = monte_carlo_cases(vehicle, DEADBAND_VEHICLES, perturb=0.0, current_m_s=0.1, seed=cfg.seed + 2)
     variants = [*DEADBAND_VARIANTS, (batch.null_bias_n, batch.deadband_hysteresis_n)]
     rows = []
     for spec in specs:
@@ -356,6 +364,7 @@ def deadband_study(
             rows.append(
                 {
                     "controller": spec.label,
+                    "vehicles": len(cases),
                     "null_bias_n": bias,
                     "hysteresis_n": hysteresis,
                     "shipped": (bias, hysteresis) == (batch.null_bias_n, batch.deadband_hysteresis_n),

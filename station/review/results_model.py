@@ -18,6 +18,7 @@ COMMAND = "python -m station.review.results"
 MISSIONS = ("paper_northbound", "paper_yaw", "depth_step")
 KINDS = ("fsmc", "smc", "pid")
 CROSSCHECK_MISSION = "paper_yaw"
+DEADBAND_VEHICLES = 6  # nominal vehicles of the dead-band study (each its own noise)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 import station
 from station.control.types import AXES
 from station.review.compare import CompareResult, ControllerOutcome
-from station.review.results_model import COMMAND, CROSSCHECK_MISSION, Results
+from station.review.results_model import COMMAND, CROSSCHECK_MISSION, DEADBAND_VEHICLES, Results
 from station.review.verdict import ABS_TOL, Verdict, paired_verdict
 
 AXIS_KEYS = ("iae", "overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error", "effort")
@@ -322,12 +322,17 @@ def _own_p95(o: ControllerOutcome, axis: int) -> float:
     return math.nan if o.estimate_steady_state is None else _p95(np.atleast_2d(o.estimate_steady_state)[:, axis])
 
 
+def _window_s(results: Results) -> float:
+    """The steady-state window (s) the Monte Carlo was judged over."""
+    return float(next(iter(results.comparisons.values()))["monte_carlo"].settings.metrics.steady_window_s)
+
+
 def _every_axis(results: Results) -> list[str]:
     """FSMC against SMC and PID on IAE of every axis (Monte Carlo, paired), with each
     controller's p95 steady-state error and limit-cycle peak-to-peak, and roll/pitch."""
     lines = [
         "Every controlled axis, not only the stepped one (Monte Carlo, paired; p95 over the vehicles). Steady-state "
-        "error and peak-to-peak are over the last 5 s; heading in degrees. Steady state is of the true position; "
+        f"error and peak-to-peak are over the last {_window_s(results):g} s; heading in degrees. Steady state is of the true position; "
         "'of the estimate' is the same error of what the controller saw (the true error adds the estimator's drift, "
         "which no controller can see).",
         "",
@@ -448,8 +453,9 @@ def _targets(results: Results) -> list[str]:
             f"{'reached' if div == 0 and lc == 0 else 'NOT reached'}: {div} diverged, {lc} limit-cycling "
             f"of {runs * len(results.comparisons)}"
         )
+    first_mc = next(iter(results.comparisons.values()))["monte_carlo"]
     lines.append(
-        "| no divergence, no limit cycle above 5 cm / 2 deg (all missions) | "
+        f"| no divergence, no limit cycle above {_bound_text(first_mc)} (all missions) | "
         + " | ".join(cells[k] for k in ("fsmc", "smc", "pid"))
         + " |"
     )
@@ -533,11 +539,13 @@ def _brief_row(o: ControllerOutcome, stepped: int) -> str:
     )
 
 
-BRIEF_HEAD = [
-    "| controller | IAE stepped axis | steady-state error surge, sway, heave (m), yaw (deg) | peak-to-peak last 5 s "
-    "(same units) | worst heading error (deg) | worst roll/pitch (deg) | dead-band-free TV (1/s) | verdict |",
-    "|---|---|---|---|---|---|---|---|",
-]
+def _brief_head(result: CompareResult) -> list[str]:
+    return [
+        "| controller | IAE stepped axis | steady-state error surge, sway, heave (m), yaw (deg) | peak-to-peak last "
+        f"{result.settings.metrics.steady_window_s:g} s (same units) | worst heading error (deg) | worst roll/pitch (deg) "
+        "| dead-band-free TV (1/s) | verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
 
 
 def _off_design(results: Results) -> list[str]:
@@ -552,7 +560,7 @@ def _off_design(results: Results) -> list[str]:
         "",
     ]
     for name, result in results.off_design.items():
-        lines += [f"**{name}**", "", *BRIEF_HEAD]
+        lines += [f"**{name}**", "", *_brief_head(result)]
         axis = stepped_axis(result)
         lines += [_brief_row(o, axis) for o in result.outcomes]
         lines.append("")
@@ -587,7 +595,7 @@ def _alternatives(results: Results) -> list[str]:
     ]
     for vehicle, by_mission in results.alternatives.items():
         for name, result in by_mission.items():
-            lines += [f"**{vehicle}, {name}**", "", *BRIEF_HEAD]
+            lines += [f"**{vehicle}, {name}**", "", *_brief_head(result)]
             axis = stepped_axis(result)
             lines += [_brief_row(o, axis) for o in result.outcomes]
             lines.append("")
@@ -636,52 +644,65 @@ def _fixed_k(results: Results) -> list[str]:
     return lines
 
 
-def _ensemble_cases(results: Results, result: CompareResult) -> list[Any] | None:
-    """The Monte Carlo's vehicles again (same vehicle, spread, count and seed: the same draws)."""
-    s = result.settings
-    if s.spread is None or s.runs < 2:
-        return None
-    from station.config.vehicle import load_vehicle
-    from station.paths import shipped
-    from station.plant import simulated_vehicle
-    from station.review.ensemble import ensemble_cases
-
-    cfg = results.config
-    vehicle = load_vehicle(shipped("vehicles", cfg.vehicle)).to_params()
-    flown = simulated_vehicle(vehicle, cfg.sim_vehicle, None) or vehicle
-    return [vehicle, ensemble_cases(flown, s.runs, s.spread, seed=s.seed)]
-
-
 DOF_INDEX = {"surge": 0, "sway": 1, "heave": 2, "yaw": 5}
 
 
+def _limits(result: CompareResult) -> np.ndarray:
+    """The limit-cycle bound per axis (m, m, m, rad) the comparison was judged with."""
+    return np.asarray(result.settings.metrics.limit_cycle_limit, dtype=float)
+
+
+def _bound_text(result: CompareResult) -> str:
+    """The limit-cycle bound as the page words it ("5 cm / 2 deg"), from the settings."""
+    lim = _limits(result)
+    cm = sorted({f"{100.0 * x:g}" for x in lim[:3]})
+    return f"{'/'.join(cm)} cm / {math.degrees(lim[3]):g} deg"
+
+
+def _shape(swings: np.ndarray | None, i: int, flagged: list[int]) -> str:
+    """'oscillating' when the error swings across its window's mean at least twice on a flagged
+    axis, 'creeping' when it goes one way (station.review.metrics.swings), '-' if not recorded."""
+    if swings is None or not flagged:
+        return "-"
+    return "oscillating" if float(np.max(np.atleast_2d(swings)[i, flagged])) >= 2.0 else "creeping"
+
+
 def _failures(results: Results) -> list[str]:
-    """Every diverged or limit-cycling Monte Carlo run: which vehicle, which axis, how."""
+    """Every diverged or limit-cycling Monte Carlo run: which vehicle (its row of the flown
+    draw, with the numbers it was drawn with, kept in the result), which axis, how, and whether
+    the flagged error oscillates or creeps."""
     rows = []
     worst_scale: list[float] = []  # each failed run's lower of surge and sway damping, as drawn
     worst_axes: list[str] = []  # its mission
     horizontal: np.ndarray | None = None  # every drawn vehicle's lower of surge and sway damping
     tipped = 0
     worst_ratio = 0.0  # the largest peak-to-peak / bound of a limit-cycling run (inf once one diverged)
-    cached: dict[tuple[int, int], list[Any] | None] = {}
+    per: dict[str, int] = {sp.label: 0 for sp in results.specs}  # flagged runs per controller
+    shapes: dict[str, dict[str, int]] = {sp.label: {} for sp in results.specs}  # controller -> shape -> count
+    window_s = runs = seed = None
+    first = None
     for name, pair in results.comparisons.items():
         mc = pair["monte_carlo"]
-        key = (mc.settings.runs, mc.settings.seed)
-        if key not in cached:
-            cached[key] = _ensemble_cases(results, mc)
-        drawn = cached[key]
+        first = first or mc
+        window_s, runs, seed = mc.settings.metrics.steady_window_s, mc.settings.runs, mc.settings.seed
+        drawn = getattr(mc, "drawn", None)
+        limits = _limits(mc)
         for o in mc.outcomes:
             ev = o.evaluation
             bad = np.nonzero((np.atleast_1d(ev.run["diverged"]) > 0) | (np.atleast_1d(ev.run["limit_cycle"]) > 0))[0]
             p2p = np.atleast_2d(ev.axes["limit_cycle_p2p"])
-            limits = np.asarray((0.05, 0.05, 0.05, math.radians(2.0)))
+            swings = getattr(o, "limit_cycle_swings", None)
             for i in bad:
                 word = "diverged" if ev.run["diverged"][i] > 0 else "limit cycle"
                 worst_ratio = max(worst_ratio, float(np.max(p2p[i] / limits)) if word == "limit cycle" else math.inf)
+                flagged = [a for a in range(4) if p2p[i, a] > limits[a]]
+                shape = "-" if word == "diverged" else _shape(swings, int(i), flagged)
+                per[o.spec.label] = per.get(o.spec.label, 0) + 1
+                tally = shapes.setdefault(o.spec.label, {})
+                tally[shape] = tally.get(shape, 0) + 1
                 beyond = ", ".join(
                     f"{AXES[a]} {_fmt(p2p[i, a] * (math.degrees(1.0) if a == 3 else 1.0))} {UNITS[a] if a != 3 else 'deg'}"
-                    for a in range(4)
-                    if p2p[i, a] > limits[a]
+                    for a in flagged
                 )
                 att = ev.attitude.get("max_abs") if ev.attitude else None
                 if att is not None and np.atleast_2d(att).shape[0] != p2p.shape[0]:
@@ -691,38 +712,46 @@ def _failures(results: Results) -> list[str]:
                     tipped += 1
                 vehicle_cells = "- | - | -"
                 if drawn is not None:
-                    nominal, cases = drawn
-                    case = cases[i]
-                    q0 = np.asarray(nominal.quadratic_damping, dtype=float)
-                    q = np.asarray(case.params.quadratic_damping, dtype=float)
-                    scale = {ax: q[j] / q0[j] if q0[j] else math.nan for ax, j in DOF_INDEX.items()}
-                    worst_scale.append(min(scale["surge"], scale["sway"]))
+                    row = drawn[i]
+                    worst_scale.append(min(row[0], row[1]))
                     worst_axes.append(name)
                     if horizontal is None:
-                        horizontal = np.array(
-                            [min(c.params.quadratic_damping[0] / q0[0], c.params.quadratic_damping[1] / q0[1]) for c in cases]
-                        )
-                    cur = case.current_ned_m_s
-                    speed = math.hypot(cur[0], cur[1])
-                    towards = math.degrees(math.atan2(cur[1], cur[0])) % 360.0
+                        horizontal = np.minimum(drawn[:, 0], drawn[:, 1])
+                    speed = math.hypot(row[5], row[6])
+                    towards = math.degrees(math.atan2(row[6], row[5])) % 360.0
                     vehicle_cells = (
-                        ", ".join(f"{scale[ax]:.2f}" for ax in DOF_INDEX)
-                        + f" | {case.params.mass_kg / nominal.mass_kg:.2f}"
+                        ", ".join(f"{x:.2f}" for x in row[:4])
+                        + f" | {row[4]:.2f}"
                         + f" | {speed:.2f} towards {towards:.0f}"
                     )
-                rows.append(f"| {name} | {o.spec.label} | {int(i)} | {word} | {beyond or '-'} | {vehicle_cells} | {worst_att} |")
-    if not rows:
+                rows.append(
+                    f"| {name} | {o.spec.label} | {int(i)} | {word} | {shape} | {beyond or '-'} | {vehicle_cells} | {worst_att} |"
+                )
+    if not rows or first is None:
         return ["No Monte Carlo run diverged or limit-cycled."]
     lines = [
-        "Every Monte Carlo run that diverged or limit-cycled (peak-to-peak over the last 5 s beyond 5 cm / 2 deg), "
-        "with its vehicle as the ensemble drew it (damping and mass as multiples of the file's; the current in m/s "
-        "and the compass direction it flows towards):",
+        f"Every Monte Carlo run that diverged or limit-cycled (peak-to-peak over the last {window_s:g} s beyond "
+        f"{_bound_text(first)}), with its vehicle as the ensemble drew it and the flight kept it (damping and mass as "
+        "multiples of the file's; the current in m/s and the compass direction it flows towards). The vehicle is "
+        f"its row of the {runs:,}-vehicle draw of seed {seed} (station.review.ensemble.ensemble_cases: a vehicle's "
+        "draw depends on the count as well as the seed; a row flies the same alone or in the batch). Shape: "
+        "*oscillating* when the error on a flagged axis swings across its mean over the window at least twice "
+        "(beyond a quarter of its peak-to-peak either side), *creeping* when it goes one way, a slow return that the "
+        "peak-to-peak counts as well (station.review.metrics.swings):",
         "",
-        "| mission | controller | vehicle | verdict | axes beyond the bound (peak-to-peak) | damping surge, sway, heave, "
-        "yaw | mass | current | largest roll / pitch (deg) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| mission | controller | vehicle | verdict | shape | axes beyond the bound (peak-to-peak) | damping surge, sway, "
+        "heave, yaw | mass | current | largest roll / pitch (deg) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
         *rows,
     ]
+    summary = "; ".join(
+        f"{label} {n}" + (
+            " (" + ", ".join(f"{c} {k}" for k, c in sorted(shapes[label].items()) if k != "-") + ")"
+            if any(k != "-" for k in shapes.get(label, {})) else ""
+        )
+        for label, n in per.items()
+    )
+    lines += ["", f"Runs per controller: {summary}."]
     if worst_scale and horizontal is not None:
         top = max(worst_scale)
         share = int(np.sum(horizontal <= top + 1e-12))
@@ -736,8 +765,7 @@ def _failures(results: Results) -> list[str]:
         if worst_ratio < 2.0:
             lines[-1] += (
                 f" None diverged, and none is beyond {worst_ratio:.2f} x its bound: the peak-to-peak over the last "
-                "5 s just over the bound, not a saturated cycle of issue 11's kind (a slow return to the reference "
-                "counts as well: the metric does not tell a creep from a cycle)."
+                f"{window_s:g} s just over the bound, not a saturated cycle of issue 11's kind."
             )
         elif top < 0.7:
             lines[-1] += (
@@ -747,10 +775,8 @@ def _failures(results: Results) -> list[str]:
                 "limit and cycles"
                 + ("; a cycle that grows into pitch or roll tips the vehicle over and the run diverges." if tipped else ".")
             )
-            per = {sp.label: sum(1 for r in rows if r.split(" | ")[1] == sp.label) for sp in results.specs}
             gains = {sp.label: sp.config.model_dump(mode="json").get("surge", {}) for sp in results.specs}
             fsmc, smc = gains.get("fsmc", {}), gains.get("smc", {})
-            lines[-1] += " Runs per controller: " + ", ".join(f"{k} {n}" for k, n in per.items()) + "."
             if "k_max" in fsmc and "k" in smc:
                 narrow = " (its adaptation range narrow)" if fsmc["k_max"] < 1.5 * fsmc["k_min"] else ""
                 lines[-1] += (
@@ -760,12 +786,18 @@ def _failures(results: Results) -> list[str]:
     return lines
 
 
+def _deadband_vehicles(results: Results) -> int:
+    """The dead-band study's vehicle count, as flown (rows kept before it was recorded: the constant)."""
+    return int(results.deadband[0].get("vehicles", DEADBAND_VEHICLES)) if results.deadband else DEADBAND_VEHICLES
+
+
 def _deadband(results: Results) -> list[str]:
     rows = results.deadband
     if not rows:
         return ["(skipped)"]
     lines = [
-        "Holding depth after depth_step's dive (window from 20 s) in a 0.1 m/s current, 6 nominal vehicles with their "
+        f"Holding depth after depth_step's dive (window from 20 s) in a 0.1 m/s current, {_deadband_vehicles(results)} "
+        "nominal vehicles with their "
         "own sensor noise, for each controller: no dead-band handling, the thruster map's branch hysteresis alone, "
         "the bias with a hysteresis band, and the shipped setting (the allocator's null-space bias alone; the band is "
         "off by default because it broke the heading hold against the simulated ArduSub in passthrough, see "
@@ -833,11 +865,6 @@ def _observer(results: Results) -> list[str]:
 WALL_SECTIONS = (
     ("nominal", "nominal runs"),
     ("monte_carlo", "Monte Carlo"),
-    (
-        "monte_carlo_reflown",
-        "the Monte Carlo flown again after the sweep engine joined every chunk's roll/pitch (a77d84a; the same "
-        "vehicles and bits, the tables on this page are from this flight)",
-    ),
     ("chattering", "sgn(s) study"),
     ("crosscheck", "station-loop cross-check"),
     ("off_design", "off-design"),
@@ -853,7 +880,8 @@ def _budget(results: Results, mc_wall: float) -> list[str]:
     cfg = results.config
     counts = (
         f"the Monte Carlo flies **{cfg.runs:,} vehicles** per controller and mission; the fuzzy-against-fixed-k "
-        f"study {cfg.fixed_k_runs:,}, the observer study {cfg.observer_runs:,}, the dead-band study 6; the nominal, "
+        f"study {cfg.fixed_k_runs:,}, the observer study {cfg.observer_runs:,}, the dead-band study "
+        f"{_deadband_vehicles(results)}; the nominal, "
         "off-design and other-vehicle runs one vehicle each"
     )
     if cfg.runs >= 1000:

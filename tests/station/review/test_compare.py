@@ -187,3 +187,31 @@ def test_depth_step_drift_before_bottom_lock_is_the_estimates_not_the_controller
     assert true_sway > 0.2  # the current flows east for seconds before the DVL locks
     assert own_sway < 0.02
     assert abs(float(o.final_estimate_error_m[0]) - true_sway) < 0.03
+
+
+def test_estimate_steady_state_checks_its_window_as_the_metrics_do() -> None:
+    """The same checked window as evaluate (a window holding under two samples is an error
+    that says so, not an empty slice)."""
+    t = np.arange(0.0, 10.0, 0.02)
+    ref = np.zeros((t.size, 4))
+    est = np.zeros((t.size, 3, 4))
+    with pytest.raises(ValueError, match="window 20..30 s holds 0 samples"):
+        estimate_steady_state(t, ref, est, MetricSettings(start_s=20.0, end_s=30.0))
+
+
+def test_a_monte_carlo_keeps_its_drawn_vehicles_and_each_runs_swings() -> None:
+    """CompareResult.drawn is the flown cases' numbers (station.review.compare.drawn_vehicles),
+    so a page shows those; ControllerOutcome.limit_cycle_swings one count per run and axis."""
+    from station.review.compare import drawn_vehicles
+    from station.review.ensemble import EnsembleSpread, ensemble_cases
+
+    vehicle = load_vehicle("bluerov2_heavy").to_params()
+    settings = CompareSettings(runs=3, seed=2, duration_s=3.0, spread=EnsembleSpread(), batch=BatchSettings(plant="4dof"))
+    result = compare(resolve_controllers(["smc"]), load_mission("paper_yaw"), vehicle, settings)
+    cases = ensemble_cases(vehicle, 3, EnsembleSpread(), seed=2)
+    assert result.drawn is not None and np.array_equal(result.drawn, drawn_vehicles(vehicle, cases))
+    q0 = np.asarray(vehicle.quadratic_damping)
+    assert result.drawn[1, 1] == pytest.approx(cases[1].params.quadratic_damping[1] / q0[1])
+    assert result.drawn[2, 4] == pytest.approx(cases[2].params.mass_kg / vehicle.mass_kg)
+    assert tuple(result.drawn[0, 5:]) == cases[0].current_ned_m_s[:2]
+    assert result.outcomes[0].limit_cycle_swings is not None and result.outcomes[0].limit_cycle_swings.shape == (3, 4)

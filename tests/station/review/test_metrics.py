@@ -183,3 +183,21 @@ def test_peak_to_peak_over_the_last_window() -> None:
     assert float(m.peak_to_peak(t, e, 5.0)) == pytest.approx(0.04, rel=1e-3)
     with pytest.raises(ValueError, match="window"):
         m.peak_to_peak(t, e, 0.0)
+
+
+def test_swings_tell_a_creep_from_an_oscillation() -> None:
+    """A monotone return swings at most once over the window; a cycle of two periods at least
+    twice; noise far below the peak-to-peak around a creep adds none (the quarter band)."""
+    t = np.arange(0.0, 10.0, 0.02)
+    creep = 0.3 * np.exp(-t / 4.0)
+    noisy = creep + np.random.default_rng(0).normal(0.0, 1e-4, t.size)
+    cycle = 0.03 * np.sin(2 * math.pi * 0.4 * t)  # two periods in the last 5 s
+    drift_cycle = 0.004 * t + 0.03 * np.sin(2 * math.pi * 0.4 * t)  # drifting less than the cycle's p2p
+    e = np.stack((creep, noisy, cycle, drift_cycle), axis=-1)
+    got = m.swings(t, e, 5.0)
+    assert got.shape == (4,)
+    assert got[0] <= 1 and got[1] <= 1
+    assert got[2] >= 2 and got[3] >= 2
+    assert m.swings(t, np.zeros((t.size, 2)), 5.0).tolist() == [0.0, 0.0]  # flat: nothing beyond the band
+    with pytest.raises(ValueError, match="window"):
+        m.swings(t, e, 0.0)
