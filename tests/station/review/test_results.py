@@ -91,7 +91,7 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
     # kept and re-rendered without flying: the same page; at 1,000 vehicles no reduced-budget line
     kept = tmp_path / "kept.pkl"
     kept.write_bytes(pickle.dumps(results))
-    assert results_main(["--render", str(kept)]) == 0
+    assert results_main(["--render", str(kept), "--docs", str(tmp_path / "docs")]) == 0  # --render writes into --docs
     assert (tmp_path / "docs" / "results.md").read_text() == page
     assert (tmp_path / "docs" / "figures" / "depth_step" / "monte_carlo" / "compare.md").read_text() == md
     full = write_page(replace(results, config=replace(cfg, runs=1000, docs=tmp_path / "full"))).read_text()
