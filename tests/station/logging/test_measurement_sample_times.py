@@ -9,7 +9,6 @@ from pathlib import Path
 
 from station.logging.reader import read_run
 from station.logging.schemas import TOPICS
-from station.telemetry import TickLogger
 
 
 def _run(tmp_path: Path, stamp=None):
