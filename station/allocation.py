@@ -39,9 +39,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.positional import positional_maker
 from vehicle.params import DOF_NAMES
 
 _LIMIT_RTOL = 1e-9
+# np.einsum without optimize is a dispatch wrapper around this very function (numpy/_core/
+# einsumfunc.py: ``return c_einsum(*operands, **kwargs)``): called directly, the same kernel on
+# the same operands, so the same bits, ~1 us cheaper a call (two a tick); np.einsum itself
+# where a numpy lacks it
+try:
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # pragma: no cover - a numpy without it
+    _einsum = np.einsum
+# the scale of every feasible one-vehicle allocation: one shared read-only 0-d array (a fresh
+# np.ones(()) cost ~1 us a tick)
+_UNIT_SCALE = np.ones(())
+_UNIT_SCALE.flags.writeable = False
 # the station's default (station.runtime.thruster_chain); chosen by measurement, see
 # docs/results.md (dead band)
 NULL_BIAS_N = 2.0
@@ -64,12 +77,16 @@ class Allocation:
     scale: np.ndarray
 
 
+# positional constructor (drivers.positional): one a tick on the one-vehicle path
+_make_allocation = positional_maker(Allocation)
+
+
 def _rowwise(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """x (..., j) times matrix (j, i), row by row: each row's product is the same to the last
     bit however many rows x has (a BLAS matmul's is not: its kernel depends on the shape, so a
     vehicle flown alone and in a batch drifted apart; tests/station/review/test_review_batch.py).
     One wrench (1-D, the station's loop) gets the bits of a batch row."""
-    return np.einsum("...j,ji->...i", x, matrix)
+    return _einsum("...j,ji->...i", x, matrix)
 
 
 def _feasible_scale(base: np.ndarray, step: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -274,24 +291,19 @@ class Allocator:
         the same bits (tests/station/test_allocation.py); None otherwise (the array form
         then scales it)."""
         t = thrust.tolist()
-        lo, hi = self._lo_list, self._hi_list
-        n = len(t)
-        for i in range(n):
-            if not (lo[i] <= t[i] <= hi[i]):  # also NaN
+        for x, low, high in zip(t, self._lo_list, self._hi_list):
+            if not (low <= x <= high):  # also NaN
                 return None
         if self._has_bias:
-            bias = self._bias_list
             # _feasible_scale(thrust, bias, lo, hi): the room of the most constrained thruster
             room = math.inf
-            for i in range(n):
-                step = bias[i]
+            for x, step, low, high in zip(t, self._bias_list, self._lo_list, self._hi_list):
                 if step != 0.0:
-                    r = ((hi[i] if step > 0.0 else lo[i]) - t[i]) / step
+                    r = ((high if step > 0.0 else low) - x) / step
                     room = r if r < room else room
             room = room if room > 0.0 else 0.0  # np.maximum(room, 0): a tie gives +0.0
             room = room if room < 1.0 else 1.0
-            t = [t[i] + room * bias[i] for i in range(n)]
+            t = [x + room * step for x, step in zip(t, self._bias_list)]
             thrust = np.array(t)
-        lo_at, hi_at = self._lo_at_list, self._hi_at_list
-        saturated = np.array([t[i] >= hi_at[i] or t[i] <= lo_at[i] for i in range(n)])
-        return Allocation(thrust_n=thrust, achieved=_rowwise(thrust, self._B_T), saturated=saturated, scale=np.ones(()))
+        saturated = np.array([x >= high or x <= low for x, low, high in zip(t, self._lo_at_list, self._hi_at_list)])
+        return _make_allocation(thrust, _rowwise(thrust, self._B_T), saturated, _UNIT_SCALE)

@@ -122,6 +122,15 @@ _make_axis_state = positional_maker(AxisState)
 _make_commands = positional_maker(ThrusterCommands)
 
 
+def _all_finite(values: list[float]) -> bool:
+    """Every value finite (a loop: cheaper than ``all`` over a generator, once a tick)."""
+    isfinite = math.isfinite
+    for value in values:
+        if not isfinite(value):
+            return False
+    return True
+
+
 def _frozen(array: np.ndarray) -> np.ndarray:
     array.flags.writeable = False
     return array
@@ -304,33 +313,33 @@ class ControlLoop:
         sup = self.supervisor
         if not (sup.armed and state.is_finite()):
             return self._idle
-        axis_state = _make_axis_state(np.array(state.position), np.array(state.velocity))
-        output = self.controller.update(axis_state, reference, self.period_s)
+        # one vehicle: the estimate's own float tuples (the law's float path takes them as they are)
+        output = self.controller.update(_make_axis_state(state.position, state.velocity), reference, self.period_s)
         force = output.force
         if sup.state == SafetyState.FAILSAFE:
             force = force * HORIZONTAL  # hold depth and heading, no surge/sway force
         elif sup.state == SafetyState.MANUAL:
             force = self._manual_force(force)
-        if not all(math.isfinite(f) for f in force.tolist()):
+        f = force.tolist()
+        if not _all_finite(f):
             sup.trip(t_s, "nan: non-finite control output")
             return replace(self._idle, output=output)
-        return self._allocate(t_s, state, output, force)
+        return self._allocate(t_s, state, output, f)
 
-    def _allocate(self, t_s: float, state: EstimatedState, output: AxisOutput, force: np.ndarray) -> Actuation:
+    def _allocate(self, t_s: float, state: EstimatedState, output: AxisOutput, force: list[float]) -> Actuation:
         """The wrench [X, Y, Z, K, M, N] (roll and pitch from the leveller) through the
-        allocator and the thruster map into thruster commands."""
-        k_level, m_level = (0.0, 0.0) if self.level_gains is None else level_moments(
-            self.level_gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s, state.pitch_rate_rad_s)
-        f = force.tolist()
-        w = (f[0], f[1], f[2], float(k_level), float(m_level), f[3])
+        allocator and the thruster map into thruster commands; ``force`` is the law's
+        [X, Y, Z, N] (N, N m) as floats."""
+        gains = self.level_gains
+        k_level, m_level = (0.0, 0.0) if gains is None else level_moments(
+            gains, state.roll_rad, state.pitch_rad, state.roll_rate_rad_s, state.pitch_rate_rad_s)
+        w = (force[0], force[1], force[2], float(k_level), float(m_level), force[3])
         tau = np.array(w)
         alloc = self.allocator.allocate(tau)
         # one vehicle: the thruster map in floats (the same values as normalised() and pwm_us())
         normalised, pwm = self.thruster_map.commands_one(alloc.thrust_n.tolist())
-        commands = _make_commands(normalised, pwm, w, t_s)
-        scale = alloc.scale
         return _make_actuation(output, tau, alloc.achieved, alloc.thrust_n, alloc.saturated,
-                               float(scale), commands)  # one vehicle: a 0-d scale
+                               float(alloc.scale), _make_commands(normalised, pwm, w, t_s))  # a 0-d scale
 
     def _thrust_gate(self, t_s: float, act: Actuation) -> Gated:
         """The one place that decides whether this tick's thrust goes out, else neutral.

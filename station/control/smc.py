@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drivers.positional import positional_maker
 from station.control.errors import TWO_PI, axis_errors
 from station.control.fuzzy import adapt_saturated_floats, adapt_saturated_gain, normalise
 from station.control.model import NominalModel, alpha, f_vis
@@ -225,9 +226,7 @@ class _SlidingLaw(ABC):
 
     def update(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
         """One step of length dt_s (s): the time since the previous step (integral only)."""
-        position = state.position
-        if (type(position) is np.ndarray and position.shape == (4,) and position.dtype == np.float64
-                and self._observer is None):  # a law the float path does not know: arrays
+        if self._observer is None and _one_vehicle(state.position):  # a law the float path knows
             return self._update_one(state, ref, dt_s)
         e1, e2, xdd_d = axis_errors(state, ref)
         k = self._gain(e1, e2)
@@ -251,24 +250,23 @@ class _SlidingLaw(ABC):
     def _update_one(self, state: AxisState, ref: AxisReference, dt_s: float) -> AxisOutput:
         f = self._constants()
         # axis_errors
-        pn, pe, pd, psi = state.position.tolist()
-        rn, re, rd, rpsi = np.asarray(ref.position, dtype=float).tolist()
-        vn, ve, vd, vpsi = np.asarray(ref.velocity, dtype=float).tolist()
-        an, ae, ad, apsi = np.asarray(ref.acceleration, dtype=float).tolist()
-        u0, u1, u2, u3 = np.asarray(state.velocity, dtype=float).tolist()
+        pn, pe, pd, psi = _floats(state.position)
+        rn, re, rd, rpsi = _floats(ref.position)
+        vn, ve, vd, vpsi = _floats(ref.velocity)
+        an, ae, ad, apsi = _floats(ref.acceleration)
+        u0, u1, u2, u3 = vel = _floats(state.velocity)
         c, s_ = math.cos(psi), math.sin(psi)
         north, east = pn - rn, pe - re
         wrapped = math.pi - (math.pi - (psi - rpsi)) % TWO_PI
         wrapped = wrapped + (TWO_PI if wrapped <= -math.pi else 0.0)
         e1 = [c * north + s_ * east, c * east - s_ * north, pd - rd, wrapped]
         e2 = [u0 - (c * vn + s_ * ve), u1 - (c * ve - s_ * vn), u2 - vd, u3 - vpsi]
-        xdd = [c * an + s_ * ae, c * ae - s_ * an, ad, apsi]
+        xdd = (c * an + s_ * ae, c * ae - s_ * an, ad, apsi)
         k = self._gain_floats(e1, e2)
         k_list = k if isinstance(k, list) else k.tolist()
         # alpha(model, velocity) = f_vis / E
-        vel = (u0, u1, u2, u3)
-        lin, quad, inertia = f.lin, f.quad, f.inertia
-        fv = [lin[i] * vel[i] + quad[i] * vel[i] * abs(vel[i]) for i in range(4)]
+        inertia = f.inertia
+        fv = [lin * x + quad * x * abs(x) for lin, quad, x in zip(f.lin, f.quad, vel)]
         if f.net != 0.0:
             fv[2] += f.net
         if f.coriolis:
@@ -277,39 +275,36 @@ class _SlidingLaw(ABC):
             fv[1] -= eu * u0 * u3
             fv[3] -= (ev - eu) * u0 * u1
         # sliding_mode_step
-        gc, neg_eps, floor, limit = f.c, f.neg_eps, f.floor, f.limit
-        s = [gc[i] * e1[i] + e2[i] for i in range(4)]
+        s = [gc * x + dx for gc, x, dx in zip(f.c, e1, e2)]
         sw = f.switch(s)
         z = None
         if f.integrating:
-            z = [0.0] * 4 if self._integral is None or self._integral.shape != (4,) else self._integral.tolist()
-        force = [0.0] * 4
-        u_out = [0.0] * 4
-        for i in range(4):
-            reaching = neg_eps[i] * sw[i] - k_list[i] * s[i]
+            z = _ZEROS if self._integral is None or self._integral.shape != (4,) else self._integral.tolist()
+        force = []
+        u_out = []
+        for i, (gc, mass, floor, limit) in enumerate(f.axes):
+            si = s[i]
+            reaching = f.neg_eps[i] * sw[i] - k_list[i] * si
             if z is not None:
                 reaching = reaching - f.ki[i] * z[i]
-            u = (xdd[i] - fv[i] / inertia[i]) + reaching - gc[i] * e2[i]
-            x = inertia[i] * u
+            x = mass * ((xdd[i] - fv[i] / mass) + reaching - gc * e2[i])
             # np.minimum(np.maximum(x, floor), limit): NaN stays NaN, a tie gives the bound
-            x = x if (x > floor[i] or x != x) else floor[i]
-            x = x if (x < limit[i] or x != x) else limit[i]
-            force[i] = x
-            u_out[i] = x / inertia[i]
+            x = x if (x > floor or x != x) else floor
+            x = x if (x < limit or x != x) else limit
+            force.append(x)
+            u_out.append(x / mass)
         k_out = k if isinstance(k, np.ndarray) and k.shape == (4,) else np.array(k_list)
-        out = AxisOutput(e1=np.array(e1), e2=np.array(e2), s=np.array(s), k=k_out, u=np.array(u_out),
-                         force=np.array(force))
+        out = _make_output(np.array(e1), np.array(e2), np.array(s), k_out, np.array(u_out), np.array(force))
         if z is not None:
             # advance_integral
-            bound, neg_bound = f.bound, f.neg_bound
-            znew = [0.0] * 4
-            for i in range(4):
+            znew = []
+            for i, (bound, neg_bound, floor, limit) in enumerate(f.integral_axes):
                 fi, si = force[i], s[i]
-                winding = (fi >= limit[i] or fi <= floor[i]) and _sign(fi) == -_sign(si)
+                winding = (fi >= limit or fi <= floor) and _sign(fi) == -_sign(si)
                 cand = z[i] if winding else z[i] + si * dt_s
                 cand = cand if math.isfinite(cand) else 0.0
-                cand = cand if cand > neg_bound[i] else neg_bound[i]  # np.maximum: a tie gives the
-                znew[i] = cand if cand < bound[i] else bound[i]  # second argument (+-0 matter here)
+                cand = cand if cand > neg_bound else neg_bound  # np.maximum: a tie gives the
+                znew.append(cand if cand < bound else bound)  # second argument (+-0 matter here)
             self._integral = np.array(znew)
         return out
 
@@ -380,6 +375,26 @@ class DisturbanceObserver:
         self.last = None
 
 
+_ZEROS = (0.0, 0.0, 0.0, 0.0)  # the integral before the first step
+# positional constructor (drivers.positional): one a tick on the one-vehicle path
+_make_output = positional_maker(AxisOutput)
+
+
+def _one_vehicle(position: object) -> bool:
+    """Whether ``position`` is one vehicle's: a (4,) float64 array, or 4 floats in a tuple
+    (the loop's, straight from the estimate)."""
+    if type(position) is tuple:
+        return len(position) == 4
+    return type(position) is np.ndarray and position.shape == (4,) and position.dtype == np.float64
+
+
+def _floats(values: object) -> list[float] | tuple[float, ...]:
+    """One vehicle's 4 values as Python floats: a float tuple as it is, an array's ``tolist``."""
+    if type(values) is tuple:
+        return values
+    return np.asarray(values, dtype=float).tolist()
+
+
 def _sign(x: float) -> float:
     """np.sign of one float (NaN stays NaN, so it equals nothing)."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (0.0 if x == 0.0 else x))  # np.sign(-0.0) is 0.0
@@ -388,8 +403,8 @@ def _sign(x: float) -> float:
 class _LawFloats:
     """The law's constants as Python floats, for :meth:`_SlidingLaw._update_one`."""
 
-    __slots__ = ("bound", "c", "coriolis", "floor", "gains", "inertia", "integrating", "ki", "limit", "lin",
-                 "model", "neg_bound", "neg_eps", "net", "quad", "switch")
+    __slots__ = ("axes", "bound", "c", "coriolis", "floor", "gains", "inertia", "integral_axes", "integrating",
+                 "ki", "limit", "lin", "model", "neg_bound", "neg_eps", "net", "quad", "switch")
 
     def __init__(self, model: NominalModel, gains: SlidingGains, bound: np.ndarray) -> None:
         self.model, self.gains = model, gains
@@ -407,6 +422,9 @@ class _LawFloats:
         self.bound = bound.tolist()
         self.neg_bound = (-bound).tolist()
         self.switch = _switch_floats(gains.switching)
+        # per axis, what the law's loop and the integral's loop read together (one unpacking each)
+        self.axes = tuple(zip(self.c, self.inertia, self.floor, self.limit))
+        self.integral_axes = tuple(zip(self.bound, self.neg_bound, self.floor, self.limit))
 
 
 def _switch_floats(switching: AxisSwitching) -> Callable[[list[float]], list[float]]:

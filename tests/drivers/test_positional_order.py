@@ -33,6 +33,10 @@ CALL_ORDERS: dict[str, tuple[str, ...]] = {
     "station.loop.Gated": ("output", "tau", "achieved", "thrust_n", "saturated", "scale", "commands"),
     "station.control.types.AxisState": ("position", "velocity"),
     "drivers.messages.ThrusterCommands": ("normalised", "pwm_us", "wrench", "time_s"),
+    # station/allocation.py: Allocator._feasible_one -> _make_allocation(...)
+    "station.allocation.Allocation": ("thrust_n", "achieved", "saturated", "scale"),
+    # station/control/smc.py: _SlidingLaw._update_one -> _make_output(...)
+    "station.control.types.AxisOutput": ("e1", "e2", "s", "k", "u", "force"),
 }
 
 
