@@ -14,11 +14,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from drivers.positional import positional_maker
 from station.config.mission import MissionConfig
 from station.config.shaping import ShapingLimits
 from station.control.types import AxisReference
 
 AXIS_NAMES = ("north", "east", "depth", "heading")
+# positional constructor (drivers.positional): one reference a tick
+_make_reference = positional_maker(AxisReference)
 __all__ = ["AXIS_NAMES", "MissionPlayer", "ReferenceShaper", "ShapingLimits", "reference_trajectory"]
 
 
@@ -83,24 +86,22 @@ class ReferenceShaper:
     def update(self, dt_s: float) -> AxisReference:
         """Advance by ``dt_s`` and return the reference as (4,) arrays."""
         self._dt = dt_s
-        for i in range(4):
-            v_max = self.limits.max_velocity[i]
-            a_max = self.limits.max_acceleration[i]
-            x, v = self._x[i], self._v[i]
-            d = self.target[i] - x
+        xs, vs, acc, target = self._x, self._v, self._a, self.target
+        limits = self.limits
+        for i, (v_max, a_max) in enumerate(zip(limits.max_velocity, limits.max_acceleration)):
+            x, v = xs[i], vs[i]
+            d = target[i] - x
             # Braking speed for a discrete decelerating sequence (v^2/2a + v dt/2 = |d|), and
             # |d| / dt so that close to the target the last tick lands on it.
             v_brake = a_max * (math.sqrt(0.25 * dt_s * dt_s + 2.0 * abs(d) / a_max) - 0.5 * dt_s)
             v_want = math.copysign(min(v_max, v_brake, abs(d) / dt_s), d)
             a = min(a_max, max(-a_max, (v_want - v) / dt_s))
             v_new = v + a * dt_s
-            x_new = x + v_new * dt_s  # semi-implicit Euler: exact landing when unconstrained
-            self._x[i], self._v[i], self._a[i] = x_new, v_new, a
-        position = list(self._x)
+            xs[i] = x + v_new * dt_s  # semi-implicit Euler: exact landing when unconstrained
+            vs[i], acc[i] = v_new, a
+        position = list(xs)
         position[3] = _wrap(position[3])
-        return AxisReference(
-            position=np.array(position), velocity=np.array(self._v), acceleration=np.array(self._a)
-        )
+        return _make_reference(np.array(position), np.array(vs), np.array(acc))
 
     @property
     def position(self) -> tuple[float, float, float, float]:

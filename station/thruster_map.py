@@ -30,6 +30,7 @@ its thrust limits along its direction are those of the curve itself.
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -118,6 +119,11 @@ class ThrusterMap:
         self._inverse_thrust_list: list[float] = self._inverse_thrust.tolist()
         self._inverse_command_list: list[float] = self._inverse_command.tolist()
         self._sign_list: list[float] = self.sign.tolist()
+        # each segment's slope, as np.interp computes it (the same division, done once); the
+        # zero-width segment between the two zero-thrust knots is never interpolated on
+        xp, fp = self._inverse_thrust_list, self._inverse_command_list
+        self._slopes = [(fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) if xp[j + 1] != xp[j] else math.nan
+                        for j in range(len(xp) - 1)]
 
     @property
     def n_thrusters(self) -> int:
@@ -172,15 +178,16 @@ class ThrusterMap:
         if self.hysteresis_n > 0.0 or total - total != 0.0:  # NaN or inf somewhere (or an overflow)
             normalised = self.normalised(np.array(f))
             return tuple(normalised.tolist()), tuple(int(p) for p in self.pwm_us(normalised).tolist())
-        xp, fp, sign = self._inverse_thrust_list, self._inverse_command_list, self._sign_list
+        xp, fp, slopes = self._inverse_thrust_list, self._inverse_command_list, self._slopes
+        low, high = PWM_MIN_US, PWM_MAX_US
         commands = []
         pwm = []
-        for i, x in enumerate(f):
-            c = 0.0 if x == 0.0 else sign[i] * _interp(x, xp, fp)
+        for x, sign in zip(f, self._sign_list):
+            c = 0.0 if x == 0.0 else sign * _interp(x, xp, fp, slopes)
             commands.append(c)
-            p = float(round(PWM_NEUTRAL_US + PWM_RANGE_US * c))  # np.rint: half to even
-            p = p if p > PWM_MIN_US else PWM_MIN_US
-            pwm.append(int(p if p < PWM_MAX_US else PWM_MAX_US))
+            p = round(PWM_NEUTRAL_US + PWM_RANGE_US * c)  # an int, half to even as np.rint
+            p = p if p > low else low
+            pwm.append(p if p < high else high)
         return tuple(commands), tuple(pwm)
 
     @staticmethod
@@ -201,21 +208,22 @@ class ThrusterMap:
         return lo, hi
 
 
-def _interp(x: float, xp: list[float], fp: list[float]) -> float:
+def _interp(x: float, xp: list[float], fp: list[float], slopes: list[float]) -> float:
     """np.interp(x, xp, fp) of one finite float, numpy's algorithm (numpy/_core/src/multiarray/
     compiled_base.c, arr_interp): the segment j with xp[j] <= x < xp[j + 1], the end values
-    outside, fp[j] on a knot, else slope * (x - xp[j]) + fp[j]."""
-    n = len(xp)
+    outside, fp[j] on a knot, else slope * (x - xp[j]) + fp[j]; ``slopes[j]`` is
+    (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]), numpy's own slope."""
     if x < xp[0]:
         return fp[0]
     if x > xp[-1]:
         return fp[-1]
     j = bisect.bisect_right(xp, x) - 1
+    n = len(xp)
     if j >= n - 1:  # x == xp[-1]
         return fp[n - 1]
     if xp[j] == x:
         return fp[j]
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    slope = slopes[j]
     value = slope * (x - xp[j]) + fp[j]
     if value != value:
         value = slope * (x - xp[j + 1]) + fp[j + 1]

@@ -37,6 +37,8 @@ CALL_ORDERS: dict[str, tuple[str, ...]] = {
     "station.allocation.Allocation": ("thrust_n", "achieved", "saturated", "scale"),
     # station/control/smc.py: _SlidingLaw._update_one -> _make_output(...)
     "station.control.types.AxisOutput": ("e1", "e2", "s", "k", "u", "force"),
+    # station/reference.py: ReferenceShaper.update -> _make_reference(...)
+    "station.control.types.AxisReference": ("position", "velocity", "acceleration"),
 }
 
 
