@@ -497,10 +497,11 @@ class ControlLoop:
         is answered at once. An e-stop is never refused and never waits (it cancels an arm
         held by the pre-arm check)."""
         taken: list[Ticket] = []
-        while True:
+        requests = self._requests
+        while not requests.empty():  # the common tick has none: no Empty raised and caught
             try:
-                taken.append(self._requests.get_nowait())
-            except queue.Empty:
+                taken.append(requests.get_nowait())
+            except queue.Empty:  # pragma: no cover - the loop is the only reader
                 break
         for ticket in taken:
             reason = self.arbiter.decide(ticket.request.source, ticket.request.kind)

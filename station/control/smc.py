@@ -282,12 +282,12 @@ class _SlidingLaw(ABC):
             z = _ZEROS if self._integral is None or self._integral.shape != (4,) else self._integral.tolist()
         force = []
         u_out = []
-        for i, (gc, mass, floor, limit) in enumerate(f.axes):
-            si = s[i]
-            reaching = f.neg_eps[i] * sw[i] - k_list[i] * si
+        for (gc, mass, floor, limit, neg_eps, ki), si, swi, gain, e2i, xddi, fvi, zi in zip(
+                f.axes, s, sw, k_list, e2, xdd, fv, _ZEROS if z is None else z):
+            reaching = neg_eps * swi - gain * si
             if z is not None:
-                reaching = reaching - f.ki[i] * z[i]
-            x = mass * ((xdd[i] - fv[i] / mass) + reaching - gc * e2[i])
+                reaching = reaching - ki * zi
+            x = mass * ((xddi - fvi / mass) + reaching - gc * e2i)
             # np.minimum(np.maximum(x, floor), limit): NaN stays NaN, a tie gives the bound
             x = x if (x > floor or x != x) else floor
             x = x if (x < limit or x != x) else limit
@@ -298,11 +298,11 @@ class _SlidingLaw(ABC):
         if z is not None:
             # advance_integral
             znew = []
-            for i, (bound, neg_bound, floor, limit) in enumerate(f.integral_axes):
-                fi, si = force[i], s[i]
+            isfinite = math.isfinite
+            for (bound, neg_bound, floor, limit), fi, si, zi in zip(f.integral_axes, force, s, z):
                 winding = (fi >= limit or fi <= floor) and _sign(fi) == -_sign(si)
-                cand = z[i] if winding else z[i] + si * dt_s
-                cand = cand if math.isfinite(cand) else 0.0
+                cand = zi if winding else zi + si * dt_s
+                cand = cand if isfinite(cand) else 0.0
                 cand = cand if cand > neg_bound else neg_bound  # np.maximum: a tie gives the
                 znew.append(cand if cand < bound else bound)  # second argument (+-0 matter here)
             self._integral = np.array(znew)
@@ -423,7 +423,7 @@ class _LawFloats:
         self.neg_bound = (-bound).tolist()
         self.switch = _switch_floats(gains.switching)
         # per axis, what the law's loop and the integral's loop read together (one unpacking each)
-        self.axes = tuple(zip(self.c, self.inertia, self.floor, self.limit))
+        self.axes = tuple(zip(self.c, self.inertia, self.floor, self.limit, self.neg_eps, self.ki))
         self.integral_axes = tuple(zip(self.bound, self.neg_bound, self.floor, self.limit))
 
 
@@ -481,12 +481,11 @@ class FuzzySlidingModeController(_SlidingLaw):
         _, k_min, k_span, se, sd = cache
         # FuzzyGain.gain_floats with its lists kept: normalise (clip to +-1), the adapter, k
         e, de = [], []
-        for i in range(4):
-            x = se[i] * e1[i]
+        for slope_e, slope_de, x, dx in zip(se, sd, e1, e2):
+            x = slope_e * x
             x = -1.0 if x < -1.0 else x
             e.append(1.0 if x > 1.0 else x)
-            x = sd[i] * e2[i]
+            x = slope_de * dx
             x = -1.0 if x < -1.0 else x
             de.append(1.0 if x > 1.0 else x)
-        k_norm = adapt_saturated_floats(e, de)
-        return [k_min[i] + k_span[i] * k_norm[i] for i in range(4)]
+        return [low + span * k for low, span, k in zip(k_min, k_span, adapt_saturated_floats(e, de))]
