@@ -291,16 +291,16 @@ class Allocator:
         the same bits (tests/station/test_allocation.py); None otherwise (the array form
         then scales it)."""
         t = thrust.tolist()
-        for x, low, high in zip(t, self._lo_list, self._hi_list):
+        # every thrust within its limits (else None), and _feasible_scale(thrust, bias, lo, hi):
+        # the room of the most constrained thruster for the null-space bias, in one pass
+        room = math.inf
+        for x, step, low, high in zip(t, self._bias_list, self._lo_list, self._hi_list):
             if not (low <= x <= high):  # also NaN
                 return None
+            if step != 0.0:
+                r = ((high if step > 0.0 else low) - x) / step
+                room = r if r < room else room
         if self._has_bias:
-            # _feasible_scale(thrust, bias, lo, hi): the room of the most constrained thruster
-            room = math.inf
-            for x, step, low, high in zip(t, self._bias_list, self._lo_list, self._hi_list):
-                if step != 0.0:
-                    r = ((high if step > 0.0 else low) - x) / step
-                    room = r if r < room else room
             room = room if room > 0.0 else 0.0  # np.maximum(room, 0): a tie gives +0.0
             room = room if room < 1.0 else 1.0
             t = [x + room * step for x, step in zip(t, self._bias_list)]

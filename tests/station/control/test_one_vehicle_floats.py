@@ -1,7 +1,8 @@
 """The one-vehicle float path of SMC and FSMC (``_SlidingLaw._update_one``) gives the array
 path's exact bits: e1, e2, s, k, u, force and the integral, for every switching kind, with
 and without integral action, force limits, net buoyancy and the Coriolis terms, over many
-steps (the integral carries state from one to the next)."""
+steps (the integral carries state from one to the next), with the state as (4,) arrays and as
+the loop hands it over (the estimate's float tuples)."""
 
 from __future__ import annotations
 
@@ -80,12 +81,14 @@ def test_float_path_equals_the_array_path_bit_for_bit(kinds, ki, fuzzy, coriolis
         position = rng.normal(size=4) * scale * np.array([2.0, 2.0, 1.0, 3.0])
         position[3] = rng.uniform(-4.0, 4.0) if step % 7 else math.pi
         state = AxisState(position, rng.normal(size=4) * scale * 0.5)
+        # every other step as the loop passes it: the estimate's float tuples
+        one = AxisState(tuple(state.position.tolist()), tuple(state.velocity.tolist())) if step % 2 else state
         ref = AxisReference(rng.normal(size=4), rng.normal(size=4) * 0.3, rng.normal(size=4) * 0.1)
         if step % 9 == 0:
             ref = AxisReference(np.array([*position[:3], position[3] + math.pi]), np.zeros(4), np.zeros(4))
         dt = 0.02
         want, z = _array_step(law, state, ref, z, dt)
-        got = law.update(state, ref, dt)
+        got = law.update(one, ref, dt)
         for name in FIELDS:
             a, b = getattr(got, name), getattr(want, name)
             assert a.shape == b.shape == (4,), name
@@ -101,3 +104,11 @@ def test_a_batch_still_takes_the_array_path(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.setattr(type(law), "_update_one", lambda *a: pytest.fail("float path for a batch"))
     out = law.update(AxisState(np.ones((3, 4)), np.zeros((3, 4))), AxisReference(np.zeros(4), np.zeros(4), np.zeros(4)), 0.02)
     assert out.force.shape == (3, 4)
+
+
+def test_the_loops_float_tuples_take_the_float_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    law = SlidingModeController(_model(True, 1.0), _gains(("sat",) * 4, 0.3, 50.0), FixedGain(np.ones(4)))
+    monkeypatch.setattr("station.control.smc.axis_errors", lambda *a: pytest.fail("array path for one vehicle"))
+    ref = AxisReference(np.zeros(4), np.zeros(4), np.zeros(4))
+    out = law.update(AxisState((1.0, -2.0, 0.5, 0.3), (0.1, 0.0, -0.2, 0.05)), ref, 0.02)
+    assert out.force.shape == (4,) and np.all(out.force != 0.0)
