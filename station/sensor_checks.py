@@ -331,6 +331,10 @@ class SensorChecks:
 
     def causes(self) -> tuple[str, ...]:
         """The failsafe causes now: persistent rejections and frozen signals."""
+        depth, heading, dvl = self.signals
+        if not (depth.spike_cause or depth.frozen_cause or heading.spike_cause or heading.frozen_cause
+                or dvl.spike_cause or dvl.frozen_cause):
+            return ()  # the common tick (once a tick: no generator for nothing)
         return tuple(c for sig in self.signals for c in (sig.spike_cause, sig.frozen_cause) if c)
 
     def drain_events(self) -> list[tuple[float, str, str]]:
