@@ -433,14 +433,13 @@ def _switch_floats(switching: AxisSwitching) -> Callable[[list[float]], list[flo
     kinds, phi = switching.kinds, switching.phi.tolist()
     if len(kinds) != 4 or any(kind not in ("sat", "sign") for kind in kinds):
         return lambda s: switching(np.array(s)).tolist()
-    sat = tuple(kind == "sat" for kind in kinds)
+    axes = tuple(zip((kind == "sat" for kind in kinds), phi))  # (sat?, width) per axis
 
     def switch(s: list[float]) -> list[float]:
         out = []
-        for i in range(4):
-            x = s[i]
-            if sat[i]:
-                x = x / phi[i]
+        for x, (sat, width) in zip(s, axes):
+            if sat:
+                x = x / width
                 x = -1.0 if x < -1.0 else x
                 out.append(1.0 if x > 1.0 else x)
             else:
