@@ -3,7 +3,8 @@ its target is met.
 
 - tick compute p50 (sim driver, FSMC, 8 thrusters, lockstep, no log) against the bare chain
   FSMC + allocation + PWM in plain Python floats (:class:`~station.bench.references.BareChain`):
-  target <= 2x;
+  target <= 2x; the note adds the bare chain timed once after each tick of the same run, with
+  the caches as the tick finds them (its own tight loop runs hot: docs/bench.md, "Tick");
 - lockstep ``sim`` with full logging, real-time factor, against a PythonVehicleSimulator-style
   6-DOF loop at 50 Hz without logging (:func:`~station.bench.references.fossen_reference_rtf`):
   target >= 2x;
@@ -31,7 +32,7 @@ import numpy as np
 from station.bench import BenchRow, print_table
 from station.bench.batch import _closed_loop_rate, _plant_rate
 from station.bench.loop import _station, bare_sleep_lateness
-from station.bench.references import bare_chain_us, fossen_reference_rtf
+from station.bench.references import BareChain, bare_chain_us, fossen_reference_rtf
 from station.config.vehicle import load_vehicle
 from station.review.batch import BatchSettings
 
@@ -43,16 +44,36 @@ def _mark(met: bool, detail: str) -> str:
     return f"{'MET' if met else 'MISSED'}: {detail}"
 
 
+class _BareChainAfterEachTick:
+    """An ``on_tick`` callback: one :class:`BareChain` step timed after each tick (us), so the
+    reference is also measured with the caches as the tick finds them (the plant, the sensors
+    and the driver ran since the last tick), beside its own tight loop's figure."""
+
+    def __init__(self, params, ticks: int) -> None:  # type: ignore[no-untyped-def]
+        self.chain = BareChain(params)
+        self.states = np.random.default_rng(0).normal(size=(ticks + 1, 5, 4)).tolist()
+        self.times_us: list[float] = []
+
+    def __call__(self, _result: object) -> None:
+        state = self.states[len(self.times_us) % len(self.states)]
+        t0 = time.perf_counter_ns()
+        self.chain.step(*state)
+        self.times_us.append((time.perf_counter_ns() - t0) / 1000.0)
+
+
 def tick_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-untyped-def]
     bare = float(np.percentile(bare_chain_us(params, 5000), 50))
     st = _station(tmp, lockstep=True, rate_hz=50.0, log=False)
-    st.loop.run(seconds)
+    after = _BareChainAfterEachTick(params, int(round(seconds * 50.0)))
+    st.loop.run(seconds, on_tick=after)
     compute = np.array(st.loop.stats.compute_s)[50:] * 1e6
     st.close()
     p50 = float(np.percentile(compute, 50))
     ratio = p50 / bare
+    cold = float(np.percentile(after.times_us[50:], 50))
     return BenchRow(SECTION, "tick compute p50 (sim driver, FSMC, 8 thr)", p50, "us",
-                    _mark(ratio <= 2.0, f"{ratio:.1f}x the bare chain {bare:.0f} us (target <= 2x)"))
+                    _mark(ratio <= 2.0, f"{ratio:.1f}x the bare chain {bare:.0f} us (target <= 2x); "
+                                        f"{p50 / cold:.1f}x the bare chain timed after each tick ({cold:.0f} us)"))
 
 
 def sim_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-untyped-def]
