@@ -17,6 +17,9 @@ class AxisState:
 
     position: earth-frame [north_m, east_m, depth_m, heading_rad], shape (..., 4).
     velocity: body-frame [u_m_s, v_m_s, w_m_s, r_rad_s], shape (..., 4).
+
+    One vehicle's may also be tuples of 4 Python floats (the loop passes the estimate's own:
+    the laws' float path reads them as they are, no array built to be unpacked again).
     """
 
     position: np.ndarray
