@@ -3,11 +3,12 @@
 Values arrive in DBC units and leave in SI (the DBC unit says how, see ``dbc.UNITS``);
 heading is wrapped to (-pi, pi]. Each Measurement time is the station-clock arrival of the
 frame that carried it, each sample time (``*_sample_s``) the frame's bus-side time stamp. The
-attitude, fed by two frames (heading and yaw rate), has the older arrival as its time (its age
-covers both), and the heading frame's own arrival and stamp as the heading's (``heading_time_s``,
-``attitude_sample_s``: the sensor checks judge the heading on them; the older of the two would
-repeat while a slower yaw-rate frame waits, and the heading be judged over 0 s). The DVL's,
-from up to three frames, takes the older of each.
+attitude, fed by up to four frames (heading, yaw rate, roll, pitch: whichever are mapped), has
+the oldest arrival as its time (its age covers all of them, so roll or pitch whose frame stops
+coming makes the attitude stale rather than holding its last value unaged), and the heading
+frame's own arrival and stamp as the heading's (``heading_time_s``, ``attitude_sample_s``: the
+sensor checks judge the heading on them; the oldest would repeat while a slower frame waits, and
+the heading be judged over 0 s). The DVL's, from up to three frames, takes the older of each.
 """
 
 from __future__ import annotations
@@ -76,8 +77,10 @@ class MeasurementReader:
         depth, depth_t = self._value(snap, "depth_m")
         heading, heading_t = self._value(snap, "heading_rad")
         yaw_rate, rate_t = self._value(snap, "yaw_rate_rad_s")
-        roll, _ = self._value(snap, "roll_rad")
-        pitch, _ = self._value(snap, "pitch_rad")
+        roll, roll_t = self._value(snap, "roll_rad")
+        pitch, pitch_t = self._value(snap, "pitch_rad")
+        attitude_t = _oldest(heading_t, *(t for field, t in (("yaw_rate_rad_s", rate_t), ("roll_rad", roll_t),
+                                                             ("pitch_rad", pitch_t)) if field in self._fields))
         velocity = tuple(self._value(snap, f"dvl_velocity_m_s[{i}]") for i in range(3))
         dvl_t = _oldest(*(t for _, t in velocity)) if "dvl_velocity_m_s[0]" in self._fields else NAN
         valid_flag, _ = self._value(snap, "dvl_valid")
@@ -104,7 +107,7 @@ class MeasurementReader:
             roll_rad=0.0 if math.isnan(roll) else roll,
             pitch_rad=0.0 if math.isnan(pitch) else pitch,
             yaw_rate_rad_s=yaw_rate,
-            attitude_time_s=_oldest(heading_t, rate_t) if "yaw_rate_rad_s" in self._fields else heading_t,
+            attitude_time_s=attitude_t,
             heading_time_s=heading_t,
             dvl_velocity_m_s=tuple(v for v, _ in velocity),  # type: ignore[arg-type]
             dvl_valid=valid,
