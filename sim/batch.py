@@ -8,6 +8,10 @@ row of the (12, N) state per component), integrated with the same
 RK4 steps, mid-step thruster wrench and yaw wrap as :class:`sim.vehicle.SimVehicle`, so one
 vehicle here follows the same trajectory as a SimVehicle (tests hold them equal). Each
 vehicle's current is constant (``currents_ned_m_s``).
+
+The 6-DOF plant without a floor steps with the compiled kernel of :mod:`sim.batch_kernel`
+when numba is installed (the same bits as the numpy path, which stays the reference and
+the fallback: ``compiled=False``).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from sim import batch_kernel
 from sim.decoupled import DecoupledRhs
 from sim.floor import FloorContact, FloorParams, check_floor, heave_mass
 from sim.integrate import rk4_step, rk4_step_stacked, substeps
@@ -66,7 +71,11 @@ class BatchPlant:
         initial_eta: np.ndarray | Sequence[float] | None = None,
         initial_nu: np.ndarray | Sequence[float] | None = None,
         floor: FloorParams | None = None,
+        compiled: bool | None = None,
     ) -> None:
+        """``compiled``: step with :mod:`sim.batch_kernel` (None: when numba is installed and
+        the model is 6-DOF without a floor; True: insist, ValueError where it cannot; False:
+        the numpy path)."""
         check_model(model)
         check_physics_dt(physics_dt_s)
         plist = list(params_list)
@@ -114,6 +123,17 @@ class BatchPlant:
             if not np.all(np.isfinite(cur)):
                 raise ValueError("currents_ned_m_s: expected finite velocities (m/s)")
             self._current = np.ascontiguousarray(cur.T) if np.any(cur) else None  # (3, N)
+        kernel_fits = batch_kernel.AVAILABLE and type(self._rhs) is RigidBodyRhs
+        if compiled and not kernel_fits:
+            raise ValueError(
+                "compiled=True: the compiled step needs numba and the 6-DOF model without a floor"
+                + ("" if batch_kernel.AVAILABLE else " (numba is not installed)")
+            )
+        self._kernel = (
+            batch_kernel.KernelPlant(self._rhs, self._current is not None)  # type: ignore[arg-type]
+            if kernel_fits and compiled is not False
+            else None
+        )
         eta, nu = initial_state(initial_eta, initial_nu, model, batch=self.size)
         self._y = np.ascontiguousarray(np.concatenate((eta, nu), axis=-1).T)  # (12, N), one row per component
         self._time_s = 0.0
@@ -121,6 +141,11 @@ class BatchPlant:
         self._sensors = first.sensors
         self._held: dict[str, np.ndarray] = {}
         self._next_sample = {"depth": 0.0, "ahrs": 0.0, "dvl": 0.0}
+
+    @property
+    def compiled(self) -> bool:
+        """True when :meth:`step` runs the compiled kernel (sim.batch_kernel), False: numpy."""
+        return self._kernel is not None
 
     @property
     def time_s(self) -> float:
@@ -152,6 +177,10 @@ class BatchPlant:
     def step(self, dt_s: float) -> None:
         """Advance every vehicle by ``dt_s`` in RK4 steps of at most ``physics_dt_s``."""
         count, h = substeps(dt_s, self.physics_dt_s)
+        if self._kernel is not None:  # all sub-steps in one compiled call, in place
+            self._kernel.step(self._y, self._thrusters.advance(h, count), self._current, h)
+            self._time_s = self._time_s + count * h
+            return
         wrenches = np.moveaxis(self._thrusters.advance(h, count), -1, 1)  # (count, 6, N)
         rhs, current = self._rhs, self._current
         t0, y = self._time_s, self._y
