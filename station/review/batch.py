@@ -25,6 +25,7 @@ streams shared by all n rows, so row i of an n-vehicle draw is another vehicle a
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -56,8 +57,9 @@ class BatchSettings:
     reference limits (used when the mission has no ``[shaping]``), allocation options, the
     roll/pitch leveller (None: off), the estimator's settings, whether the sensors are
     noisy (False: true values at each sensor's rate and latency, no dropouts), the
-    allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none), and
-    an optional floor (sim.floor)."""
+    allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none),
+    an optional floor (sim.floor), and whether the plant steps with its compiled kernel
+    (sim.batch_kernel; None: wherever it fits, False: the numpy path; the same bits)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -71,6 +73,7 @@ class BatchSettings:
     deadband_hysteresis_n: float = DEADBAND_HYSTERESIS_N
     null_bias_n: float = NULL_BIAS_N
     floor: FloorParams | None = None  # sim.floor: a flat floor under every vehicle (None: none)
+    compiled_plant: bool | None = None
 
     @classmethod
     def from_station(cls, station: str = "sim", *, plant: str | None = None) -> BatchSettings:
@@ -226,6 +229,34 @@ class _Blocks:
         return AxisOutput(*(np.concatenate([getattr(o, f) for o in outs]) for f in AxisOutput.__slots__))
 
 
+TICK_STEPS = ("sense", "control", "level", "allocate", "map", "record", "plant")
+"""The steps of a batch tick that ``run_batch(timings=...)`` times: sensing and the estimator
+(with the measurement delay); the reference and the controller; the trip latch and the
+leveller; the allocator; the thruster map and setting the plant's commands; recording; the
+plant's step."""
+
+
+class _StepClock:
+    """Adds the wall time since the previous mark to ``timings[step]`` (s); a no-op for None."""
+
+    def __init__(self, timings: dict[str, float] | None) -> None:
+        self._timings = timings
+        self._last = 0.0
+        if timings is not None:
+            for step in TICK_STEPS:
+                timings.setdefault(step, 0.0)
+
+    def start(self) -> None:
+        if self._timings is not None:
+            self._last = time.perf_counter()
+
+    def lap(self, step: str) -> None:
+        if self._timings is not None:
+            now = time.perf_counter()
+            self._timings[step] += now - self._last
+            self._last = now
+
+
 def mission_reference(
     mission: MissionConfig, settings: BatchSettings, duration_s: float | None = None
 ) -> tuple[np.ndarray, AxisReference]:
@@ -245,6 +276,7 @@ def run_batch(
     nominal: VehicleParams | None = None,
     duration_s: float | None = None,
     progress: Progress | None = None,
+    timings: dict[str, float] | None = None,
 ) -> BatchResult:
     """Fly ``mission`` with every vehicle of ``cases`` as one batch.
 
@@ -256,6 +288,9 @@ def run_batch(
     as many thrusters. The sensors are the flown vehicle's (the first case's). Recorded
     arrays are float32 (1,000 vehicles x 3,000 ticks fit in memory); the computation is
     float64.
+
+    ``timings``: when given, the wall time (s) of each step of the tick, summed over the run,
+    is added to it under the keys of :data:`TICK_STEPS` (the bench's split of a tick).
     """
     cases = list(cases)
     if not cases:
@@ -290,6 +325,7 @@ def run_batch(
         model=settings.plant,  # type: ignore[arg-type]
         initial_eta=start_eta,
         floor=settings.floor,
+        compiled=settings.compiled_plant,
     )
     thruster_map, allocator = thruster_chain(
         nominal,
@@ -316,16 +352,20 @@ def run_batch(
     saturated_rec = np.empty((steps, n, n_thr), dtype=bool)
     tripped = np.zeros(n, dtype=bool)
     tau = np.zeros((n, 6))
+    clock = _StepClock(timings)
     with np.errstate(all="ignore"):
         for k in range(steps):
+            clock.start()
             eta, nu = plant.eta, plant.nu
             estimate, velocity, attitude = delay(k, *sensing.update(k, eta, nu))
+            clock.lap("sense")
             reference = AxisReference(
                 np.broadcast_to(ref.position[k], (n, 4)),
                 np.broadcast_to(ref.velocity[k], (n, 4)),
                 np.broadcast_to(ref.acceleration[k], (n, 4)),
             )
             out = law.update(AxisState(estimate, velocity), reference, dt)  # type: ignore[attr-defined]
+            clock.lap("control")
             force = out.force
             tripped |= ~np.isfinite(force).all(axis=-1)
             force = np.where(tripped[:, None], 0.0, force)
@@ -334,11 +374,14 @@ def run_batch(
                 k_level, m_level = level_moments(settings.level, *attitude.T)
                 tau[:, 3] = np.where(tripped, 0.0, k_level)
                 tau[:, 4] = np.where(tripped, 0.0, m_level)
+            clock.lap("level")
             alloc = allocator.allocate(tau)
+            clock.lap("allocate")
             commands = thruster_map.normalised(alloc.thrust_n)
             if tripped.any():  # a tripped row is neutral (no null-space bias either)
                 commands = np.where(tripped[:, None], 0.0, commands)
             plant.set_commands(commands)
+            clock.lap("map")
 
             rec["position"][k] = np.stack((eta[:, 0], eta[:, 1], eta[:, 2], eta[:, 5]), axis=-1)
             attitude_rec[k] = eta[:, 3:5]
@@ -348,7 +391,9 @@ def run_batch(
             rec["force"][k] = force
             commands_rec[k] = commands
             saturated_rec[k] = alloc.saturated
+            clock.lap("record")
             plant.step(dt)
+            clock.lap("plant")
             if progress is not None:
                 progress(k + 1, steps)
     return BatchResult(
