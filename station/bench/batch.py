@@ -5,6 +5,8 @@ the controller (FSMC), the leveller, allocation, the thruster map and the plant
 (``station.review.batch.run_batch``). Measured at 1, 100 and 1,000 vehicles; the baseline
 is the 1-vehicle rate measured in the same run (the ratio is the gain from stepping the
 vehicles as one array), and the plant alone at 1,000 vehicles shows where the time goes.
+The 6-DOF plant steps with its compiled kernel (sim.batch_kernel) where numba is installed;
+the 1,000-vehicle loop and the plant are measured with the numpy plant too, in the same run.
 Target (docs/design.md section 7): >= 1,000,000 vehicle-steps per second at 1,000 vehicles.
 """
 
@@ -15,27 +17,46 @@ import time
 
 import numpy as np
 
+from sim import batch_kernel
 from sim.batch import BatchPlant
 from station.bench import BenchRow
 from station.config.controller import load_controller
 from station.config.mission import load_mission
 from station.config.vehicle import load_vehicle
-from station.review.batch import BatchSettings, monte_carlo_cases, run_batch
+from station.review.batch import TICK_STEPS, BatchSettings, monte_carlo_cases, run_batch
 
 SECTION = "batch"
 TARGET = 1_000_000.0
 SIZES = (1, 100, 1000)
 
 
-def _closed_loop_rate(n: int, ticks: int, settings: BatchSettings) -> float:
+def closed_loop_split(n: int, ticks: int, settings: BatchSettings) -> tuple[float, dict[str, float]]:
+    """Vehicle-steps per second of ``run_batch`` over ``ticks`` ticks of ``n`` vehicles (the
+    batch's set-up included), and the wall time of each step of a tick (ms, the mean over
+    the run; keys TICK_STEPS, then "setup": everything outside the ticks)."""
     vehicle = load_vehicle("bluerov2_heavy").to_params()
     cases = monte_carlo_cases(vehicle, n, perturb=0.3, current_m_s=0.1, seed=0)
     mission = load_mission("paper_northbound")
     config = load_controller("fsmc")
+    batch_kernel.warm_up()  # the kernel's one-off load (or compile) is not a tick's time
+    timings: dict[str, float] = {}
     start = time.perf_counter()
-    result = run_batch(mission, config, cases, settings, nominal=vehicle, duration_s=ticks * settings.dt_s)
+    result = run_batch(mission, config, cases, settings, nominal=vehicle, duration_s=ticks * settings.dt_s,
+                       timings=timings)
     elapsed = time.perf_counter() - start
-    return n * result.t_s.size / elapsed
+    steps = result.t_s.size
+    split = {step: timings[step] / steps * 1e3 for step in TICK_STEPS}
+    split["setup"] = (elapsed - sum(timings.values())) / steps * 1e3
+    return n * steps / elapsed, split
+
+
+def _closed_loop_rate(n: int, ticks: int, settings: BatchSettings) -> float:
+    return closed_loop_split(n, ticks, settings)[0]
+
+
+def split_text(split: dict[str, float]) -> str:
+    """The split of a tick as text: 'sense 0.57, control 0.56, ... ms'."""
+    return ", ".join(f"{step} {ms:.2f}" for step, ms in split.items()) + " ms"
 
 
 def _plant_rate(n: int, ticks: int, settings: BatchSettings) -> float:
@@ -46,7 +67,10 @@ def _plant_rate(n: int, ticks: int, settings: BatchSettings) -> float:
         physics_dt_s=settings.physics_dt_s,
         model=settings.plant,  # type: ignore[arg-type]
         initial_eta=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        currents_ned_m_s=np.array([c.current_ned_m_s for c in cases]),
+        compiled=settings.compiled_plant,
     )
+    batch_kernel.warm_up()
     plant.set_commands(np.full((n, vehicle.n_thrusters), 0.1))
     start = time.perf_counter()
     for _ in range(ticks):
@@ -78,6 +102,19 @@ def run(quick: bool) -> list[BenchRow]:
             plant_rate,
             "vehicle-steps/s",
             f"the plant takes {rates[1000] / plant_rate:.0%} of a closed-loop tick",
+        )
+    )
+    numpy_plant = dataclasses.replace(settings, compiled_plant=False)
+    numpy_rate = _closed_loop_rate(1000, ticks[1000], numpy_plant)
+    numpy_plant_rate = _plant_rate(1000, ticks[1000], numpy_plant)
+    rows.append(
+        BenchRow(
+            SECTION,
+            f"closed loop, 1,000 vehicles ({settings.plant}, numpy plant)",
+            numpy_rate,
+            "vehicle-steps/s",
+            f"the compiled plant's loop is {rates[1000] / numpy_rate:.2f}x this; the numpy plant alone "
+            f"{numpy_plant_rate:,.0f}/s, the compiled {plant_rate / numpy_plant_rate:.2f}x that",
         )
     )
     four = dataclasses.replace(settings, plant="4dof")

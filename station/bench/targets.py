@@ -19,6 +19,7 @@ in docs/bench.md. Runnable as ``python -m station.bench.targets [--quick] [--pro
 from __future__ import annotations
 
 import cProfile
+import dataclasses
 import io
 import os
 import pstats
@@ -29,8 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sim import batch_kernel
 from station.bench import BenchRow, print_table
-from station.bench.batch import _closed_loop_rate, _plant_rate
+from station.bench.batch import _closed_loop_rate, _plant_rate, closed_loop_split, split_text
 from station.bench.loop import _station, bare_sleep_lateness
 from station.bench.references import BareChain, bare_chain_us, fossen_reference_rtf
 from station.config.vehicle import load_vehicle
@@ -97,12 +99,21 @@ def sim_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-u
 
 
 def batch_row(ticks: int) -> BenchRow:
+    """The 1,000-vehicle closed loop with the compiled plant (where numba is installed), split
+    into the plant and the rest of the tick; the numpy plant's loop measured after it."""
     settings = BatchSettings.from_station()
-    rate = _closed_loop_rate(1000, ticks, settings)
+    rate, split = closed_loop_split(1000, ticks, settings)
     plant = _plant_rate(1000, ticks, settings)
+    numpy_settings = dataclasses.replace(settings, compiled_plant=False)
+    numpy_rate, numpy_split = closed_loop_split(1000, ticks, numpy_settings)
+    kernel = "compiled" if batch_kernel.AVAILABLE else "numpy: numba missing"
+    rest = 1000 / rate * 1e3 - split["plant"]
     return BenchRow(SECTION, "closed-loop batch, 1,000 vehicles (6dof)", rate, "vehicle-steps/s",
-                    _mark(rate >= BATCH_TARGET, f"{rate / BATCH_TARGET:.2f}x the target 1e6; {1000 / rate * 1e3:.1f} ms "
-                                                f"a tick, of which the plant alone {1000 / plant * 1e3:.1f} ms"))
+                    _mark(rate >= BATCH_TARGET, f"{rate / BATCH_TARGET:.2f}x the target 1e6; {1000 / rate * 1e3:.2f} ms a "
+                                                f"tick: the plant ({kernel}) {split['plant']:.2f} ms (alone "
+                                                f"{1000 / plant * 1e3:.2f} ms), the rest {rest:.2f} ms ({split_text(split)}); "
+                                                f"with the numpy plant {numpy_rate:,.0f}/s, its plant "
+                                                f"{numpy_split['plant']:.2f} ms"))
 
 
 def lateness_row(tmp: Path, seconds: float) -> BenchRow:
