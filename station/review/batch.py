@@ -42,6 +42,7 @@ from station.control.level import LevelGains, level_moments
 from station.estimator import EstimatorSettings
 from station.paths import shipped
 from station.reference import ShapingLimits, reference_trajectory
+from station.review import batch_law
 from station.review.evaluate import RunSignals
 from station.review.sensing import BatchSensing
 from station.runtime import thruster_chain
@@ -58,8 +59,9 @@ class BatchSettings:
     roll/pitch leveller (None: off), the estimator's settings, whether the sensors are
     noisy (False: true values at each sensor's rate and latency, no dropouts), the
     allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none),
-    an optional floor (sim.floor), and whether the plant steps with its compiled kernel
-    (sim.batch_kernel; None: wherever it fits, False: the numpy path; the same bits)."""
+    an optional floor (sim.floor), and whether the plant and the controller step with their
+    compiled kernels (sim.batch_kernel, station.review.batch_law; None: wherever they fit,
+    False: the numpy path and the station's controller; the same bits either way)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -74,6 +76,7 @@ class BatchSettings:
     null_bias_n: float = NULL_BIAS_N
     floor: FloorParams | None = None  # sim.floor: a flat floor under every vehicle (None: none)
     compiled_plant: bool | None = None
+    compiled_control: bool | None = None
 
     @classmethod
     def from_station(cls, station: str = "sim", *, plant: str | None = None) -> BatchSettings:
@@ -229,6 +232,20 @@ class _Blocks:
         return AxisOutput(*(np.concatenate([getattr(o, f) for o in outs]) for f in AxisOutput.__slots__))
 
 
+def _compiled_law(law: object, n: int, compiled: bool | None) -> object:
+    """The compiled form of ``law`` (station.review.batch_law) where it fits and ``compiled``
+    is not False; ``law`` itself otherwise (True where it does not fit: ValueError)."""
+    controllers = law.controllers if isinstance(law, _Blocks) else [law]
+    if compiled is False:
+        return law
+    if all(batch_law.fits(c) for c in controllers):
+        return batch_law.CompiledLaw(controllers, n // len(controllers))
+    if compiled:
+        raise ValueError("compiled_control=True: the compiled law covers SMC and FSMC with sat or sign switching, "
+                         "no observer, with numba installed")
+    return law
+
+
 TICK_STEPS = ("sense", "control", "level", "allocate", "map", "record", "plant")
 """The steps of a batch tick that ``run_batch(timings=...)`` times: sensing and the estimator
 (with the measurement delay); the reference and the controller; the trip latch and the
@@ -312,6 +329,7 @@ def run_batch(
         law: object = _Blocks([make_controller(c, model) for c in controller], n // len(controller))
     else:
         law = make_controller(controller, model)
+    law = _compiled_law(law, n, settings.compiled_control)
 
     dt = settings.dt_s
     t_s, ref = mission_reference(mission, settings, duration_s)

@@ -1,5 +1,6 @@
-"""The closed-loop batch with the compiled 6-DOF plant (sim.batch_kernel): the numpy plant's
-run to the last bit, each vehicle the same alone as in the batch, and the tick's split."""
+"""The closed-loop batch with the compiled 6-DOF plant (sim.batch_kernel) and the compiled law
+(station.review.batch_law): the numpy plant's and the station controller's run to the last
+bit, each vehicle the same alone as in the batch, and the tick's split."""
 
 from __future__ import annotations
 
@@ -24,18 +25,20 @@ FIELDS = ("position", "estimate", "s", "k", "force", "commands", "saturated", "a
 def flown():  # type: ignore[no-untyped-def]
     vehicle = load_vehicle("bluerov2_heavy").to_params()
     cases = monte_carlo_cases(vehicle, 5, perturb=0.3, current_m_s=0.3, seed=4)
-    mission, config = load_mission("paper_northbound"), load_controller("fsmc")
+    mission = load_mission("paper_northbound")
 
-    def fly(chosen, compiled):  # type: ignore[no-untyped-def]
-        settings = dataclasses.replace(SETTINGS, compiled_plant=compiled)
-        return run_batch(mission, config, chosen, settings, nominal=vehicle, duration_s=6.0)
+    def fly(chosen, compiled, control=None, kind="fsmc"):  # type: ignore[no-untyped-def]
+        settings = dataclasses.replace(SETTINGS, compiled_plant=compiled, compiled_control=compiled if control is None else control)
+        return run_batch(mission, load_controller(kind), chosen, settings, nominal=vehicle, duration_s=6.0)
 
     return cases, fly
 
 
-def test_the_compiled_plant_flies_the_numpy_plants_run_to_the_last_bit(flown) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize(("kind", "plant", "control"), [("fsmc", True, True), ("smc", True, True), ("fsmc", True, False),
+                                                          ("fsmc", False, True)])
+def test_the_compiled_batch_flies_the_numpy_run_to_the_last_bit(flown, kind, plant, control) -> None:  # type: ignore[no-untyped-def]
     cases, fly = flown
-    compiled, numpy_path = fly(cases, True), fly(cases, False)
+    compiled, numpy_path = fly(cases, plant, control, kind), fly(cases, False, False, kind)
     for name in FIELDS:
         assert np.array_equal(getattr(compiled, name), getattr(numpy_path, name)), name
     # a run with teeth: the vehicles moved north after the step at 5 s and differ from each other
