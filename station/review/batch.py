@@ -11,6 +11,12 @@ One tick for all N vehicles at once, no processes:
     allocate  the station's allocator and thruster map (station.runtime.thruster_chain)
     map       normalised commands -> sim.batch.BatchPlant
 
+Where they fit, the plant, the controller and the steps from its force to the commands run
+as compiled loops (sim.batch_kernel, station.review.batch_law, station.review.batch_chain;
+numba), which do the station's operations in its order: the same bits as the numpy path
+and the station's own objects (``BatchSettings(compiled_plant=False,
+compiled_control=False)``), which stay the reference.
+
 There is no safety supervisor: a row whose control output is not finite latches to neutral
 thrust and counts one failsafe event, as the station's supervisor would trip. Each vehicle's
 noise comes from its own generator and every step treats each row on its own (the allocator
@@ -42,7 +48,8 @@ from station.control.level import LevelGains, level_moments
 from station.estimator import EstimatorSettings
 from station.paths import shipped
 from station.reference import ShapingLimits, reference_trajectory
-from station.review import batch_law
+from station.review import batch_chain, batch_law
+from station.review.batch_chain import CompiledChain
 from station.review.evaluate import RunSignals
 from station.review.sensing import BatchSensing
 from station.runtime import thruster_chain
@@ -60,8 +67,9 @@ class BatchSettings:
     noisy (False: true values at each sensor's rate and latency, no dropouts), the
     allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none),
     an optional floor (sim.floor), and whether the plant and the controller step with their
-    compiled kernels (sim.batch_kernel, station.review.batch_law; None: wherever they fit,
-    False: the numpy path and the station's controller; the same bits either way)."""
+    compiled kernels (sim.batch_kernel; station.review.batch_law and batch_chain for the
+    controller, leveller, allocator and thruster map; None: wherever they fit, False: the
+    numpy path and the station's own objects; the same bits either way)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -250,7 +258,8 @@ TICK_STEPS = ("sense", "control", "level", "allocate", "map", "record", "plant")
 """The steps of a batch tick that ``run_batch(timings=...)`` times: sensing and the estimator
 (with the measurement delay); the reference and the controller; the trip latch and the
 leveller; the allocator; the thruster map and setting the plant's commands; recording; the
-plant's step."""
+plant's step. With the compiled thrust chain (station.review.batch_chain) the latch, the
+leveller, the allocator and the map are one call, timed as "allocate" ("level" stays 0)."""
 
 
 class _StepClock:
@@ -362,6 +371,13 @@ def run_batch(
         noise=settings.sensor_noise,
     )
 
+    chain = (
+        CompiledChain(allocator, thruster_map, settings.level)
+        if settings.compiled_control is not False and batch_chain.fits(allocator, thruster_map)
+        else None
+    )
+    if settings.compiled_control and chain is None:
+        raise ValueError("compiled_control=True: the compiled thrust chain needs a map without hysteresis and numba")
     delay = MeasurementDelay([c.latency_s for c in cases], settings.rate_hz)
     n_thr = nominal.n_thrusters
     rec = {name: np.empty((steps, n, 4), np.float32) for name in ("position", "estimate", "s", "k", "force")}
@@ -384,20 +400,25 @@ def run_batch(
             )
             out = law.update(AxisState(estimate, velocity), reference, dt)  # type: ignore[attr-defined]
             clock.lap("control")
-            force = out.force
-            tripped |= ~np.isfinite(force).all(axis=-1)
-            force = np.where(tripped[:, None], 0.0, force)
-            tau[:, 0], tau[:, 1], tau[:, 2], tau[:, 5] = force[:, 0], force[:, 1], force[:, 2], force[:, 3]
-            if settings.level is not None:
-                k_level, m_level = level_moments(settings.level, *attitude.T)
-                tau[:, 3] = np.where(tripped, 0.0, k_level)
-                tau[:, 4] = np.where(tripped, 0.0, m_level)
-            clock.lap("level")
-            alloc = allocator.allocate(tau)
-            clock.lap("allocate")
-            commands = thruster_map.normalised(alloc.thrust_n)
-            if tripped.any():  # a tripped row is neutral (no null-space bias either)
-                commands = np.where(tripped[:, None], 0.0, commands)
+            if chain is not None:  # latch, leveller, allocator and map in one compiled call
+                force, commands, saturated = chain.step(out.force, attitude, tripped)
+                clock.lap("allocate")
+            else:
+                force = out.force
+                tripped |= ~np.isfinite(force).all(axis=-1)
+                force = np.where(tripped[:, None], 0.0, force)
+                tau[:, 0], tau[:, 1], tau[:, 2], tau[:, 5] = force[:, 0], force[:, 1], force[:, 2], force[:, 3]
+                if settings.level is not None:
+                    k_level, m_level = level_moments(settings.level, *attitude.T)
+                    tau[:, 3] = np.where(tripped, 0.0, k_level)
+                    tau[:, 4] = np.where(tripped, 0.0, m_level)
+                clock.lap("level")
+                alloc = allocator.allocate(tau)
+                clock.lap("allocate")
+                commands = thruster_map.normalised(alloc.thrust_n)
+                if tripped.any():  # a tripped row is neutral (no null-space bias either)
+                    commands = np.where(tripped[:, None], 0.0, commands)
+                saturated = alloc.saturated
             plant.set_commands(commands)
             clock.lap("map")
 
@@ -408,7 +429,7 @@ def run_batch(
             rec["k"][k] = out.k
             rec["force"][k] = force
             commands_rec[k] = commands
-            saturated_rec[k] = alloc.saturated
+            saturated_rec[k] = saturated
             clock.lap("record")
             plant.step(dt)
             clock.lap("plant")

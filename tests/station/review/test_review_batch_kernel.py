@@ -60,5 +60,6 @@ def test_timings_split_the_tick_without_changing_the_run() -> None:
     timings: dict[str, float] = {}
     timed = run_batch(mission, config, cases, SETTINGS, nominal=vehicle, duration_s=0.5, timings=timings)
     plain = run_batch(mission, config, cases, SETTINGS, nominal=vehicle, duration_s=0.5)
-    assert tuple(timings) == TICK_STEPS and all(v > 0.0 for v in timings.values())
+    assert tuple(timings) == TICK_STEPS and all(v >= 0.0 for v in timings.values())
+    assert timings["plant"] > 0.0 and timings["control"] > 0.0 and timings["allocate"] > 0.0
     assert np.array_equal(timed.position, plain.position) and np.array_equal(timed.commands, plain.commands)
