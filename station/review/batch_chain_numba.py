@@ -30,7 +30,7 @@ def _minimum(a, b):  # type: ignore[no-untyped-def]
     return a if (a < b or a != a) else b
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")  # inlined: a call passes each array as 7 arguments
 def _feasible_scale(base, step, lo, hi):  # type: ignore[no-untyped-def]
     """station.allocation._feasible_scale for one row: the largest a in [0, 1] keeping
     lo <= base + a step <= hi (a thruster that does not move never binds)."""
@@ -48,7 +48,7 @@ def _feasible_scale(base, step, lo, hi):  # type: ignore[no-untyped-def]
     return _minimum(_maximum(smallest, 0.0), 1.0)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")  # inlined: a call passes each array as 7 arguments
 def _interp(x, xp, fp, slopes):  # type: ignore[no-untyped-def]
     """np.interp of one value (numpy's C loop: the end values outside, a point's own value
     on it, the other end's formula where the first gives NaN)."""
@@ -59,7 +59,7 @@ def _interp(x, xp, fp, slopes):  # type: ignore[no-untyped-def]
         return fp[last]
     if x < xp[0]:
         return fp[0]
-    low, high = 0, last + 1  # the largest j with xp[j] <= x, by bisection
+    low, high = 0, last + 1  # the largest j with xp[j] <= x, by bisection (numpy's search finds it too)
     while low < high:
         middle = low + ((high - low) >> 1)
         if x >= xp[middle]:
