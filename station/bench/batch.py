@@ -5,8 +5,9 @@ the controller (FSMC), the leveller, allocation, the thruster map and the plant
 (``station.review.batch.run_batch``). Measured at 1, 100 and 1,000 vehicles; the baseline
 is the 1-vehicle rate measured in the same run (the ratio is the gain from stepping the
 vehicles as one array), and the plant alone at 1,000 vehicles shows where the time goes.
-The 6-DOF plant steps with its compiled kernel (sim.batch_kernel) where numba is installed;
-the 1,000-vehicle loop and the plant are measured with the numpy plant too, in the same run.
+The 6-DOF plant, the controller and the thrust chain step with their compiled kernels
+(sim.batch_kernel, station.review.batch_law, batch_chain) where numba is installed; the
+1,000-vehicle loop and the plant are measured on the numpy path too, in the same run.
 Target (docs/design.md section 7): >= 1,000,000 vehicle-steps per second at 1,000 vehicles.
 """
 
@@ -104,17 +105,17 @@ def run(quick: bool) -> list[BenchRow]:
             f"the plant takes {rates[1000] / plant_rate:.0%} of a closed-loop tick",
         )
     )
-    numpy_plant = dataclasses.replace(settings, compiled_plant=False)
-    numpy_rate = _closed_loop_rate(1000, ticks[1000], numpy_plant)
-    numpy_plant_rate = _plant_rate(1000, ticks[1000], numpy_plant)
+    numpy_path = dataclasses.replace(settings, compiled_plant=False, compiled_control=False)
+    numpy_rate = _closed_loop_rate(1000, ticks[1000], numpy_path)
+    numpy_plant_rate = _plant_rate(1000, ticks[1000], numpy_path)
     rows.append(
         BenchRow(
             SECTION,
-            f"closed loop, 1,000 vehicles ({settings.plant}, numpy plant)",
+            f"closed loop, 1,000 vehicles ({settings.plant}, numpy path)",
             numpy_rate,
             "vehicle-steps/s",
-            f"the compiled plant's loop is {rates[1000] / numpy_rate:.2f}x this; the numpy plant alone "
-            f"{numpy_plant_rate:,.0f}/s, the compiled {plant_rate / numpy_plant_rate:.2f}x that",
+            f"no compiled kernel (the same bits): the compiled loop is {rates[1000] / numpy_rate:.2f}x this; "
+            f"the numpy plant alone {numpy_plant_rate:,.0f}/s, the compiled {plant_rate / numpy_plant_rate:.2f}x that",
         )
     )
     four = dataclasses.replace(settings, plant="4dof")

@@ -99,12 +99,12 @@ def sim_row(tmp: Path, seconds: float, params) -> BenchRow:  # type: ignore[no-u
 
 
 def batch_row(ticks: int) -> BenchRow:
-    """The 1,000-vehicle closed loop with the compiled plant (where numba is installed), split
-    into the plant and the rest of the tick; the numpy plant's loop measured after it."""
+    """The 1,000-vehicle closed loop with the compiled kernels (where numba is installed), split
+    into the plant and each step of the rest; the all-numpy path measured after it."""
     settings = BatchSettings.from_station()
     rate, split = closed_loop_split(1000, ticks, settings)
     plant = _plant_rate(1000, ticks, settings)
-    numpy_settings = dataclasses.replace(settings, compiled_plant=False)
+    numpy_settings = dataclasses.replace(settings, compiled_plant=False, compiled_control=False)
     numpy_rate, numpy_split = closed_loop_split(1000, ticks, numpy_settings)
     kernel = "compiled" if batch_kernel.AVAILABLE else "numpy: numba missing"
     rest = 1000 / rate * 1e3 - split["plant"]
@@ -112,7 +112,8 @@ def batch_row(ticks: int) -> BenchRow:
                     _mark(rate >= BATCH_TARGET, f"{rate / BATCH_TARGET:.2f}x the target 1e6; {1000 / rate * 1e3:.2f} ms a "
                                                 f"tick: the plant ({kernel}) {split['plant']:.2f} ms (alone "
                                                 f"{1000 / plant * 1e3:.2f} ms), the rest {rest:.2f} ms ({split_text(split)}); "
-                                                f"with the numpy plant {numpy_rate:,.0f}/s, its plant "
+                                                f"the numpy path in the same run (the same bits) {numpy_rate:,.0f}/s, "
+                                                f"{rate / numpy_rate:.2f}x slower than this, its plant "
                                                 f"{numpy_split['plant']:.2f} ms"))
 
 
