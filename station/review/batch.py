@@ -11,9 +11,10 @@ One tick for all N vehicles at once, no processes:
     allocate  the station's allocator and thruster map (station.runtime.thruster_chain)
     map       normalised commands -> sim.batch.BatchPlant
 
-Where they fit, the plant, the controller and the steps from its force to the commands run
-as compiled loops (sim.batch_kernel, station.review.batch_law, station.review.batch_chain;
-numba), which do the station's operations in its order: the same bits as the numpy path
+Where they fit, the plant, the sensing, the controller and the steps from its force to the
+commands run as compiled loops (sim.batch_kernel, station.review.sensing_numba,
+station.review.batch_law, station.review.batch_chain; numba), which do the station's
+operations in its order: the same bits as the numpy path
 and the station's own objects (``BatchSettings(compiled_plant=False,
 compiled_control=False)``), which stay the reference.
 
@@ -37,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim import batch_kernel
 from sim.batch import BatchPlant, perturbed
 from sim.floor import FloorParams
 from station.allocation import NULL_BIAS_N
@@ -67,9 +69,10 @@ class BatchSettings:
     noisy (False: true values at each sensor's rate and latency, no dropouts), the
     allocator's null-space bias and the thruster map's dead-band hysteresis (N, 0: none),
     an optional floor (sim.floor), and whether the plant and the controller step with their
-    compiled kernels (sim.batch_kernel; station.review.batch_law and batch_chain for the
-    controller, leveller, allocator and thruster map; None: wherever they fit, False: the
-    numpy path and the station's own objects; the same bits either way)."""
+    compiled kernels (sim.batch_kernel; station.review.sensing_numba, batch_law and
+    batch_chain for the sensing, controller, leveller, allocator and thruster map; None:
+    wherever they fit, False: the numpy path and the station's own objects; the same bits
+    either way)."""
 
     rate_hz: float = 50.0
     plant: str = "6dof"
@@ -369,6 +372,7 @@ def run_batch(
         steps=steps,
         start_eta=start_eta,
         noise=settings.sensor_noise,
+        compiled=settings.compiled_control is not False and batch_kernel.AVAILABLE,
     )
 
     chain = (

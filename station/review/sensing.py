@@ -80,8 +80,12 @@ class BatchSensing:
         steps: int,
         start_eta: np.ndarray,
         noise: bool = True,
+        compiled: bool = False,
     ) -> None:
+        """``compiled``: each tick's arithmetic in :mod:`station.review.sensing_numba` (numba;
+        the same bits as the numpy form, which stays the reference)."""
         self.sensors, self.est, self.noise = sensors, estimator, noise
+        self.compiled = compiled
         self.n, self.dt, self.steps = len(seeds), 1.0 / rate_hz, steps
         self._gens = [np.random.default_rng(s) for s in seeds]
         self._block = np.empty((0,))
@@ -127,6 +131,8 @@ class BatchSensing:
         return j if j >= 0 and self._due[name][j] else None
 
     def update(self, k: int, eta: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self.compiled:
+            return self._update_compiled(k, eta, nu)
         s, est, dt = self.sensors, self.est, self.dt
         now = k * dt
         self._history.append((eta, nu))
@@ -218,4 +224,59 @@ class BatchSensing:
         position = np.stack((self.north, self.east, self.depth, self.heading), axis=-1)
         velocity = np.stack((self.u, self.v, w, self.yaw_rate), axis=-1)
         attitude = np.stack((self.roll, self.pitch, self.roll_rate, self.pitch_rate), axis=-1)
+        return position, velocity, attitude
+
+    def _update_compiled(self, k: int, eta: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`update` with each sample's and the estimator's arithmetic compiled
+        (station.review.sensing_numba, in place on the state arrays): the same bits."""
+        from station.review import sensing_numba as compiled  # numba is imported with the first tick
+
+        s, est, dt = self.sensors, self.est, self.dt
+        now = k * dt
+        self._history.append((np.ascontiguousarray(eta, dtype=float), np.ascontiguousarray(nu, dtype=float)))
+        self._draws.append(self._randoms(k) if self.noise else np.zeros((self.n, NORMALS + UNIFORMS)))
+        keep = max(self._lag.values()) + 1
+        if len(self._history) > keep:  # tick k - i is at index -1 - i
+            del self._history[0]
+            del self._draws[0]
+        on = 1.0 if self.noise else 0.0
+        j = self._arrived("depth", k)
+        if j is not None:
+            e, _ = self._history[j - k - 1]
+            p = s.depth
+            compiled.depth_sample(
+                e, self._draws[j - k - 1], j * dt, on, p.bias_m, p.noise_sd_m, p.dropout_probability if self.noise else 0.0,
+                -2.0 * math.pi * est.depth_rate_cutoff_hz, self.depth, self.depth_time, self._depth_prev,
+                self._depth_prev_time, self.w_depth,
+            )
+        j = self._arrived("ahrs", k)
+        if j is not None:
+            e, v = self._history[j - k - 1]
+            a = s.ahrs
+            roll_prev, pitch_prev, prev_time = self._att_prev
+            compiled.ahrs_sample(
+                e, v, self._draws[j - k - 1], j * dt, on, a.attitude_noise_sd_rad, a.heading_bias_rad,
+                a.heading_noise_sd_rad, a.yaw_rate_bias_rad_s, a.yaw_rate_noise_sd_rad_s,
+                a.dropout_probability if self.noise else 0.0, -2.0 * math.pi * est.attitude_rate_cutoff_hz, self.roll,
+                self.pitch, self.heading, self.yaw_rate, self.ahrs_time, roll_prev, pitch_prev, prev_time, self.roll_rate,
+                self.pitch_rate,
+            )
+        j = self._arrived("dvl", k)
+        if j is not None:
+            e, v = self._history[j - k - 1]
+            d = s.dvl
+            t_s = j * dt
+            gap = d.burst_length_s > 0.0 and math.fmod(t_s + 1e-9, d.burst_period_s) >= d.burst_period_s - d.burst_length_s
+            compiled.dvl_sample(
+                e, v, self._draws[j - k - 1], t_s, on, self.noise, gap, d.water_depth_m, d.min_depth_m, d.min_altitude_m,
+                d.max_altitude_m, d.dropout_probability, d.bias_m_s, d.noise_sd_m_s, self.dvl_valid, self.dvl_time,
+                self.dvl_uvw, self.dvl_valid_time,
+            )
+        position, velocity, attitude = np.empty((self.n, 4)), np.empty((self.n, 4)), np.empty((self.n, 4))
+        compiled.estimate(
+            now, k > 0, dt, math.exp(-dt / est.velocity_decay_s), est.dvl_stale_s, est.attitude_stale_s,
+            self.dvl_valid_time, self.ahrs_time, self.dvl_uvw, self.w_depth, self.roll, self.pitch, self.heading,
+            self.yaw_rate, self.roll_rate, self.pitch_rate, self.depth, self.north, self.east, self.u, self.v,
+            position, velocity, attitude,
+        )
         return position, velocity, attitude
