@@ -59,14 +59,13 @@ def _interp(x, xp, fp, slopes):  # type: ignore[no-untyped-def]
         return fp[last]
     if x < xp[0]:
         return fp[0]
-    low, high = 0, last + 1  # the largest j with xp[j] <= x, by bisection (numpy's search finds it too)
-    while low < high:
-        middle = low + ((high - low) >> 1)
-        if x >= xp[middle]:
-            low = middle + 1
-        else:
-            high = middle
-    j = low - 1
+    # the largest j with xp[j] <= x (numpy's search finds the same): the table points at or
+    # below x, counted; a short table's count vectorises and has no branch to mispredict,
+    # where a bisection's steps, at random sides of each point, mostly were
+    count = 0
+    for m in range(last + 1):
+        count += 1 if xp[m] <= x else 0
+    j = count - 1
     if j == last or xp[j] == x:
         return fp[j]
     value = slopes[j] * (x - xp[j]) + fp[j]
