@@ -134,9 +134,6 @@ class BatchPlant:
             if kernel_fits and compiled is not False
             else None
         )
-        self._kernel_thrusters = (
-            batch_kernel.KernelThrusters(self._thrusters) if self._kernel is not None else None
-        )
         eta, nu = initial_state(initial_eta, initial_nu, model, batch=self.size)
         self._y = np.ascontiguousarray(np.concatenate((eta, nu), axis=-1).T)  # (12, N), one row per component
         self._time_s = 0.0
@@ -181,8 +178,7 @@ class BatchPlant:
         """Advance every vehicle by ``dt_s`` in RK4 steps of at most ``physics_dt_s``."""
         count, h = substeps(dt_s, self.physics_dt_s)
         if self._kernel is not None:  # all sub-steps in one compiled call, in place
-            assert self._kernel_thrusters is not None
-            self._kernel.step(self._y, self._kernel_thrusters.advance(h, count), self._current, h)
+            self._kernel.step(self._y, self._thrusters.advance(h, count), self._current, h)
             self._time_s = self._time_s + count * h
             return
         wrenches = np.moveaxis(self._thrusters.advance(h, count), -1, 1)  # (count, 6, N)

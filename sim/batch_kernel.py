@@ -49,7 +49,6 @@ from sim.batch_kernel_layout import (
     FLAGS,
 )
 from sim.rigid_body_rhs import RigidBodyRhs
-from sim.thrusters import ThrusterBank, lag_response
 
 # numba is a declared dependency; without it the batch steps with numpy (the same bits). It is
 # imported with the compiled step, on the first KernelPlant: importing it costs ~0.35 s, which
@@ -111,40 +110,6 @@ class KernelPlant:
 
 
 _NO_CURRENT = np.zeros((3, 0))
-
-
-class KernelThrusters:
-    """:meth:`sim.thrusters.ThrusterBank.advance` of a batch bank, compiled: the same wrenches
-    and lagged commands, bit for bit (einsum sums onto 0.0 in thruster order; np.interp's C
-    loop). It steps the bank's own state (its target and lagged command, read and written in
-    place), so the bank's properties stay true."""
-
-    __slots__ = ("_bank", "_decay_end", "_decay_key", "_decay_mid", "_slopes")
-
-    def __init__(self, bank: ThrusterBank) -> None:
-        if bank._lagged.ndim != 2:
-            raise ValueError("KernelThrusters: expected a batch bank ((N, n) commands)")
-        self._bank = bank
-        xp, fp = bank._curve_command, bank._curve_thrust
-        with np.errstate(divide="ignore", invalid="ignore"):
-            self._slopes = (fp[1:] - fp[:-1]) / (xp[1:] - xp[:-1])  # np.interp's (never a zero-width step)
-        self._decay_key: tuple[float, int] | None = None
-        self._decay_mid = self._decay_end = np.ones((1,))
-
-    def advance(self, step_s: float, count: int) -> np.ndarray:
-        """The wrench (count, N, 6) to hold over each of ``count`` steps of ``step_s`` (s)."""
-        bank = self._bank
-        if self._decay_key != (step_s, count):  # ThrusterBank.advance's decays, the same expression
-            mid = ((np.arange(count) + 0.5) * step_s).reshape((count, 1, 1))
-            self._decay_mid = np.ascontiguousarray(lag_response(1.0, 0.0, mid, bank._tc))
-            self._decay_end = np.ascontiguousarray(lag_response(1.0, 0.0, count * step_s, bank._tc))
-            self._decay_key = (step_s, count)
-        if not (bank._lagged.flags.c_contiguous and bank._target.flags.c_contiguous):
-            bank._lagged, bank._target = np.ascontiguousarray(bank._lagged), np.ascontiguousarray(bank._target)
-        wrenches = np.empty((count, bank._lagged.shape[0], 6))
-        compiled().thruster_wrenches(bank._target, bank._lagged, self._decay_mid, self._decay_end, bank._curve_command,
-                                     bank._curve_thrust, self._slopes, bank._allocation_t, wrenches)
-        return wrenches
 
 
 def compiled() -> ModuleType:

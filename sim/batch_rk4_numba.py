@@ -1,5 +1,5 @@
-"""The compiled RK4 steps and thruster wrenches of :mod:`sim.batch_kernel` (numba,
-``cache=True``): imported only when a 6-DOF batch first steps, as it imports numba. The layout of the constants, flags and
+"""The compiled RK4 steps of :mod:`sim.batch_kernel` (numba, ``cache=True``): imported only
+when a 6-DOF batch first steps, as it imports numba. The layout of the constants, flags and
 M^-1 mask, and why the bits are the numpy path's, are in :mod:`sim.batch_kernel`.
 
 Units: state [north, east, down (m), roll, pitch, yaw (rad), u, v, w (m/s), p, q, r (rad/s)];
@@ -237,52 +237,3 @@ def _combine(s, k1, k2, k3, k4, h6):  # type: ignore[no-untyped-def]
         (k1[10] + (k2[10] + k3[10]) * 2.0 + k4[10]) * h6 + s[10],
         (k1[11] + (k2[11] + k3[11]) * 2.0 + k4[11]) * h6 + s[11],
     )
-
-
-@numba.njit(cache=True, nogil=True, inline="always")  # inlined: a call passes each array as 7 arguments
-def _interp(x, xp, fp, slopes):  # type: ignore[no-untyped-def]
-    """np.interp of one value (numpy's C loop: the end values outside, a point's own value
-    on it, the other end's formula where the first gives NaN)."""
-    if x != x:
-        return x
-    last = xp.shape[0] - 1
-    if x > xp[last]:
-        return fp[last]
-    if x < xp[0]:
-        return fp[0]
-    # the largest j with xp[j] <= x (numpy's search finds the same): the table points at or
-    # below x, counted; a short table's count vectorises and has no branch to mispredict,
-    # where a bisection's steps, at random sides of each point, mostly were
-    count = 0
-    for m in range(last + 1):
-        count += 1 if xp[m] <= x else 0
-    j = count - 1
-    if j == last or xp[j] == x:
-        return fp[j]
-    value = slopes[j] * (x - xp[j]) + fp[j]
-    if value != value:
-        value = slopes[j] * (x - xp[j + 1]) + fp[j + 1]
-        if value != value and fp[j] == fp[j + 1]:
-            value = fp[j]
-    return value
-
-
-@numba.njit(cache=True, nogil=True)
-def thruster_wrenches(target, lagged, decay_mid, decay_end, command, thrust, slopes, allocation_t,  # type: ignore[no-untyped-def]
-                      wrenches):
-    """ThrusterBank.advance for a batch: the wrench (count, N, 6) of the thrust at each
-    sub-step's middle (the lag of the command from ``lagged`` towards ``target`` (N, n),
-    decayed by ``decay_mid`` (count, N, n)), the row products summed onto 0.0 in thruster
-    order (einsum's); ``lagged`` moved to the end of the tick in place (``decay_end``)."""
-    count, rows, n = decay_mid.shape
-    for i in range(rows):
-        for k in range(count):
-            for c in range(6):
-                wrenches[k, i, c] = 0.0
-            for t in range(n):
-                gap = lagged[i, t] - target[i, t]
-                force = _interp(target[i, t] + gap * decay_mid[k, i, t], command, thrust, slopes)
-                for c in range(6):
-                    wrenches[k, i, c] = wrenches[k, i, c] + force * allocation_t[t, c]
-        for t in range(n):
-            lagged[i, t] = target[i, t] + (lagged[i, t] - target[i, t]) * decay_end[i, t]

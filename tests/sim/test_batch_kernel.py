@@ -61,7 +61,6 @@ def test_the_compiled_step_gives_the_numpy_bits(heavy: VehicleParams, wu: Vehicl
     assert compiled.compiled and not numpy_path.compiled
     np.testing.assert_array_equal(compiled.eta, numpy_path.eta)
     np.testing.assert_array_equal(compiled.nu, numpy_path.nu)
-    np.testing.assert_array_equal(compiled.thrust_n, numpy_path.thrust_n)  # the lagged commands too
     assert compiled.time_s == numpy_path.time_s
     # the runs went where the branches are: surfaced and submerged vehicles, yaw across the
     # wrap, and real motion (not a plant at rest that any kernel would match)
@@ -89,22 +88,3 @@ def test_compiled_is_the_default_for_6dof_and_refused_where_it_does_not_fit(heav
         BatchPlant([heavy], model="4dof", compiled=True)
     with pytest.raises(ValueError, match="6-DOF model without a floor"):
         BatchPlant([heavy], floor=floor, compiled=True)
-
-
-def test_the_compiled_thrusters_give_the_banks_wrenches(heavy: VehicleParams) -> None:
-    """KernelThrusters against ThrusterBank.advance itself: commands stepping past the limits
-    and through the dead band, sub-step splits changing between ticks (the decays' cache)."""
-    rng = np.random.default_rng(11)
-    vehicles = [perturbed(heavy, rng, 0.3) for _ in range(N)]
-    banks = [BatchPlant(vehicles, compiled=False)._thrusters for _ in range(2)]
-    compiled = batch_kernel.KernelThrusters(banks[0])
-    for k in range(60):
-        commands = np.clip(rng.normal(0.0, 0.8, (N, heavy.n_thrusters)), -1.0, 1.0)
-        commands[:, 0] = 0.02 * rng.standard_normal(N)  # inside the dead band
-        h, count = (0.005, 4) if k % 3 else (0.01, 2)
-        for bank in banks:
-            bank.set_commands(commands)
-        got, want = compiled.advance(h, count), banks[1].advance(h, count)
-        np.testing.assert_array_equal(got, want, err_msg=f"tick {k}")
-        np.testing.assert_array_equal(banks[0].thrust_n, banks[1].thrust_n, err_msg=f"tick {k}")
-    assert np.abs(want).max() > 10.0
