@@ -236,6 +236,12 @@ class Allocator:
         return tuple(np.array(sorted(g), dtype=int) for g in groups if g)
 
     @property
+    def saturation_thresholds_n(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) per thruster, N: a thrust at or beyond one counts as saturated (within a
+        relative 1e-9 of a nonzero limit; -inf / inf for a zero limit). Read-only copies."""
+        return self._lo_at.copy(), self._hi_at.copy()
+
+    @property
     def n_thrusters(self) -> int:
         return self.B.shape[1]
 

@@ -129,6 +129,13 @@ class ThrusterMap:
     def n_thrusters(self) -> int:
         return int(self.sign.size)
 
+    @property
+    def inverse_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(thrust N, command) knots of the curve's inverse, increasing in thrust, as
+        ``curve_command`` interpolates them (thrust 0 appears twice: the reverse branch's edge,
+        then the forward one's). Copies."""
+        return self._inverse_thrust.copy(), self._inverse_command.copy()
+
     def curve_command(self, thrust_n: np.ndarray) -> np.ndarray:
         """The curve's own inverse (no reversed flag): command in [-1, 1] for thrust (N), any shape."""
         f = np.asarray(thrust_n, dtype=float)

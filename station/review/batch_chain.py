@@ -48,10 +48,10 @@ class CompiledChain:
             self.group_rows[g, : len(columns)] = allocator.rows[columns]
             self.group_blocks[g, : len(columns)] = allocator.pseudo_inverse[:, columns].T
         self.lo, self.hi = np.array(allocator.f_min_n), np.array(allocator.f_max_n)
-        self.lo_at, self.hi_at = np.array(allocator._lo_at), np.array(allocator._hi_at)  # its saturation thresholds
+        self.lo_at, self.hi_at = allocator.saturation_thresholds_n
         self.bias = np.array(allocator.bias)
         self.has_bias = bool(np.any(self.bias != 0.0))
-        xp, fp = np.array(thruster_map._inverse_thrust), np.array(thruster_map._inverse_command)
+        xp, fp = thruster_map.inverse_table
         self.inverse_thrust, self.inverse_command = xp, fp
         with np.errstate(divide="ignore", invalid="ignore"):  # np.interp's slopes (a repeated 0 N: never used)
             self.slopes = (fp[1:] - fp[:-1]) / (xp[1:] - xp[:-1])

@@ -164,7 +164,7 @@ def test_commands_one_is_normalised_and_pwm_bit_for_bit() -> None:
 
     for name in ("bluerov2_heavy", "bluerov2"):
         tmap, _ = thruster_chain(load_vehicle(name).to_params())
-        knots = tmap._inverse_thrust
+        knots = tmap.inverse_table[0]
         rng = np.random.default_rng(2)
         for k in range(3000):
             f = rng.normal(size=tmap.n_thrusters) * rng.choice([0.01, 1.0, 10.0, 40.0, 100.0])
