@@ -21,7 +21,7 @@ def test_results_page_end_to_end(tmp_path: Path) -> None:
         docs=tmp_path / "docs",
         tuned_dir=tmp_path / "tuned",
         runs=3,
-        duration_s=7.0,
+        duration_s=5.5,
         crosscheck=True,
         tune=True,
         fixed_k_runs=2,
