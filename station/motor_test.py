@@ -32,7 +32,11 @@ ARM_WORDS_M = 0.1  # moment arms (m) at least this long are named in the descrip
 SIGNAL_REASON = "stopped by signal (Ctrl-C or SIGTERM)"
 SETTLE_MAX_S = 30.0
 CALM_YAW_RATE_RAD_S = math.radians(3.0)  # calm enough to start the next spin
-BASELINE_S = 0.5  # the trend before a spin is fitted over this long
+# The trend before a spin is fitted over this long (s): in 0.5 s a MAVLink vehicle's 10 Hz depth
+# gave five noisy points, whose trend extrapolated over a 1 s spin was off by about 1.2 cm against
+# the 2 cm heave threshold (the "T5 unclear" flake, tests/station/test_motor_verdict.py); in 1 s,
+# half that. The default pause is this long.
+BASELINE_S = 1.0
 
 
 @dataclass(frozen=True, slots=True)

@@ -12,10 +12,12 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from station.cli.app import _register, app
+from station.motor_test import BASELINE_S
 from station.motor_verdict import AS_FILE, OPPOSITE, UNCLEAR, Sample, judge
 from station.paths import shipped
 
@@ -88,7 +90,7 @@ def motor_test(tmp_path: Path, port: int, vehicle: str, *extra: str):
     path = tmp_path / f"{vehicle}.toml"
     path.write_text(text)
     return CliRunner().invoke(app, ["motor-test", "--config", str(path), "--thruster", "T1", "--thruster", "T5",
-                                    "--thruster", "T6", "--seconds", "1.0", "--pause", "0.5", "--settle", "2",
+                                    "--thruster", "T6", "--seconds", "1.0", "--pause", "1.0", "--settle", "2",
                                     "--yes", *extra])
 
 
@@ -111,3 +113,46 @@ def test_motor_test_finds_the_wrong_flags_and_passes_the_right_ones(ardusub_at_d
 def test_short_spins_are_not_judged() -> None:
     short = judge(YAW_TO_PORT, samples(0.0, 0.5), samples(0.5, 0.8, heading=lambda t: 0.5 * (t - 0.5)))
     assert short.verdict == UNCLEAR and "too short to judge" in short.text
+
+
+VERTICAL = [0.0, 0.0, 1.0, 0.218, -0.12, 0.0]  # B[:, i] of a vertical: pushes down, rolls starboard down, nose down
+
+
+def sinking_spin(seed: int, heave_m: float = 0.0, baseline_s: float = 1.0) -> tuple[list[Sample], list[Sample]]:
+    """A vertical thruster's spin as the simulated ArduSub shows it (tests/station probe runs,
+    2026-12-22): the vehicle sinking at 2 cm/s, its depth measured at 10 Hz with 4 mm of noise
+    (to the millimetre) and read every 20 ms; the spin rolls and pitches it 10 deg the file's
+    way and adds ``heave_m`` (m, down) of depth by its end. (baseline 0.5 s, spin 1 s)"""
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, 0.1)
+    measured = {k: phase + 0.1 * k for k in range(-12, 26)}
+    depth = {k: round(1.55 + 0.02 * t + 4e-3 * rng.standard_normal(), 3) for k, t in measured.items()}
+
+    def read(t_s: float) -> Sample:
+        k = max(k for k, t in measured.items() if t <= t_s)  # the latest measurement at t_s
+        t_m = measured[k]
+        spun = min(max(t_m - baseline_s, 0.0), 1.0)
+        return Sample(t_s, depth[k] + heave_m * spun, math.radians(10.0) * spun, -math.radians(10.0) * spun, 0.0, 0.0,
+                      math.nan, math.nan, depth_time_s=t_m, attitude_time_s=t_m)
+
+    n = round(baseline_s / 0.02)
+    return [read(0.02 * k) for k in range(n)], [read(baseline_s + 0.02 * k) for k in range(51)]
+
+
+def test_depth_noise_extrapolated_over_the_spin_rarely_votes() -> None:
+    # The flake of "T5 unclear": the baseline's trend, fitted to its few noisy depths and
+    # extrapolated over the spin, voted "up" against the roll and pitch. Over these 200 spins the
+    # judge before this test voted so in 16 with the motor test's 0.5 s baseline. Now each depth
+    # counts once, at its own time, a change within 3 sigma of its estimate is no vote, and the
+    # motor test fits 1 s of baseline (station/motor_test.py BASELINE_S).
+    def unclear(baseline_s: float) -> list[int]:
+        return [seed for seed in range(200)
+                if judge(VERTICAL, *sinking_spin(seed, baseline_s=baseline_s)).verdict != AS_FILE]
+
+    assert len(unclear(0.5)) <= 5  # 4 at this commit
+    assert len(unclear(BASELINE_S)) <= 2  # 2 at this commit (1 s of baseline)
+    # a heave the size of a real one still votes, either way
+    down = judge(VERTICAL, *sinking_spin(0, heave_m=0.1))
+    assert down.verdict == AS_FILE and re.search(r"heave \+0\.0[5-9]\d* m down, the file says down", down.text), down.text
+    up = judge(VERTICAL, *sinking_spin(0, heave_m=-0.1))
+    assert up.verdict == UNCLEAR and re.search(r"heave -0\.0[5-9]\d* m up, the file says down", up.text), up.text
