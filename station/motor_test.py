@@ -32,6 +32,7 @@ ARM_WORDS_M = 0.1  # moment arms (m) at least this long are named in the descrip
 SIGNAL_REASON = "stopped by signal (Ctrl-C or SIGTERM)"
 SETTLE_MAX_S = 30.0
 CALM_YAW_RATE_RAD_S = math.radians(3.0)  # calm enough to start the next spin
+CALM_WINDOW_S = 0.2  # roll and pitch rates are measured over this long
 # The trend before a spin is fitted over this long (s): in 0.5 s a MAVLink vehicle's 10 Hz depth
 # gave five noisy points, whose trend extrapolated over a 1 s spin was off by about 1.2 cm against
 # the 2 cm heave threshold (the "T5 unclear" flake, tests/station/test_motor_verdict.py); in 1 s,
@@ -192,6 +193,29 @@ class MotorTestLog:
         self.log.close()
 
 
+class _Calm:
+    """``calm(measurement)``: the yaw rate, and the roll and pitch rates over the last
+    CALM_WINDOW_S of attitude measurements, all below CALM_YAW_RATE_RAD_S (rad/s)."""
+
+    def __init__(self) -> None:
+        self._attitude: deque[tuple[float, float, float]] = deque()  # (measured s, roll rad, pitch rad)
+
+    def __call__(self, m: Measurement) -> bool:
+        t = m.attitude_time_s
+        if math.isfinite(t) and (not self._attitude or t > self._attitude[-1][0]):
+            self._attitude.append((t, m.roll_rad, m.pitch_rad))
+        while len(self._attitude) > 2 and self._attitude[1][0] <= t - CALM_WINDOW_S:
+            self._attitude.popleft()
+        if not (math.isfinite(m.yaw_rate_rad_s) and abs(m.yaw_rate_rad_s) < CALM_YAW_RATE_RAD_S):
+            return False
+        if not math.isfinite(t):
+            return True  # no attitude times (a made-up driver): the yaw rate alone, as before
+        (t0, roll0, pitch0), (t1, roll1, pitch1) = self._attitude[0], self._attitude[-1]
+        if t1 - t0 < CALM_WINDOW_S:
+            return False
+        return max(abs(roll1 - roll0), abs(pitch1 - pitch0)) / (t1 - t0) < CALM_YAW_RATE_RAD_S
+
+
 @dataclass
 class _Watch:
     sim_peak_n: float = 0.0
@@ -269,11 +293,13 @@ class MotorTest:
         return results
 
     def _settle(self) -> None:
-        """Neutral until the vehicle turns slower than CALM_YAW_RATE_RAD_S, at most settle_s."""
+        """Neutral until the vehicle turns, rolls and pitches slower than CALM_YAW_RATE_RAD_S, at
+        most settle_s: a vehicle still swinging from the last spin makes a baseline whose trend
+        says nothing about the next one (a vertical rolled 20-35 deg by the one before it was
+        judged "unclear" on its depth, tests/station/test_motor_test.py)."""
         if self.settings.settle_s <= 0.0:
             return
-        self._phase(self._neutral, self.settings.settle_s, None,
-                    until=lambda m: math.isfinite(m.yaw_rate_rad_s) and abs(m.yaw_rate_rad_s) < CALM_YAW_RATE_RAD_S)
+        self._phase(self._neutral, self.settings.settle_s, None, until=_Calm())
 
     def finish(self) -> list[str]:
         """Neutral, disarm (if arming was tried), neutral: the last commands sent, whatever

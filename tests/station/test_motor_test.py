@@ -415,3 +415,22 @@ def test_passthrough_motor_test_drives_each_servo_in_turn(ardusub_process: int, 
         assert f"vehicle reported SERVO{index + 1} {pwm} us" in result.output
     assert driver.seen[-1][0].is_neutral
     assert "motor test done: neutral and disarmed" in result.output
+
+
+def test_the_next_spin_waits_for_the_roll_and_pitch_to_calm_not_only_the_yaw() -> None:
+    # Seen under load (2026-12-22): T6 spun while the vehicle still swung 20-35 deg from T5's
+    # spin, with a yaw rate under 3 deg/s, and its depth's baseline trend made it "unclear".
+    def at(t_s: float, roll_deg: float, pitch_deg: float = 0.0, yaw_rate_deg_s: float = 0.0) -> drivers.Measurement:
+        return drivers.Measurement(roll_rad=np.radians(roll_deg), pitch_rad=np.radians(pitch_deg),
+                                   yaw_rate_rad_s=np.radians(yaw_rate_deg_s), attitude_time_s=t_s)
+
+    swinging = motor_test._Calm()
+    assert not any([swinging(at(0.1 * k, 30.0 - 10.0 * 0.1 * k)) for k in range(6)])  # rolling back at 10 deg/s
+    pitching = motor_test._Calm()
+    assert not any([pitching(at(0.1 * k, 0.0, 2.0 + 5.0 * 0.1 * k)) for k in range(6)])
+    still = motor_test._Calm()
+    assert [still(at(0.1 * k, 5.0 + 0.1 * 0.1 * k)) for k in range(4)] == [False, False, True, True]  # 0.2 s seen
+    turning = motor_test._Calm()
+    assert not any([turning(at(0.1 * k, 5.0, yaw_rate_deg_s=5.0)) for k in range(6)])
+    # a driver without attitude times: the yaw rate alone, as before
+    assert motor_test._Calm()(drivers.Measurement(yaw_rate_rad_s=0.0))
