@@ -402,7 +402,7 @@ def test_passthrough_motor_test_drives_each_servo_in_turn(ardusub_process: int, 
         text = text.replace(pool, loose)
     station_file.write_text(text)
     result = invoke("--config", str(station_file), "--thruster", "T1", "--thruster", "T6",
-                    "--seconds", "0.6", "--pause", "0.3", "--yes")
+                    "--seconds", "0.6", "--pause", "0.3", "--settle", "0", "--yes")
     assert result.exit_code == 0, result.output + result.stderr
     (driver,) = cls.instances
     for index in (0, 5):
