@@ -27,21 +27,24 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 WORKERS = 2  # the project's machines have 2 cores; more workers only fight over them
 
-# Measured with --durations (2026-12-18, 2 cores, one process at load 10): the modules of a
-# minute or more, longest first; the rest follow in collection order.
+# Measured with --durations (2026-12-22, the suite on its 2 workers at load 2-3, wall s per
+# module): the modules of about 20 s or more, longest first; the rest follow in collection order.
 SLOW_FIRST = (
-    "tests/station/review/test_results.py",
-    "tests/identify/test_loop_closes.py",
-    "tests/identify/test_cli.py",
-    "tests/sweep/test_sweep.py",
-    "tests/station/test_cli_errors.py",
-    "tests/station/test_cli.py",
-    "tests/station/test_rehearsals.py",
-    "tests/soak/test_soak.py",
-    "tests/drivers/mavlink/test_mav_closed_loop.py",  # 2026-12-22: its flights at 1x, about a minute
-    "tests/station/test_incidents.py",
+    "tests/station/review/test_results.py",  # 73 s (before its 5.5 s missions)
+    "tests/drivers/mavlink/test_mav_closed_loop.py",  # 48 s: its flights at 1x
+    "tests/sweep/test_sweep.py",  # 46 s, its tests one by one (SPLIT)
+    "tests/identify/test_loop_closes.py",  # 43 s
+    "tests/station/test_rehearsals.py",  # 37 s, mostly waiting on real-time runs
+    "tests/identify/test_cli.py",  # 37 s (SPLIT)
+    "tests/station/test_cli_errors.py",  # 33 s
+    "tests/station/test_cli.py",  # 33 s
+    "tests/station/review/test_tuning.py",  # 25 s
+    "tests/drivers/socketcan/test_socketcan_closed_loop.py",  # 22 s at 1x
+    "tests/station/test_motor_verdict.py",  # 21 s at 1x
+    "tests/station/review/test_compare.py",  # 20 s
+    "tests/soak/test_soak.py",  # 19 s
+    "tests/station/test_incidents.py",  # 19 s
     "tests/identify/",
-    "tests/station/review/test_tuning.py",
 )
 # Their tests' timeout: pyproject's 300 s is a hang detector; these take over a minute on a
 # quiet machine and four times that beside other jobs (load 10 on 2 cores).
