@@ -202,14 +202,15 @@ class _Calm:
 
     def __call__(self, m: Measurement) -> bool:
         t = m.attitude_time_s
-        if math.isfinite(t) and (not self._attitude or t > self._attitude[-1][0]):
+        tilt_known = math.isfinite(t) and math.isfinite(m.roll_rad) and math.isfinite(m.pitch_rad)
+        if tilt_known and (not self._attitude or t > self._attitude[-1][0]):
             self._attitude.append((t, m.roll_rad, m.pitch_rad))
         while len(self._attitude) > 2 and self._attitude[1][0] <= t - CALM_WINDOW_S:
             self._attitude.popleft()
         if not (math.isfinite(m.yaw_rate_rad_s) and abs(m.yaw_rate_rad_s) < CALM_YAW_RATE_RAD_S):
             return False
-        if not math.isfinite(t):
-            return True  # no attitude times (a made-up driver): the yaw rate alone, as before
+        if not tilt_known:
+            return True  # no attitude times or no tilt (a made-up driver): the yaw rate alone, as before
         (t0, roll0, pitch0), (t1, roll1, pitch1) = self._attitude[0], self._attitude[-1]
         if t1 - t0 < CALM_WINDOW_S:
             return False

@@ -51,8 +51,9 @@ class Sample:
     """What the driver reported when read at station time ``t_s`` (SI units, NED/FRD, s).
 
     ``*_time_s``: the station time each signal was measured (the driver's
-    Measurement.depth_time_s, attitude_time_s, dvl_time_s); consecutive reads of one
-    measurement share it. NaN: unknown, each read counts as its own measurement at ``t_s``."""
+    Measurement.depth_time_s, attitude_time_s, heading_time_s, dvl_time_s); consecutive reads
+    of one measurement share it. NaN: unknown, each read counts as its own measurement at
+    ``t_s`` (heading_time_s NaN: the heading's is attitude_time_s)."""
 
     t_s: float
     depth_m: float
@@ -65,12 +66,13 @@ class Sample:
     depth_time_s: float = math.nan
     attitude_time_s: float = math.nan
     dvl_time_s: float = math.nan
+    heading_time_s: float = math.nan
 
     @staticmethod
     def of(m: Measurement, t_s: float) -> Sample:
         u, v = (m.dvl_velocity_m_s[0], m.dvl_velocity_m_s[1]) if m.dvl_valid else (math.nan, math.nan)
         return Sample(t_s, m.depth_m, m.roll_rad, m.pitch_rad, m.heading_rad, m.yaw_rate_rad_s, u, v,
-                      m.depth_time_s, m.attitude_time_s, m.dvl_time_s)
+                      m.depth_time_s, m.attitude_time_s, m.dvl_time_s, m.heading_time_s)
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,9 +91,14 @@ def _attitude_time(s: Sample) -> float:
     return s.attitude_time_s
 
 
+def _heading_time(s: Sample) -> float:
+    """A CAN vehicle's heading comes in its own frame (Measurement.heading_time_s)."""
+    return s.heading_time_s if math.isfinite(s.heading_time_s) else s.attitude_time_s
+
+
 AXES = (
     Axis("yaw", 5, math.radians(2.0), "deg", 180.0 / math.pi, lambda s: s.heading_rad, ("to starboard", "to port"),
-         _attitude_time),
+         _heading_time),
     Axis("roll", 3, math.radians(1.0), "deg", 180.0 / math.pi, lambda s: s.roll_rad,
          ("starboard side down", "port side down"), _attitude_time),
     Axis("pitch", 4, math.radians(1.0), "deg", 180.0 / math.pi, lambda s: s.pitch_rad, ("nose up", "nose down"),

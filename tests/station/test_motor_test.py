@@ -434,3 +434,4 @@ def test_the_next_spin_waits_for_the_roll_and_pitch_to_calm_not_only_the_yaw() -
     assert not any([turning(at(0.1 * k, 5.0, yaw_rate_deg_s=5.0)) for k in range(6)])
     # a driver without attitude times: the yaw rate alone, as before
     assert motor_test._Calm()(drivers.Measurement(yaw_rate_rad_s=0.0))
+    assert motor_test._Calm()(drivers.Measurement(roll_rad=float("nan"), yaw_rate_rad_s=0.0, attitude_time_s=1.0))

@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -156,3 +157,10 @@ def test_depth_noise_extrapolated_over_the_spin_rarely_votes() -> None:
     assert down.verdict == AS_FILE and re.search(r"heave \+0\.0[5-9]\d* m down, the file says down", down.text), down.text
     up = judge(VERTICAL, *sinking_spin(0, heave_m=-0.1))
     assert up.verdict == UNCLEAR and re.search(r"heave -0\.0[5-9]\d* m up, the file says down", up.text), up.text
+
+
+def test_a_heading_in_its_own_frame_is_judged_at_its_own_time() -> None:
+    # CAN: the attitude's time is its oldest frame's; a heading frame arriving alone is new data
+    base = [replace(s, attitude_time_s=0.0, heading_time_s=s.t_s) for s in samples(0.0, 0.5)]
+    spin = [replace(s, attitude_time_s=0.0, heading_time_s=s.t_s) for s in samples(0.5, 2.0, heading=lambda t: -0.2 * (t - 0.5))]
+    assert judge(YAW_TO_PORT, base, spin).verdict == AS_FILE
