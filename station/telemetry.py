@@ -56,9 +56,10 @@ class TickLogger:
         self.controller_name = controller_name
         self.t0_ns = t0_ns
         self.lossless = lossless
-        # a synchronous run log (lockstep, station/runtime.py) is written by the tick itself
-        # (RunLog.pump does nothing for a threaded one)
-        self._pump = run_log.pump if lossless else None
+        # a synchronous run log (lockstep) or a process one (real time, station/runtime.py) is
+        # written by the tick itself (RunLog.pump does nothing for a threaded one; a stand-in
+        # log without pump is not pumped)
+        self._pump = getattr(run_log, "pump", None)
         self._next_model_ns: int | None = None
         self._model_parts: tuple[bytes, bytes] | None = None  # /vehicle/model's JSON around its timestamp
         self._ch = {

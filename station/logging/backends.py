@@ -5,7 +5,8 @@
 - ``"mcap"``: the pure-Python ``mcap.writer.Writer``.
 
 Both take pre-encoded JSON bytes; :class:`station.logging.writer.RunLog` calls them from its
-writer thread only. Both write zstd chunks of ``chunk_size`` bytes, and ``flush()`` finishes
+writer thread only (or from its writer process: ``file`` is then the station's descriptor,
+station/logging/writer_process.py). Both write zstd chunks of ``chunk_size`` bytes, and ``flush()`` finishes
 the open chunk so that a killed process keeps everything before it.
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 import errno
 import json
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, BinaryIO, Protocol
 
 import foxglove
 from foxglove.mcap import MCAPCompression, MCAPWriteOptions
@@ -58,10 +59,22 @@ class GuardedFile:
 
     def __init__(self, path: Path, overwrite: bool) -> None:
         self.path = path
-        self._file = path.open("wb" if overwrite else "xb")
+        self._file: BinaryIO = path.open("wb" if overwrite else "xb")
         self.error: OSError | None = None
         self._pos = 0
         self._end = 0
+
+    @classmethod
+    def from_file(cls, file: BinaryIO) -> GuardedFile:
+        """A GuardedFile around a file opened elsewhere (the writer process gets the station's
+        descriptor: station/logging/writer_process.py), at its start."""
+        self = cls.__new__(cls)
+        self.path = Path(getattr(file, "name", "")) if isinstance(getattr(file, "name", None), str) else Path()
+        self._file = file
+        self.error = None
+        self._pos = 0
+        self._end = 0
+        return self
 
     def _fail(self, exc: OSError) -> None:
         if self.error is None:
@@ -119,12 +132,13 @@ class SdkBackend:
     """foxglove-sdk ``MCAPWriter``; zstd without its own compression threads (measured
     faster on two cores than the default of one thread per physical CPU)."""
 
-    def __init__(self, path: Path, *, chunk_size: int, compression: str, overwrite: bool) -> None:
+    def __init__(self, path: Path, *, chunk_size: int, compression: str, overwrite: bool,
+                 file: GuardedFile | None = None) -> None:
         self._context = foxglove.Context()
         options = MCAPWriteOptions(
             compression=_SDK_COMPRESSION[compression], chunk_size=chunk_size, compression_threads=0
         )
-        self.file = GuardedFile(path, overwrite)
+        self.file = GuardedFile(path, overwrite) if file is None else file
         try:
             self._writer = foxglove.open_mcap(self.file, context=self._context, writer_options=options)
         except BaseException:
@@ -170,8 +184,9 @@ class SdkBackend:
 class McapBackend:
     """The pure-Python ``mcap`` writer on a file it owns; one sequence counter per channel."""
 
-    def __init__(self, path: Path, *, chunk_size: int, compression: str, overwrite: bool) -> None:
-        self.file = self._file = GuardedFile(path, overwrite)
+    def __init__(self, path: Path, *, chunk_size: int, compression: str, overwrite: bool,
+                 file: GuardedFile | None = None) -> None:
+        self.file = self._file = GuardedFile(path, overwrite) if file is None else file
         self._writer = Writer(self._file, chunk_size=chunk_size,  # type: ignore[arg-type]  # a file-like
                               compression=_MCAP_COMPRESSION[compression])
         self._writer.start(profile=PROFILE, library=LIBRARY)

@@ -90,6 +90,9 @@ def _encode_plain(log_time_ns: int, payload: Any) -> bytes:
 # waits for the GIL while the writer holds it: in a lockstep run with full logging, tick
 # compute p99 was 2.6-3.3 ms with 256, 0.9-1.2 ms with 32 (p50 unchanged, ~200 us).
 DRAIN_BATCH = 32
+# A process log stops encoding while this much waits for the pipe (the child is behind): ~1 s
+# at 500 Hz with the pipe's own 1 MiB; then the queue fills and log() drops and counts.
+PROCESS_BACKLOG_BYTES = 4 * 1024 * 1024
 
 
 class RunLog:
@@ -105,6 +108,14 @@ class RunLog:
 
     mirror: another sink (the live server, station/live/server.py) that gets every channel
     and every encoded message too, on the writer thread; its failures never stop the log.
+
+    process: the MCAP writer (chunks, zstd, the file) runs in a child process
+    (station/logging/writer_process.py); the caller encodes what is queued at each :meth:`pump`
+    (all of it: one tick's record, about 50 us) and hands it over in one pipe write. For a
+    real-time loop: no thread takes the GIL from the tick between its periods, and no chunk
+    is compressed in its process (docs/bench.md, "Log writer and lateness"). A station killed
+    with SIGKILL leaves a complete file (the child finishes it at the pipe's end). Implies
+    ``synchronous``'s calling rules; not with a mirror.
 
     synchronous: no writer thread; the caller writes what is queued by calling :meth:`pump`
     (a batch at a time, and the flush every ``flush_interval_s``) and :meth:`close`. For a
@@ -130,8 +141,11 @@ class RunLog:
         poll_interval_s: float = 0.002,
         mirror: Mirror | None = None,
         synchronous: bool = False,
+        process: bool = False,
     ) -> None:
         _require(not (synchronous and mirror is not None), "synchronous", synchronous,
+                 "False with a mirror (the live view is written from the writer thread)")
+        _require(not (process and mirror is not None), "process", process,
                  "False with a mirror (the live view is written from the writer thread)")
         _require(isinstance(queue_size, int) and queue_size >= 1, "queue_size", queue_size, "an integer >= 1")
         for key, value in (("flush_interval_s", flush_interval_s), ("poll_interval_s", poll_interval_s)):
@@ -150,7 +164,8 @@ class RunLog:
         self._options = {"chunk_size": chunk_size, "compression": compression, "overwrite": overwrite}
         self._backend_name = backend
         self._mirror = mirror
-        self._synchronous = bool(synchronous)
+        self._process = bool(process)
+        self._synchronous = bool(synchronous) or self._process
         self._next_flush = 0.0  # synchronous: when pump() finishes the open chunk next
         self._unflushed = False
         self._backend: Backend | None = None
@@ -193,6 +208,8 @@ class RunLog:
             raise
         if self._synchronous:
             self._next_flush = time.monotonic() + self._flush_interval_s
+            if self._process:
+                self._send()  # channels, metadata and attachments reach the child now
             return self
         self._thread = threading.Thread(target=self._run, name=f"runlog:{self.path.name}", daemon=True)
         self._thread.start()
@@ -226,7 +243,13 @@ class RunLog:
         nothing for a threaded log, or before start or after close."""
         if not self._synchronous or self._backend is None or self._closed or self._failed:
             return
-        if len(self._queue) >= DRAIN_BATCH:
+        if self._process:
+            # everything queued, each call (one tick's record), unless the pipe is behind:
+            # then the queue fills and log() drops and counts, as with the writer thread
+            if self._backend.backlog_bytes <= PROCESS_BACKLOG_BYTES:  # type: ignore[attr-defined]
+                self._unflushed = self._drain(None) > 0 or self._unflushed
+            self._send()
+        elif len(self._queue) >= DRAIN_BATCH:
             self._unflushed = self._drain(None) > 0 or self._unflushed
         now = time.monotonic()
         if now >= self._next_flush:
@@ -453,9 +476,19 @@ class RunLog:
             if self._mirror is None:
                 self._queue.clear()  # nothing left to do with them; log() refuses from now on
 
+    def _send(self) -> None:
+        """A process log: the buffered frames to the child, and its status taken."""
+        self._guard(self._backend.send)  # type: ignore[union-attr]
+
     def _open(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
+            if self._process:
+                from station.logging.process_backend import ProcessBackend
+
+                self._backend = ProcessBackend(self._backend_name, self.path, on_error=self._error,  # type: ignore[assignment]
+                                               **self._options)  # type: ignore[arg-type]
+                return
             self._backend = open_backend(self._backend_name, self.path, **self._options)  # type: ignore[arg-type]
         except FileExistsError:
             raise FileExistsError(

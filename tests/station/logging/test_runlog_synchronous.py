@@ -72,13 +72,14 @@ def test_not_with_a_mirror(tmp_path: Path) -> None:
         RunLog(tmp_path / "m.mcap", synchronous=True, mirror=Mirror())
 
 
-def test_a_lockstep_station_writes_its_log_itself_and_real_time_keeps_the_thread(tmp_path: Path) -> None:
+def test_a_lockstep_station_writes_its_log_itself_and_real_time_has_a_writer_process(tmp_path: Path) -> None:
     resolved = load_station("sim", mission="paper_yaw")
     for lockstep in (True, False):
         st = build_station(resolved, lockstep=lockstep, log_path=tmp_path / f"{lockstep}.mcap")
         try:
             assert st.log is not None
-            assert st.log._synchronous is lockstep and (st.log._thread is None) is lockstep
+            assert st.log._synchronous and st.log._thread is None
+            assert st.log._process is not lockstep
             st.loop.run(0.5)
         finally:
             st.close()
