@@ -172,11 +172,12 @@ def build_station(
         if log_path is not None and cfg.log.enabled:
             from station.logging.writer import RunLog
 
-            # lockstep has no deadline: the tick writes the log itself (no writer thread to
-            # take turns with at the GIL). Real time: the tick encodes its record after its
-            # compute and a writer process writes the file (no thread, no chunk compression
-            # in this process to make a tick late: docs/bench.md, "Log writer and lateness").
-            # The live view's mirror needs the writer thread.
+            # Lockstep has no deadline: the tick writes the log itself (no writer thread to
+            # take turns with at the GIL; a writer process measured no cheaper there). Real
+            # time: the tick encodes its record after its compute and a writer process writes
+            # the file: no thread takes the GIL from the tick and no chunk is compressed in its
+            # process to make a tick late (docs/bench.md, "Log writer and lateness"). The live
+            # view's mirror needs the writer thread.
             log = RunLog(log_path, queue_size=cfg.log.queue_size, flush_interval_s=cfg.log.flush_interval_s,
                          overwrite=True, mirror=mirror, synchronous=lockstep and mirror is None,
                          process=not lockstep and mirror is None)

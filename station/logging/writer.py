@@ -39,13 +39,16 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from station.logging.backends import BACKENDS, COMPRESSIONS, Backend, describe_os_error, open_backend
 from station.logging.encoding import encode_json
 from station.logging.foxglove_messages import frame_transform, log_level, log_message
 from station.logging.schemas import EVENTS_TOPIC, FRAME_TRANSFORM_SCHEMA, LOG_SCHEMA, TF_TOPIC
 from station.logging.viewer_schema import viewer_schema
+
+if TYPE_CHECKING:
+    from station.logging.process_backend import ProcessBackend
 
 
 class LogWriteError(Exception):
@@ -93,6 +96,10 @@ DRAIN_BATCH = 32
 # A process log stops encoding while this much waits for the pipe (the child is behind): ~1 s
 # at 500 Hz with the pipe's own 1 MiB; then the queue fills and log() drops and counts.
 PROCESS_BACKLOG_BYTES = 4 * 1024 * 1024
+# ... and sends once this much is encoded (and at each flush): one pipe write and one wake of
+# the child per ~6 ticks at 500 Hz instead of every tick; at most this much (~13 ms at 500 Hz,
+# ~0.13 s at 50 Hz) is lost to a SIGKILL, where the in-process writer loses the open chunk.
+PROCESS_SEND_BYTES = 32 * 1024
 
 
 class RunLog:
@@ -115,7 +122,8 @@ class RunLog:
     real-time loop: no thread takes the GIL from the tick between its periods, and no chunk
     is compressed in its process (docs/bench.md, "Log writer and lateness"). A station killed
     with SIGKILL leaves a complete file (the child finishes it at the pipe's end). Implies
-    ``synchronous``'s calling rules; not with a mirror.
+    ``synchronous``'s calling rules; not with a mirror. (Measured for lockstep too: the tick's
+    CPU the same, the child's ~100 us a tick on top; docs/bench.md.)
 
     synchronous: no writer thread; the caller writes what is queued by calling :meth:`pump`
     (a batch at a time, and the flush every ``flush_interval_s``) and :meth:`close`. For a
@@ -238,7 +246,8 @@ class RunLog:
 
     def pump(self) -> None:
         """A synchronous log's writing, called by its producer (once a tick): what is queued
-        once a batch (``DRAIN_BATCH`` items) is waiting, the open chunk finished every
+        once a batch (``DRAIN_BATCH`` items) is waiting (a process log: all of it, each call,
+        handed to the child once ``PROCESS_SEND_BYTES`` are encoded), the open chunk finished every
         ``flush_interval_s``, the first write error taken as for the writer thread. Does
         nothing for a threaded log, or before start or after close."""
         if not self._synchronous or self._backend is None or self._closed or self._failed:
@@ -246,9 +255,11 @@ class RunLog:
         if self._process:
             # everything queued, each call (one tick's record), unless the pipe is behind:
             # then the queue fills and log() drops and counts, as with the writer thread
-            if self._backend.backlog_bytes <= PROCESS_BACKLOG_BYTES:  # type: ignore[attr-defined]
+            backend: ProcessBackend = self._backend  # type: ignore[assignment]
+            if backend.backlog_bytes <= PROCESS_BACKLOG_BYTES:
                 self._unflushed = self._drain(None) > 0 or self._unflushed
-            self._send()
+            if backend.backlog_bytes >= PROCESS_SEND_BYTES:
+                self._send()
         elif len(self._queue) >= DRAIN_BATCH:
             self._unflushed = self._drain(None) > 0 or self._unflushed
         now = time.monotonic()

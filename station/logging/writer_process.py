@@ -61,32 +61,35 @@ def serve(data_fd: int, status_fd: int, file_fd: int, backend_name: str, options
         errors.guard(backend.close)
         return
     send_status(status_fd, READY, None)
-    buffer = bytearray()
+    buffer = b""
     fatal_told = False
     closing = False
+    write, unpack, header = backend.write, FRAME.unpack_from, FRAME.size
     while not closing:
         chunk = os.read(data_fd, READ_BYTES)
         if not chunk:
             break  # the station has gone (or closed the pipe): finish the file
-        buffer += chunk
+        buffer = buffer + chunk if buffer else chunk
         at = 0
         end = len(buffer)
-        while end - at >= FRAME.size:
-            kind, channel, log_time_ns, size = FRAME.unpack_from(buffer, at)
-            if end - at - FRAME.size < size:
+        while end - at >= header:
+            kind, channel, log_time_ns, size = unpack(buffer, at)
+            start = at + header
+            if end - start < size:
                 break
-            start = at + FRAME.size
-            payload = bytes(buffer[start:start + size])
             at = start + size
             if kind == MESSAGE:
                 if guarded.error is None:
-                    errors.guard(backend.write, channel, log_time_ns, payload)
+                    try:
+                        write(channel, log_time_ns, buffer[start:at])
+                    except Exception as exc:  # the writer process reports, never dies
+                        errors.report(exc)
             elif kind == CLOSE:
                 closing = True
                 break
             else:
-                errors.guard(_control, backend, kind, channel, payload)
-        del buffer[:at]
+                errors.guard(_control, backend, kind, channel, buffer[start:at])
+        buffer = buffer[at:]
         if guarded.error is not None and not fatal_told:
             send_status(status_fd, FATAL, (guarded.error.errno, guarded.error.strerror))
             fatal_told = True
@@ -123,7 +126,10 @@ class _Errors:
         try:
             fn(*args)
         except Exception as exc:  # the writer process reports, never dies
-            send_status(self._fd, ERROR, f"writer process: {type(exc).__name__}: {exc}")
+            self.report(exc)
+
+    def report(self, exc: Exception) -> None:
+        send_status(self._fd, ERROR, f"writer process: {type(exc).__name__}: {exc}")
 
 
 def run_child(data_fd: int, status_fd: int, file_fd: int, backend_name: str, options: dict[str, Any]) -> None:

@@ -16,7 +16,7 @@ import pytest
 
 from station.logging import read_run
 from station.logging.process_backend import ProcessBackend
-from station.logging.writer import LogWriteError, RunLog
+from station.logging.writer import PROCESS_SEND_BYTES, LogWriteError, RunLog
 from tests.waiting import wait_until
 
 DEV_FULL = Path("/dev/full")
@@ -153,4 +153,6 @@ def test_a_station_killed_with_sigkill_leaves_a_complete_file_and_no_writer(tmp_
     assert wait_until(lambda: _gone(writer), 10.0), f"writer process {writer} outlived the station"
     run = read_run(path)  # complete as it is: summary and footer, no recover needed
     loop = [m["tick"] for _, m in run.messages["/loop"]]
-    assert loop == sorted(set(loop)) and loop[-1] >= ticks  # every tick the station encoded
+    # every tick the child got (all but the last PROCESS_SEND_BYTES at most: a tick is over
+    # 2 kB of JSON, so at most 16 ticks, 80 ms at 200 Hz), in order
+    assert loop == sorted(set(loop)) and ticks - loop[-1] <= PROCESS_SEND_BYTES // 2000, (ticks, loop[-1])
