@@ -10,7 +10,8 @@ its target is met.
   target >= 2x;
 - closed-loop batch, 1,000 vehicles, 6-DOF: target >= 1e6 vehicle-steps/s;
 - loop lateness p99 at 500 Hz with logging against a bare sleep loop on the same schedule:
-  target <= 1.5x and no overrun.
+  target <= 1.5x and no overrun; with the CPU a tick of the station's process and of the
+  log's writer process (station/logging/writer_process.py), which does the MCAP writing.
 
 The profile behind the misses (cProfile, ``python -m station.bench.targets --profile``) is
 in docs/bench.md. Runnable as ``python -m station.bench.targets [--quick] [--profile]``.
@@ -121,15 +122,30 @@ def lateness_row(tmp: Path, seconds: float) -> BenchRow:
     rate = 500.0
     base = bare_sleep_lateness(rate, seconds) * 1e6
     st = _station(tmp, lockstep=False, rate_hz=rate, log=True)
+    children0 = _children_cpu_s()
+    cpu0 = time.process_time()
     st.loop.run(seconds)
+    cpu_s = time.process_time() - cpu0
     late = np.array(st.loop.stats.lateness_s)[5:] * 1e6
     overruns = st.loop.stats.overruns
-    st.close()
+    st.close()  # the log's writer process ends here: its CPU is then the children's
+    writer_s = _children_cpu_s() - children0
+    ticks = seconds * rate
     b99, l99 = float(np.percentile(base, 99)), float(np.percentile(late, 99))
     ratio = l99 / b99
     return BenchRow(SECTION, "loop lateness p99 @ 500 Hz, logging", l99, "us",
                     _mark(ratio <= 1.5 and overruns == 0,
-                          f"{ratio:.2f}x the bare sleep loop's {b99:.0f} us, {overruns} overruns (target <= 1.5x, 0)"))
+                          f"{ratio:.2f}x the bare sleep loop's {b99:.0f} us, {overruns} overruns (target <= 1.5x, 0); "
+                          f"CPU a tick {cpu_s / ticks * 1e6:.0f} us in the station's process, "
+                          f"{writer_s / ticks * 1e6:.0f} us in the log's writer process"))
+
+
+def _children_cpu_s() -> float:
+    """CPU seconds (user + system) of this process's ended and reaped children."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def run(quick: bool = False) -> list[BenchRow]:

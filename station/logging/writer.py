@@ -1,5 +1,7 @@
 """One MCAP file per run, written on its own thread so that logging never blocks the tick
-(a lockstep run, which has no deadline, writes it from the tick instead: ``synchronous``).
+(a lockstep run, which has no deadline, writes it from the tick instead: ``synchronous``; a
+real-time station encodes in the tick after its compute and leaves the MCAP writing to a
+child process: ``process``, station/logging/writer_process.py).
 
 The caller's side of :meth:`RunLog.log` is a length check and a ``deque.append`` (well
 under a microsecond); JSON encoding (NaN -> null, numpy -> lists) and writing happen on the
