@@ -5,6 +5,7 @@ This is the only module that knows every part; the parts know only their neighbo
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import platform
@@ -49,10 +50,14 @@ class Station:
     lockstep: bool
 
     log_removed: bool = False  # the log of a station that never ticked is deleted at close
+    gc_frozen: bool = False  # real time: the start-up's objects are out of the collector's reach (freeze_startup)
 
     def close(self) -> None:
         """Neutral, disarm, close the driver and the log. Safe to call more than once.
         A log with no tick in it (stopped before the first tick) is removed."""
+        if self.gc_frozen:
+            gc.unfreeze()  # back to the oldest generation: collected as before from now on
+            self.gc_frozen = False
         try:
             self.loop.shutdown()
         finally:
@@ -215,7 +220,19 @@ def build_station(
             if run_log is not None:
                 run_log.close()
         raise
-    return Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
+    station = Station(loop=loop, resolved=resolved, log=run_log, log_path=log_path, lockstep=lockstep)
+    if not lockstep:
+        freeze_startup(station)
+    return station
+
+
+def freeze_startup(station: Station) -> None:
+    """Real time: every object the start-up made goes to the collector's permanent generation
+    (gc.freeze) until the station closes. A full collection of the ~54,000 objects a started
+    station holds took 12 ms on this machine, six periods at 500 Hz, whenever the collector's
+    rules chose one; after the freeze it has only what came later to look at (0.0 ms)."""
+    gc.freeze()
+    station.gc_frozen = True
 
 
 def _write_run_metadata(

@@ -85,3 +85,4 @@ def test_a_lockstep_station_writes_its_log_itself_and_real_time_has_a_writer_pro
             st.close()
         run = read_run(tmp_path / f"{lockstep}.mcap")
         assert len(run.messages["/loop"]) >= (25 if lockstep else 10)
+
