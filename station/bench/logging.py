@@ -9,7 +9,10 @@ For each backend (foxglove-sdk and the pure-Python mcap writer), in the same run
   16384-item queue, with the tick sleeping between bursts like the real loop; reports drops,
   the deepest queue seen, and the caller-side cost of each ``log()`` call (p50/p99);
 - baseline: the same message encoded and written synchronously in the caller (what a tick
-  would pay without the writer thread), so the caller-side ratio is measured, not assumed.
+  would pay without the writer thread), so the caller-side ratio is measured, not assumed;
+- the GIL: how long the writer's longest ``write`` holds it throughout (the one that closes a
+  chunk compresses it with the GIL held), against a thread that counts while it may run: what
+  a tick that wakes meanwhile waits (docs/bench.md, "Log writer and lateness").
 
 Run ``python -m station.bench.logging`` (``--quick`` for a short run).
 """
@@ -200,9 +203,48 @@ def run(quick: bool) -> list[BenchRow]:
             ]
             if b["errors"]:
                 rows.append(BenchRow(SECTION, f"{backend}: errors", b["errors"], "msgs", "expected 0"))
+        g = gil_hold("sdk", folder, n)
+        rows.append(BenchRow(SECTION, "sdk: longest write holding the GIL", g["max_us"], "us",
+                             f"{g['count']:.0f} writes of {n:,} held it over 200 us (closing a 1 MiB zstd chunk); "
+                             "a thread-written log makes a tick that wakes meanwhile wait that long"))
     ratio = results["sdk"]["burst"] / results["mcap"]["burst"]
     rows.append(BenchRow(SECTION, "sdk / mcap sustained", ratio, "x", "backend choice: > 1 favours sdk"))
     return rows
+
+
+def gil_hold(backend: str, folder: Path, n: int) -> dict[str, float]:
+    """Write ``n`` encoded messages through the backend beside a counting thread; of the
+    writes that took over 200 us, the longest during which the counter did not move (the GIL
+    held throughout), and how many there were. The counting thread runs only for this."""
+    import threading
+
+    data = [encode_json(typical_message(i)) for i in range(1000)]
+    writer = open_backend(backend, folder / f"gil-{backend}.mcap", chunk_size=1024 * 1024, compression="zstd",
+                          overwrite=True)
+    channel = writer.add_channel("/vehicle/state", TOPICS["/vehicle/state"])
+    count = [0]
+    stop = threading.Event()
+
+    def counter() -> None:
+        while not stop.is_set():
+            count[0] += 1
+            time.sleep(0)  # hand the GIL back at once: the writer never waits for a switch interval
+
+    thread = threading.Thread(target=counter, name="gil-counter", daemon=True)
+    thread.start()
+    held: list[float] = []
+    try:
+        for i in range(n):
+            c0, t0 = count[0], time.perf_counter()
+            writer.write(channel, i, data[i % 1000])
+            dt = time.perf_counter() - t0
+            if dt > 200e-6 and count[0] == c0:
+                held.append(dt)
+    finally:
+        stop.set()
+        thread.join()
+        writer.close()
+    return {"max_us": max(held, default=0.0) * 1e6, "count": len(held)}
 
 
 def main() -> None:
