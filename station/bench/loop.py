@@ -9,7 +9,9 @@ Runnable as ``python -m station.bench.loop``.
 
 from __future__ import annotations
 
+import os
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -45,6 +47,46 @@ def bare_sleep_lateness(rate_hz: float, duration_s: float) -> np.ndarray:
         clock.sleep_until(planned)
         late.append(max(0.0, clock.now() - planned))
     return np.array(late)
+
+
+class LatenessSplit:
+    """Each sleep of a real-time clock split into what the kernel says the thread spent on the
+    run queue waiting for a CPU (``run_delay`` in /proc/self/task/TID/schedstat, Linux), the
+    time the previous tick ran past this one's planned time, and the rest: the sleep's own
+    overshoot and waiting for the GIL. Installed on the clock's instance (``sleep_until``);
+    seconds. ``available`` is False where the kernel gives no schedstat (nothing is split)."""
+
+    def __init__(self, clock: RealClock) -> None:
+        self.rest_s: list[float] = []
+        self._fd: int | None = None
+        try:
+            self._fd = os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
+            self._run_delay_ns()
+        except (OSError, ValueError, IndexError):
+            self.close()
+            self.available = False
+            return
+        self.available = True
+        sleep_until = clock.sleep_until
+
+        def split(t_s: float) -> None:
+            waited0, start = self._run_delay_ns(), clock.now()
+            sleep_until(t_s)
+            end = clock.now()
+            late = max(0.0, end - t_s)
+            queued = (self._run_delay_ns() - waited0) * 1e-9
+            self.rest_s.append(max(0.0, late - min(late, max(0.0, start - t_s)) - queued))
+
+        clock.sleep_until = split  # type: ignore[method-assign]
+
+    def _run_delay_ns(self) -> int:
+        assert self._fd is not None
+        return int(os.pread(self._fd, 64, 0).split()[1])
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
 
 def run(quick: bool = False) -> list[BenchRow]:

@@ -34,7 +34,7 @@ import numpy as np
 from sim import batch_kernel
 from station.bench import BenchRow, print_table
 from station.bench.batch import _closed_loop_rate, _plant_rate, closed_loop_split, split_text
-from station.bench.loop import _station, bare_sleep_lateness
+from station.bench.loop import LatenessSplit, _station, bare_sleep_lateness
 from station.bench.references import BareChain, bare_chain_us, fossen_reference_rtf
 from station.config.vehicle import load_vehicle
 from station.review.batch import BatchSettings
@@ -122,10 +122,12 @@ def lateness_row(tmp: Path, seconds: float) -> BenchRow:
     rate = 500.0
     base = bare_sleep_lateness(rate, seconds) * 1e6
     st = _station(tmp, lockstep=False, rate_hz=rate, log=True)
+    split = LatenessSplit(st.loop.clock)  # type: ignore[arg-type]  # a real-time station's RealClock
     children0 = _children_cpu_s()
     cpu0 = time.process_time()
     st.loop.run(seconds)
     cpu_s = time.process_time() - cpu0
+    split.close()
     late = np.array(st.loop.stats.lateness_s)[5:] * 1e6
     overruns = st.loop.stats.overruns
     st.close()  # the log's writer process ends here: its CPU is then the children's
@@ -137,7 +139,9 @@ def lateness_row(tmp: Path, seconds: float) -> BenchRow:
                     _mark(ratio <= 1.5 and overruns == 0,
                           f"{ratio:.2f}x the bare sleep loop's {b99:.0f} us, {overruns} overruns (target <= 1.5x, 0); "
                           f"CPU a tick {cpu_s / ticks * 1e6:.0f} us in the station's process, "
-                          f"{writer_s / ticks * 1e6:.0f} us in the log's writer process"))
+                          f"{writer_s / ticks * 1e6:.0f} us in the log's writer process"
+                          + (f"; lateness p99 not spent waiting for a CPU (run queue) or in the tick before: "
+                             f"{np.percentile(np.array(split.rest_s[5:]) * 1e6, 99):.0f} us" if split.available else "")))
 
 
 def _children_cpu_s() -> float:

@@ -27,3 +27,14 @@ def test_burst_and_paced_write_every_message(tmp_path: Path, backend: str) -> No
     assert p["written"] + p["dropped"] == 20 * 50
     assert 0 < p["p50_us"] <= p["p99_us"]
     assert synchronous(backend, tmp_path, 100) > 0
+
+
+def test_gil_hold_writes_its_messages_and_stops_its_counting_thread(tmp_path: Path) -> None:
+    import threading
+
+    from station.bench.logging import gil_hold
+
+    g = gil_hold("sdk", tmp_path, 2000)
+    assert g["count"] >= 0 and g["max_us"] >= 0.0
+    assert not any(t.name == "gil-counter" for t in threading.enumerate())
+    assert len(read_run(tmp_path / "gil-sdk.mcap").messages["/vehicle/state"]) == 2000
