@@ -120,12 +120,14 @@ class RunLog:
 
     process: the MCAP writer (chunks, zstd, the file) runs in a child process
     (station/logging/writer_process.py); the caller encodes what is queued at each :meth:`pump`
-    (all of it: one tick's record, about 50 us) and hands it over in one pipe write. For a
-    real-time loop: no thread takes the GIL from the tick between its periods, and no chunk
-    is compressed in its process (docs/bench.md, "Log writer and lateness"). A station killed
-    with SIGKILL leaves a complete file (the child finishes it at the pipe's end). Implies
-    ``synchronous``'s calling rules; not with a mirror. (Measured for lockstep too: the tick's
-    CPU the same, the child's ~100 us a tick on top; docs/bench.md.)
+    (all of it: one tick's record, about 50 us) and hands the bytes over in one pipe write
+    once ``PROCESS_SEND_BYTES`` are waiting, and at each flush. For a real-time loop: no
+    thread takes the GIL from the tick between its periods, and no chunk is compressed in its
+    process (docs/bench.md, "Log writer and lateness"). A station killed with SIGKILL leaves a
+    complete file (the child finishes it at the pipe's end), less what it had not sent yet.
+    Implies ``synchronous``'s calling rules; not with a mirror. (Measured for lockstep too:
+    the tick's CPU within 3 % of the in-tick writer's, the child's ~70 us a tick on top, no
+    faster on this machine; docs/bench.md.)
 
     synchronous: no writer thread; the caller writes what is queued by calling :meth:`pump`
     (a batch at a time, and the flush every ``flush_interval_s``) and :meth:`close`. For a
