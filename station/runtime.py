@@ -193,6 +193,9 @@ def build_station(
                                      lossless=lockstep)
             _write_run_metadata(run_log, resolved, lockstep, t0_ns,
                                 None if sim_vehicle is None else sim_vehicle.name)
+            # channels, metadata and attachments written now, not in the first tick (a process
+            # log's first pump took 0.7 ms of the 2 ms period at 500 Hz)
+            run_log.pump()
 
         loop = ControlLoop(
             driver=driver,

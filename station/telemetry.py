@@ -67,6 +67,7 @@ class TickLogger:
             for topic, schema in TOPICS.items()
             if topic not in ("/tf", "/events")
         }
+        self._model_message(0)  # the scene encoded once now, not in the first tick's log
 
     def thrusters_neutral(self, t_s: float) -> None:
         """A /thrusters message saying every thruster is neutral (what shutdown sent)."""

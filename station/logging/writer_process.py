@@ -34,6 +34,12 @@ MESSAGE, CHANNEL, METADATA, ATTACHMENT, FLUSH, CLOSE = range(6)
 READY, FATAL, ERROR = range(3)
 
 READ_BYTES = 1 << 20  # one read of the pipe (its size, station/logging/process_backend.py)
+# The child's niceness above the station's: where CPUs are short the kernel runs the tick
+# first (a writer thread could not be ranked below the tick: it shares the GIL and the
+# process). The child needs ~4 % of a core at 500 Hz, and the pipe (1 MiB, ~0.4 s at 500 Hz)
+# and the station's backlog (4 MiB) hold what it has not taken yet; beyond that, drops are
+# counted as always.
+NICE_INCREMENT = 10
 
 
 def send_status(fd: int, kind: int, payload: Any) -> None:
@@ -145,6 +151,10 @@ def run_child(data_fd: int, status_fd: int, file_fd: int, backend_name: str, opt
                     os.close(fd)
                 except OSError:
                     pass
+        try:
+            os.nice(NICE_INCREMENT)
+        except OSError:
+            pass  # already as nice as can be
         serve(data_fd, status_fd, file_fd, backend_name, options)
     except BaseException:  # noqa: BLE001 - the child must always reach os._exit
         import traceback
