@@ -143,6 +143,13 @@ def run_child(data_fd: int, status_fd: int, file_fd: int, backend_name: str, opt
     with ``os._exit`` (nothing of the parent's copy runs: no atexit, no finalizers)."""
     code = 0
     try:
+        # stdin and stdout to /dev/null: whoever reads the station's output until its end (a
+        # shell pipe, a supervisor) sees it end with the station, not with this child;
+        # stderr stays for a traceback of the child's own
+        null = os.open(os.devnull, os.O_RDWR)
+        os.dup2(null, 0)
+        os.dup2(null, 1)
+        os.close(null)
         keep = {0, 1, 2, data_fd, status_fd, file_fd}
         for name in os.listdir("/proc/self/fd"):
             fd = int(name)
