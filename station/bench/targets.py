@@ -129,7 +129,13 @@ def lateness_row(tmp: Path, seconds: float) -> BenchRow:
     cpu_s = time.process_time() - cpu0
     split.close()
     late = np.array(st.loop.stats.lateness_s)[5:] * 1e6
-    overruns = st.loop.stats.overruns
+    # overruns judged on the same ticks as the lateness (from the 6th on), as the loop counts
+    # them; the first ticks' are printed apart: tick 0 integrates the simulated vehicle's
+    # physics over the time since it was built (~1-2.5 ms of fused RK4 steps at 500 Hz), which
+    # a real vehicle's telemetry does not cost
+    period = 1.0 / rate
+    over = (np.array(st.loop.stats.compute_s) > period) | (np.array(st.loop.stats.lateness_s) > period)
+    overruns, warmup_overruns = int(over[5:].sum()), int(over[:5].sum())
     st.close()  # the log's writer process ends here: its CPU is then the children's
     writer_s = _children_cpu_s() - children0
     ticks = seconds * rate
@@ -137,9 +143,11 @@ def lateness_row(tmp: Path, seconds: float) -> BenchRow:
     ratio = l99 / b99
     return BenchRow(SECTION, "loop lateness p99 @ 500 Hz, logging", l99, "us",
                     _mark(ratio <= 1.5 and overruns == 0,
-                          f"{ratio:.2f}x the bare sleep loop's {b99:.0f} us, {overruns} overruns (target <= 1.5x, 0); "
+                          f"{ratio:.2f}x the bare sleep loop's {b99:.0f} us, {overruns} overruns from tick 5 on (target <= 1.5x, 0; "
+                          f"{warmup_overruns} in ticks 0-4, the simulator's start-up catch-up; the bare loop woke later than a "
+                          f"period {int((base[5:] > period * 1e6).sum())} times); "
                           f"CPU a tick {cpu_s / ticks * 1e6:.0f} us in the station's process, "
-                          f"{writer_s / ticks * 1e6:.0f} us in the log's writer process"
+                          f"{writer_s / ticks * 1e6:.0f} us in the log's writer process (its ~0.25 s start included)"
                           + (f"; lateness p99 not spent waiting for a CPU (run queue) or in the tick before: "
                              f"{np.percentile(np.array(split.rest_s[5:]) * 1e6, 99):.0f} us" if split.available else "")))
 

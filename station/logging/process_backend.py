@@ -4,16 +4,19 @@
 
 The file is opened here, in the station (so that a file that exists, a folder that cannot be
 written or a path that is a folder fail as they always did, in the caller), and the child
-inherits the descriptor. The child is forked (a few milliseconds; it needs nothing but the
-modules already imported) and answers READY once the file's header is on the disk: a disk
+inherits the descriptor. The child is a fresh interpreter (``_spawn``: no copy-on-write pages
+shared with the station; ~0.25 s of CPU at the start) and answers READY once the file's header is on the disk: a disk
 that is already full fails the start here (``file.error``, then RunLog's LogWriteError).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import select
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -58,15 +61,13 @@ class ProcessBackend:
         try:
             _grow_pipe(data_w)
             options = {"chunk_size": chunk_size, "compression": compression, "overwrite": overwrite}
-            pid = os.fork()
-            if pid == 0:  # the child: never returns
-                wp.run_child(data_r, status_w, handle.fileno(), name, options)
+            self._child = _spawn(data_r, status_w, handle.fileno(), name, options)
         except BaseException:
             handle.close()
             for fd in (data_r, data_w, status_r, status_w):
                 os.close(fd)
             raise
-        self.pid = pid
+        self.pid = self._child.pid
         handle.close()  # the child has its own copy of the descriptor
         os.close(data_r)
         os.close(status_w)
@@ -79,7 +80,7 @@ class ProcessBackend:
             os.close(data_w)  # the child, if alive, sees the pipe end and leaves
             os.close(status_r)
             if not self._closed:
-                os.waitpid(self.pid, 0)
+                self._child.wait()
             self._closed = True
             raise
         os.set_blocking(status_r, False)
@@ -127,7 +128,7 @@ class ProcessBackend:
         while self._read_status():
             pass
         os.close(self._status_fd)
-        _, code = os.waitpid(self.pid, 0)
+        code = self._child.wait()
         if code != 0:
             self._on_error(f"writer process {self.pid} ended with status {code}")
 
@@ -162,8 +163,8 @@ class ProcessBackend:
             remaining = deadline - time.monotonic()
             ready, _, _ = select.select([self._status_fd], [], [], max(0.0, remaining))
             if not ready:
-                os.kill(self.pid, 9)
-                os.waitpid(self.pid, 0)
+                self._child.kill()
+                self._child.wait()
                 self._closed = True
                 raise OSError(f"the log's writer process did not start within {READY_TIMEOUT_S:g} s")
             kind, payload = self._next_status(blocking=True)
@@ -210,6 +211,24 @@ class ProcessBackend:
                 self.file.error = OSError(payload[0], payload[1])
         elif kind == wp.ERROR:
             self._on_error(str(payload))
+
+
+def _spawn(data_fd: int, status_fd: int, file_fd: int, name: str, options: dict[str, Any]) -> subprocess.Popen[bytes]:
+    """The writer process: a fresh interpreter (fork and exec), not a bare fork. A forked child
+    shares every page of the station's heap copy-on-write, and the station then paid a page
+    fault for each page it wrote first: measured 120-210 faults and 1.5-2.1 ms of CPU in single
+    ticks (the first, and one ~40 ticks in, as the collector's first older-generation pass
+    touched its objects), an overrun at 500 Hz. A fresh interpreter shares nothing; it costs
+    ~0.25 s of CPU at the start (its imports), once per real-time station. Only the three pipe
+    and file descriptors are passed; stdin and stdout are /dev/null (whoever reads the
+    station's output until its end sees it end with the station), stderr is the station's."""
+    root = str(Path(__file__).resolve().parents[2])  # the checkout the station runs from
+    env = dict(os.environ)
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    args = [sys.executable, "-m", "station.logging.writer_process",
+            str(data_fd), str(status_fd), str(file_fd), name, json.dumps(options)]
+    return subprocess.Popen(args, pass_fds=(data_fd, status_fd, file_fd), stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, env=env, cwd=root)
 
 
 def _grow_pipe(fd: int) -> None:

@@ -139,8 +139,8 @@ class _Errors:
 
 
 def run_child(data_fd: int, status_fd: int, file_fd: int, backend_name: str, options: dict[str, Any]) -> None:
-    """Entry of the forked child: keep only its three descriptors (and 0-2), serve, and leave
-    with ``os._exit`` (nothing of the parent's copy runs: no atexit, no finalizers)."""
+    """Entry of the child: keep only its three descriptors (and 0-2), serve, and leave with
+    ``os._exit`` (no atexit, no finalizers)."""
     code = 0
     try:
         # stdin and stdout to /dev/null: whoever reads the station's output until its end (a
@@ -170,3 +170,10 @@ def run_child(data_fd: int, status_fd: int, file_fd: int, backend_name: str, opt
         code = 1
     finally:
         os._exit(code)
+
+
+if __name__ == "__main__":  # started by station/logging/process_backend.py (_spawn)
+    import json
+    import sys
+
+    run_child(int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], json.loads(sys.argv[5]))
