@@ -25,7 +25,7 @@ from typing import Any
 from station.logging import writer_process as wp
 
 PIPE_BYTES = 1 << 20  # the pipe's buffer (Linux's default limit for F_SETPIPE_SZ): ~0.4 s at 500 Hz
-READY_TIMEOUT_S = 10.0  # the child's answer at start (a fork and the file's header: milliseconds)
+READY_TIMEOUT_S = 10.0  # the child's answer at start (its imports and the file's header: ~0.25 s)
 _F_SETPIPE_SZ = 1031  # fcntl.F_SETPIPE_SZ on Linux (named in fcntl from Python 3.10 on Linux only)
 
 
@@ -41,7 +41,7 @@ class ChildFile:
 
 
 class ProcessBackend:
-    """MCAP writing in a forked child; this side frames encoded messages and sends them.
+    """MCAP writing in a child process; this side frames encoded messages and sends them.
 
     ``on_error(text)`` gets the child's backend exceptions (RunLog counts them in ``errors``).
     ``backlog_bytes`` says how much waits in this process because the pipe was full.
