@@ -39,7 +39,10 @@ def closed_loop_split(n: int, ticks: int, settings: BatchSettings) -> tuple[floa
     cases = monte_carlo_cases(vehicle, n, perturb=0.3, current_m_s=0.1, seed=0)
     mission = load_mission("paper_northbound")
     config = load_controller("fsmc")
-    batch_kernel.warm_up()  # the kernel's one-off load (or compile) is not a tick's time
+    # every compiled kernel this configuration uses (plant, sensing, law, chain) loaded or
+    # compiled first, by a 2-tick run of 1 vehicle: a one-off cost (~15 s to compile in a fresh
+    # checkout, ~1 s to load from numba's cache), not a tick's time
+    run_batch(mission, config, cases[:1], settings, nominal=vehicle, duration_s=2 * settings.dt_s)
     timings: dict[str, float] = {}
     start = time.perf_counter()
     result = run_batch(mission, config, cases, settings, nominal=vehicle, duration_s=ticks * settings.dt_s,
