@@ -160,7 +160,10 @@ def test_each_thruster_alone_in_turn_with_thrust_in_the_simulator(recording, tmp
     target = 0.1 * HEAVY.thrust_curve.max_forward_n
     for i in range(8):
         spin = [k for k, (c, _, _) in enumerate(writes) if nonzero(c) == [i]]
-        assert len(spin) >= 3  # re-sent every 20 ms for 0.2 s (fewer only if the machine stalls)
+        # re-sent during the spin (an ArduSub RC override lapses otherwise): every 20 ms, ~10
+        # times in 0.2 s, but how many fit is the scheduler's (a worker that stalled ~0.1 s
+        # sent 2 in one full run), so only "more than once" is judged here
+        assert len(spin) >= 2
         after = writes[spin[-1] + 1]
         assert after[0].is_neutral
         thrust = after[2]
