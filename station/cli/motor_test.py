@@ -13,8 +13,8 @@ with the sim driver, the servo outputs a MAVLink vehicle reports (SERVO_OUTPUT_R
 every driver a verdict from the vehicle's own response (:mod:`station.motor_verdict`: yaw, roll,
 pitch, depth and DVL velocity against the file's prediction): "as the file says", "opposite" or
 "unclear". Any "opposite" makes the exit code 1; ``--suggest`` prints the corrected ``reversed``
-lines. Before each spin the vehicle gets up to ``--settle`` seconds more of neutral to stop
-turning. With a MAVLink vehicle the parameter check of ``vehicle-params`` is printed first, as a
+lines. Before each spin the vehicle gets up to ``--settle`` seconds more of neutral to calm
+down (yaw, roll and pitch rates). With a MAVLink vehicle the parameter check of ``vehicle-params`` is printed first, as a
 warning: the motor test is how a wrong file is confirmed in the water.
 """
 
@@ -71,7 +71,7 @@ def motor_test_command(
     seconds: Annotated[float, typer.Option("--seconds", help="Seconds of spin per thruster.")] = 1.5,
     pause: Annotated[float, typer.Option("--pause", help="Seconds of neutral after each thruster.")] = 1.0,
     settle: Annotated[float, typer.Option(
-        "--settle", help="At most this many more seconds of neutral before a spin, until the vehicle stops turning.")] = 3.0,
+        "--settle", help="At most this many more seconds of neutral before a spin, until the vehicle's yaw, roll and pitch rates are calm.")] = 3.0,
     suggest: Annotated[bool, typer.Option("--suggest", help="Print the corrected `reversed` lines of every 'opposite'.")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Log the test to this MCAP file.")] = None,
     yes: Annotated[bool, typer.Option("--yes", help="Do not ask before spinning.")] = False,
