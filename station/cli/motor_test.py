@@ -71,7 +71,8 @@ def motor_test_command(
     seconds: Annotated[float, typer.Option("--seconds", help="Seconds of spin per thruster.")] = 1.5,
     pause: Annotated[float, typer.Option("--pause", help="Seconds of neutral after each thruster.")] = 1.0,
     settle: Annotated[float, typer.Option(
-        "--settle", help="At most this many more seconds of neutral before a spin, until the vehicle's yaw, roll and pitch rates are calm.")] = 3.0,
+        "--settle",
+        help="At most this many more seconds of neutral before a spin, until the yaw, roll and pitch rates are calm.")] = 3.0,
     suggest: Annotated[bool, typer.Option("--suggest", help="Print the corrected `reversed` lines of every 'opposite'.")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Log the test to this MCAP file.")] = None,
     yes: Annotated[bool, typer.Option("--yes", help="Do not ask before spinning.")] = False,
