@@ -135,12 +135,7 @@ class BatchSensing:
             return self._update_compiled(k, eta, nu)
         s, est, dt = self.sensors, self.est, self.dt
         now = k * dt
-        self._history.append((eta, nu))
-        self._draws.append(self._randoms(k) if self.noise else np.zeros((self.n, NORMALS + UNIFORMS)))
-        keep = max(self._lag.values()) + 1
-        if len(self._history) > keep:  # tick k - i is at index -1 - i
-            del self._history[0]
-            del self._draws[0]
+        self._remember(k, eta, nu)
         on = 1.0 if self.noise else 0.0
 
         j = self._arrived("depth", k)
@@ -226,6 +221,15 @@ class BatchSensing:
         attitude = np.stack((self.roll, self.pitch, self.roll_rate, self.pitch_rate), axis=-1)
         return position, velocity, attitude
 
+    def _remember(self, k: int, eta: np.ndarray, nu: np.ndarray) -> None:
+        """Tick k's true state and random draws kept for the sensors' latencies: the last
+        max-lag + 1 ticks, tick k - i at index -1 - i."""
+        self._history.append((eta, nu))
+        self._draws.append(self._randoms(k) if self.noise else np.zeros((self.n, NORMALS + UNIFORMS)))
+        if len(self._history) > max(self._lag.values()) + 1:
+            del self._history[0]
+            del self._draws[0]
+
     def _update_compiled(self, k: int, eta: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`update` with each sample's and the estimator's arithmetic compiled
         (station.review.sensing_numba, in place on the state arrays): the same bits."""
@@ -233,12 +237,7 @@ class BatchSensing:
 
         s, est, dt = self.sensors, self.est, self.dt
         now = k * dt
-        self._history.append((np.ascontiguousarray(eta, dtype=float), np.ascontiguousarray(nu, dtype=float)))
-        self._draws.append(self._randoms(k) if self.noise else np.zeros((self.n, NORMALS + UNIFORMS)))
-        keep = max(self._lag.values()) + 1
-        if len(self._history) > keep:  # tick k - i is at index -1 - i
-            del self._history[0]
-            del self._draws[0]
+        self._remember(k, np.ascontiguousarray(eta, dtype=float), np.ascontiguousarray(nu, dtype=float))
         on = 1.0 if self.noise else 0.0
         j = self._arrived("depth", k)
         if j is not None:
